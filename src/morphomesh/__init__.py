@@ -1,0 +1,62 @@
+"""morphomesh: finite-element triangle meshes of segmented 2D images.
+
+The method of N'Guyen, Kanit & Imad (Computation 2025, 13(2), 52): the morphological contour,
+skeleton end points as remarkable contour points, a PSLG traced by geodesic propagation along
+the contour, thin zones densified, interior points from a hit-and-run process with repulsion,
+and one constrained Delaunay triangulation of the object and its complement sharing their
+boundary.
+
+>>> import morphomesh
+>>> result = morphomesh.mesh_image(morphomesh.load_sample("article"), seed=0)
+>>> result.mesh.points, result.mesh.triangles, result.mesh.phase  # doctest: +SKIP
+
+This package imports neither napari nor Qt; the plugin lives in ``morphomesh._napari``.
+"""
+
+from .contour import ContourLoops, geodesic_loops
+from .mesh import Mesh
+from .metrics import FidelityReport, fidelity_report, phase_boundary, topology
+from .morphology import ThinZones, inner_gradient, opening_disk, outer_gradient, thin_zones
+from .pipeline import STAGES, MeshParams, MeshResult, StageError, mesh_image
+from .points import InteriorPoints, hit_and_run, interior_points
+from .pslg import PSLG, build_pslg, segment_intersections
+from .samples import article_shape, load_sample, synthetic_micrograph
+from .skeleton import KIND_NAMES, RemarkablePoints, end_points, remarkable_points, skeleton
+from .triangulate import triangulate_pslg
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "KIND_NAMES",
+    "PSLG",
+    "STAGES",
+    "ContourLoops",
+    "FidelityReport",
+    "InteriorPoints",
+    "Mesh",
+    "MeshParams",
+    "MeshResult",
+    "RemarkablePoints",
+    "StageError",
+    "ThinZones",
+    "article_shape",
+    "build_pslg",
+    "end_points",
+    "fidelity_report",
+    "geodesic_loops",
+    "hit_and_run",
+    "inner_gradient",
+    "interior_points",
+    "load_sample",
+    "mesh_image",
+    "opening_disk",
+    "outer_gradient",
+    "phase_boundary",
+    "remarkable_points",
+    "segment_intersections",
+    "skeleton",
+    "synthetic_micrograph",
+    "thin_zones",
+    "topology",
+    "triangulate_pslg",
+]

@@ -1,0 +1,95 @@
+"""Input checks shared by every stage: clear errors that name the problem."""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+import numpy as np
+
+__all__ = ["as_mask", "check_connectivity", "check_positive"]
+
+
+def as_mask(image, *, name: str = "mask", threshold: float | None = None) -> np.ndarray:
+    """Return a 2D boolean mask X from a binary, label or thresholded grey image.
+
+    Parameters
+    ----------
+    image : (M, N) array_like of bool, int or float
+        A binary image (``True``/1 is the object X), an integer label image (X = label > 0), or,
+        with `threshold`, a grey image (X = image > threshold).
+    name : str
+        The argument's name, used in error messages.
+    threshold : float, optional
+        Threshold for a grey image. Without it, a float image must hold only 0 and 1.
+
+    Returns
+    -------
+    mask : (M, N) ndarray of bool
+
+    Raises
+    ------
+    TypeError
+        The image is not numeric (strings, objects, complex numbers).
+    ValueError
+        The image is not 2D, is empty, holds NaN or infinity, or is grey with no threshold.
+    """
+    arr = np.asarray(image)
+    if arr.dtype == object or arr.dtype.kind in "USVcmM":
+        raise TypeError(
+            f"{name} must be a numeric or boolean 2D array, got dtype {arr.dtype!s}"
+        )
+    if arr.ndim != 2:
+        hint = ""
+        if arr.ndim == 3:
+            hint = (
+                " (a 3D stack or a colour image: pass one plane, e.g. image[0], "
+                "or convert colour to grey and threshold it)"
+            )
+        raise ValueError(f"{name} must be a 2D image, got an array of shape {arr.shape}{hint}")
+    if arr.size == 0 or min(arr.shape) < 1:
+        raise ValueError(f"{name} is empty (shape {arr.shape})")
+    if arr.dtype == bool:
+        return arr.copy()
+    if arr.dtype.kind == "f":
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} holds NaN or infinite values; clean or mask them first")
+    if threshold is not None:
+        threshold = float(threshold)
+        if not math.isfinite(threshold):
+            raise ValueError(f"threshold must be a finite number, got {threshold}")
+        return arr > threshold
+    if arr.dtype.kind in "iu":
+        return arr > 0
+    # float without threshold: only 0/1 allowed
+    values = np.unique(arr)
+    if values.size <= 2 and np.all(np.isin(values, (0.0, 1.0))):
+        return arr > 0.5
+    raise ValueError(
+        f"{name} is a grey image (float values such as {values[len(values) // 2]!r}, not only 0 "
+        "and 1): segment it first or give a threshold (e.g. threshold=0.5, or 'otsu' on the "
+        "command line)"
+    )
+
+
+def check_connectivity(connectivity) -> int:
+    """Return the connectivity of X (1: 4-connected, 2: 8-connected) or raise ValueError."""
+    if connectivity not in (1, 2) or isinstance(connectivity, bool):
+        raise ValueError(
+            "connectivity must be 1 (X 4-connected, its complement 8-connected) or 2 "
+            f"(X 8-connected, its complement 4-connected), got {connectivity!r}"
+        )
+    return int(connectivity)
+
+
+def check_positive(value, name: str, *, allow_zero: bool = False) -> float:
+    """Return `value` as a float if it is a finite positive number, else raise."""
+    if isinstance(value, bool) or not isinstance(value, Real | np.floating | np.integer):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    if value < 0 or (value == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name} must be {bound}, got {value}")
+    return value

@@ -1,0 +1,312 @@
+"""Stage 4: ordered contour loops by geodesic propagation along the contour (article §2.5).
+
+The article grows a seed P₀ by unit geodesic dilations δ_G(P) = δ_B(P) ∩ G inside the contour
+G = ∂⁻X, placing a vertex every λ steps, until idempotence closes the loop. Walking the
+inter-pixel (crack) boundary between X and Xᶜ visits the same loop in the same order: every step
+of the walk is one geodesic step along ∂⁻X, and the geodesic distance from the seed is the arc
+length along the walk. The walk is done for all loops at once: every boundary edge gets its
+successor from the 2×2 pixel block at its end, and loops are read off that permutation by
+pointer jumping, with no per-pixel Python loop.
+
+Where two pixels of X touch only at a corner (a saddle), the connectivity rule decides: with X
+8-connected (``connectivity=2``, the default) the walk around X turns so as to keep both pixels
+in one loop; with ``connectivity=1`` they are kept apart and the complement is joined instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import as_mask, check_connectivity
+
+__all__ = ["ContourLoops", "geodesic_loops", "DIRECTIONS"]
+
+#: Unit steps (drow, dcol) of the four edge directions: east, south, west, north.
+DIRECTIONS = np.array([[0, 1], [1, 0], [0, -1], [-1, 0]], dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class ContourLoops:
+    """The boundary of one phase as ordered loops of directed inter-pixel edges.
+
+    Edges are unit steps between pixel corners. Each is directed so that the phase lies on its
+    left as seen on screen (rows down, columns right); in the exported frame (x right, y up) the
+    outer boundaries run counter-clockwise and the holes clockwise. Coordinates are (row, col)
+    with pixel centres on integers, so corners have half-integer coordinates.
+
+    Attributes
+    ----------
+    shape : tuple of int
+        (M, N), the image shape.
+    connectivity : int
+        1 or 2, the connectivity of the traced phase.
+    start, end : (E, 2) ndarray of float64
+        The corners each edge joins, in loop order.
+    direction : (E,) ndarray of int8
+        0 east, 1 south, 2 west, 3 north.
+    left, right : (E, 2) ndarray of int64
+        The pixel on each side: `left` in the phase, `right` outside it (it may be outside the
+        image on a border edge).
+    border : (E,) ndarray of bool
+        The edge lies on the image border (the phase touches the side of the image there).
+    saddle_end : (E,) ndarray of bool
+        The edge's end corner is a saddle (two pixels of the phase touching at a corner).
+    offsets : (L + 1,) ndarray of int64
+        Loop k holds the edges ``offsets[k]:offsets[k + 1]``, in walking order.
+    area : (L,) ndarray of float64
+        Signed area enclosed by each loop: positive for an outer boundary, negative for a hole.
+    chain_edges : (C,) ndarray of int64
+        Edge indices of the interface chains, grouped by chain, in walking order: the loops
+        with their border edges taken out. A loop that never touches the image border is one
+        closed chain; a loop along the border splits into open chains whose two ends lie on the
+        image border.
+    chain_offsets : (K + 1,) ndarray of int64
+        Chain k holds ``chain_edges[chain_offsets[k]:chain_offsets[k + 1]]``.
+    chain_closed : (K,) ndarray of bool
+    chain_loop : (K,) ndarray of int64
+        The loop each chain belongs to.
+    """
+
+    shape: tuple
+    connectivity: int
+    start: np.ndarray
+    end: np.ndarray
+    direction: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    border: np.ndarray
+    saddle_end: np.ndarray
+    offsets: np.ndarray
+    area: np.ndarray
+    chain_edges: np.ndarray
+    chain_offsets: np.ndarray
+    chain_closed: np.ndarray
+    chain_loop: np.ndarray
+
+    @property
+    def n_loops(self) -> int:
+        return len(self.offsets) - 1
+
+    @property
+    def n_chains(self) -> int:
+        return len(self.chain_offsets) - 1
+
+    @property
+    def is_hole(self) -> np.ndarray:
+        """(L,) bool: the loop bounds a hole of the phase."""
+        return self.area < 0
+
+    def loop(self, k: int) -> np.ndarray:
+        """(n, 2) corners of loop k in walking order (the first corner is not repeated)."""
+        return self.start[self.offsets[k] : self.offsets[k + 1]]
+
+    def loops(self) -> list[np.ndarray]:
+        """Every loop as an (n, 2) array of corners."""
+        return [self.loop(k) for k in range(self.n_loops)]
+
+    def chain(self, k: int) -> np.ndarray:
+        """Edge indices of chain k."""
+        return self.chain_edges[self.chain_offsets[k] : self.chain_offsets[k + 1]]
+
+    def arc_length(self) -> np.ndarray:
+        """(E,) geodesic distance of each edge's start from its loop's seed, in pixels."""
+        pos = np.arange(len(self.start), dtype=np.int64)
+        return (pos - np.repeat(self.offsets[:-1], np.diff(self.offsets))).astype(np.float64)
+
+
+def _pointer_labels(succ: np.ndarray) -> np.ndarray:
+    """Smallest index on each cycle of the permutation `succ` (pointer jumping)."""
+    label = np.arange(len(succ), dtype=np.int64)
+    jump = succ.copy()
+    while True:
+        new = np.minimum(label, label[jump])
+        if np.array_equal(new, new[succ]):
+            return new
+        label = new
+        jump = jump[jump]
+
+
+def _list_rank(succ: np.ndarray, is_start: np.ndarray) -> np.ndarray:
+    """Distance of each element to its cycle's start, cutting every cycle before its start."""
+    n = len(succ)
+    idx = np.arange(n, dtype=np.int64)
+    last = is_start[succ]
+    nxt = np.where(last, idx, succ)
+    dist = np.where(last, 0, 1).astype(np.int64)
+    while True:
+        done = nxt[nxt] == nxt
+        dist = dist + dist[nxt]
+        nxt = nxt[nxt]
+        if done.all():
+            break
+    # dist = steps to the last element of the list; rank = length - 1 - dist
+    length = np.zeros(n, dtype=np.int64)
+    starts = np.flatnonzero(is_start)
+    length[starts] = dist[starts] + 1
+    return dist, length
+
+
+def geodesic_loops(mask, *, connectivity: int = 2) -> ContourLoops:
+    """Trace the boundary of X as ordered closed loops (one per outer boundary and per hole).
+
+    Parameters
+    ----------
+    mask : (M, N) array_like of bool
+        The phase X to trace (pass ``~mask`` with ``connectivity=3 - c`` for Xᶜ).
+    connectivity : {1, 2}
+        Connectivity of X: 2 (default) joins pixels that touch at a corner.
+
+    Returns
+    -------
+    ContourLoops
+        Loops closed along the image border where X touches it, and the interface chains.
+
+    Notes
+    -----
+    Walking the crack boundary is the article's geodesic propagation δ_G^(n)(P₀) along
+    G = ∂⁻X: each step moves to the next contour edge, the walk stops where it started
+    (idempotence, eq. 7), and the arc length is the geodesic distance from the seed.
+    """
+    x = as_mask(mask)
+    conn = check_connectivity(connectivity)
+    H, W = x.shape
+    P = np.pad(x, 1)
+    C = W + 3  # corners per row of the padded corner lattice
+
+    # --- directed boundary edges, X on the left ---------------------------------------------
+    a, b = P[:-1, :], P[1:, :]  # pixel above, pixel below a horizontal edge
+    i, j = np.nonzero(a & ~b)  # east
+    e_r, e_c = i + 1, j
+    e_L = np.stack([i, j], 1)
+    e_R = np.stack([i + 1, j], 1)
+    i, j = np.nonzero(~a & b)  # west
+    w_r, w_c = i + 1, j + 1
+    w_L = np.stack([i + 1, j], 1)
+    w_R = np.stack([i, j], 1)
+    a, b = P[:, :-1], P[:, 1:]  # pixel left, pixel right of a vertical edge
+    i, j = np.nonzero(~a & b)  # south
+    s_r, s_c = i, j + 1
+    s_L = np.stack([i, j + 1], 1)
+    s_R = np.stack([i, j], 1)
+    i, j = np.nonzero(a & ~b)  # north
+    n_r, n_c = i + 1, j + 1
+    n_L = np.stack([i, j], 1)
+    n_R = np.stack([i, j + 1], 1)
+
+    counts = [len(e_r), len(s_r), len(w_r), len(n_r)]
+    sr = np.concatenate([e_r, s_r, w_r, n_r]).astype(np.int64)
+    sc = np.concatenate([e_c, s_c, w_c, n_c]).astype(np.int64)
+    dirs = np.repeat(np.arange(4, dtype=np.int8), counts)
+    left = np.concatenate([e_L, s_L, w_L, n_L]).astype(np.int64).reshape(-1, 2)
+    right = np.concatenate([e_R, s_R, w_R, n_R]).astype(np.int64).reshape(-1, 2)
+    E = len(sr)
+    empty_i = np.zeros(0, np.int64)
+    if E == 0:
+        z2 = np.zeros((0, 2))
+        return ContourLoops(
+            shape=(H, W), connectivity=conn, start=z2, end=z2.copy(),
+            direction=np.zeros(0, np.int8), left=np.zeros((0, 2), np.int64),
+            right=np.zeros((0, 2), np.int64), border=np.zeros(0, bool),
+            saddle_end=np.zeros(0, bool), offsets=np.zeros(1, np.int64), area=np.zeros(0),
+            chain_edges=empty_i, chain_offsets=np.zeros(1, np.int64),
+            chain_closed=np.zeros(0, bool), chain_loop=empty_i,
+        )
+    er = sr + DIRECTIONS[dirs, 0]
+    ec = sc + DIRECTIONS[dirs, 1]
+    start_id = sr * C + sc
+    end_id = er * C + ec
+
+    # --- saddles: 2x2 blocks with two diagonal X pixels ---------------------------------------
+    tl, tr, bl, br = P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]
+    sad = (tl == br) & (tr == bl) & (tl != tr)  # corner (r, c) -> block rows r-1..r
+    saddle_grid = np.zeros((H + 3, W + 3), bool)
+    saddle_grid[1:-1, 1:-1] = sad
+    saddle_flat = saddle_grid.ravel()
+    saddle_end = saddle_flat[end_id]
+
+    # --- successor of each edge ---------------------------------------------------------------
+    out_of = np.full((H + 3) * (W + 3), -1, dtype=np.int64)
+    plain = ~saddle_flat[start_id]
+    out_of[start_id[plain]] = np.flatnonzero(plain)
+    succ = out_of[end_id]
+    if saddle_end.any():
+        turn = 1 if conn == 2 else 3  # right turn keeps the diagonal X pixels together
+        sad_out = np.flatnonzero(~plain)
+        key_out = start_id[sad_out] * 4 + dirs[sad_out]
+        order = np.argsort(key_out)
+        key_sorted = key_out[order]
+        e_in = np.flatnonzero(saddle_end)
+        want = end_id[e_in] * 4 + (dirs[e_in].astype(np.int64) + turn) % 4
+        pos = np.searchsorted(key_sorted, want)
+        succ[e_in] = sad_out[order[pos]]
+    del out_of
+
+    # --- loops by pointer jumping ----------------------------------------------------------------
+    label = _pointer_labels(succ)
+    is_start = label == np.arange(E)
+    dist, length = _list_rank(succ, is_start)
+    rank = length[label] - 1 - dist
+    order = np.lexsort((rank, label))
+    label_sorted = label[order]
+    starts_pos = np.flatnonzero(np.r_[True, label_sorted[1:] != label_sorted[:-1]])
+    offsets = np.r_[starts_pos, E].astype(np.int64)
+
+    start = np.stack([sr[order] - 1.5, sc[order] - 1.5], 1)
+    end = np.stack([er[order] - 1.5, ec[order] - 1.5], 1)
+    dirs = dirs[order]
+    left = left[order] - 1
+    right = right[order] - 1
+    saddle_end = saddle_end[order]
+    border = (right[:, 0] < 0) | (right[:, 0] >= H) | (right[:, 1] < 0) | (right[:, 1] >= W)
+
+    # signed area (shoelace in x = col, y = -row) per loop
+    cross = start[:, 1] * (-end[:, 0]) - end[:, 1] * (-start[:, 0])
+    area = 0.5 * np.add.reduceat(cross, offsets[:-1])
+
+    chain_edges, chain_offsets, chain_closed, chain_loop = _chains(border, offsets)
+    return ContourLoops(
+        shape=(H, W), connectivity=conn, start=start, end=end, direction=dirs, left=left,
+        right=right, border=border, saddle_end=saddle_end, offsets=offsets, area=area,
+        chain_edges=chain_edges, chain_offsets=chain_offsets, chain_closed=chain_closed,
+        chain_loop=chain_loop,
+    )
+
+
+def _chains(border: np.ndarray, offsets: np.ndarray):
+    """Split loops into interface chains (maximal runs of non-border edges)."""
+    E = len(border)
+    n_loops = len(offsets) - 1
+    lengths = np.diff(offsets)
+    loop_of = np.repeat(np.arange(n_loops), lengths)
+    has_border = np.zeros(n_loops, bool)
+    np.logical_or.at(has_border, loop_of, border)
+    # rotate loops that touch the border so that they begin with a border edge
+    pos_in_loop = np.arange(E) - offsets[loop_of]
+    first_border = np.full(n_loops, 0, np.int64)
+    bidx = np.flatnonzero(border)
+    if len(bidx):
+        # first border edge of each loop (edges are sorted by loop)
+        lb = loop_of[bidx]
+        firsts = np.flatnonzero(np.r_[True, lb[1:] != lb[:-1]])
+        first_border[lb[firsts]] = pos_in_loop[bidx[firsts]]
+    rot = offsets[loop_of] + (pos_in_loop + first_border[loop_of]) % lengths[loop_of]
+    iface_rot = ~border[rot]
+    prev_border = np.r_[True, ~iface_rot[:-1]] | (pos_in_loop == 0)
+    run_start = iface_rot & prev_border
+    # chain id: closed loops -> one chain; border loops -> one per run
+    keep = iface_rot
+    new_chain = run_start[keep]
+    chain_id = np.cumsum(new_chain) - 1
+    chain_edges = rot[keep].astype(np.int64)
+    if len(chain_edges) == 0:
+        return (
+            np.zeros(0, np.int64), np.zeros(1, np.int64), np.zeros(0, bool),
+            np.zeros(0, np.int64),
+        )
+    starts = np.flatnonzero(np.r_[True, chain_id[1:] != chain_id[:-1]])
+    chain_offsets = np.r_[starts, len(chain_edges)].astype(np.int64)
+    chain_loop = loop_of[chain_edges[starts]]
+    chain_closed = ~has_border[chain_loop]
+    return chain_edges, chain_offsets, chain_closed, chain_loop

@@ -1,0 +1,100 @@
+"""The mesh value: points, triangles, the phase of each triangle, and its edge sets."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Mesh", "BORDER", "INTERFACE", "SIDE_NAMES"]
+
+INTERFACE, BORDER = 0, 1
+#: Names of the image sides, indexed by side code of border edges.
+SIDE_NAMES = ("top", "right", "bottom", "left")
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A conforming triangle mesh of the whole image rectangle, both phases.
+
+    Coordinates are (row, col) in pixels: pixel (i, j) is the square
+    [i - 0.5, i + 0.5] × [j - 0.5, j + 0.5] and the mesh covers [-0.5, M - 0.5] × [-0.5, N - 0.5].
+    Triangles are counter-clockwise in the exported frame (x = col, y = M - row), which is the
+    same as positive orientation when (row, col) is read as (x, y).
+
+    Attributes
+    ----------
+    points : (N, 2) ndarray of float64
+    triangles : (T, 3) ndarray of int64
+    phase : (T,) ndarray of int64
+        The label under each triangle (1 for X, 0 for Xᶜ in a binary image).
+    edges : (F, 2) ndarray of int64
+        The constrained edges: the interfaces between phases and the image border.
+    edge_kind : (F,) ndarray of int8
+        0 interface, 1 border.
+    edge_side : (F,) ndarray of int8
+        Side of the image for border edges (0 top, 1 right, 2 bottom, 3 left), -1 else.
+    edge_phase : (F, 2) ndarray of int64
+        Phase of the triangle on each side of the edge: first the triangle that runs through
+        the edge as ``edges[k, 0] -> edges[k, 1]``, then the other one (-1 outside the image).
+    shape : tuple of int
+        (M, N), the image shape.
+    info : dict
+        How the mesh was made (Triangle switches, counts).
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    phase: np.ndarray
+    edges: np.ndarray
+    edge_kind: np.ndarray
+    edge_side: np.ndarray
+    edge_phase: np.ndarray
+    shape: tuple
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @property
+    def n_triangles(self) -> int:
+        return len(self.triangles)
+
+    def areas(self) -> np.ndarray:
+        """(T,) signed area of each triangle, in square pixels (positive: counter-clockwise)."""
+        p = self.points[self.triangles]
+        a = p[:, 1] - p[:, 0]
+        b = p[:, 2] - p[:, 0]
+        return 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+
+    def angles(self) -> np.ndarray:
+        """(T, 3) interior angles of each triangle, in degrees."""
+        p = self.points[self.triangles]
+        out = np.empty((len(p), 3))
+        for k in range(3):
+            u = p[:, (k + 1) % 3] - p[:, k]
+            v = p[:, (k + 2) % 3] - p[:, k]
+            cos = (u * v).sum(1) / np.maximum(
+                np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1), 1e-300
+            )
+            out[:, k] = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+        return out
+
+    @property
+    def interface_edges(self) -> np.ndarray:
+        """(F_i, 2) edges between two phases."""
+        return self.edges[self.edge_kind == INTERFACE]
+
+    def border_edges(self, side: str | int | None = None) -> np.ndarray:
+        """Edges on the image border, all of them or those of one side ('top', 'right', …)."""
+        sel = self.edge_kind == BORDER
+        if side is not None:
+            code = SIDE_NAMES.index(side) if isinstance(side, str) else int(side)
+            sel &= self.edge_side == code
+        return self.edges[sel]
+
+    @property
+    def phases(self) -> np.ndarray:
+        """The phase labels present, sorted."""
+        return np.unique(self.phase)

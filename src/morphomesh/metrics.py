@@ -1,0 +1,457 @@
+"""The fidelity report: how faithful the mesh is to the pixels, and how good its triangles are.
+
+Used by the tests, the benchmark, the napari widget and the command line. Every figure is
+computed from the mesh and the mask alone, so it can be checked on any mesh.
+
+Distances to curves are measured on points sampled every h along them; the distance to a set is
+1-Lipschitz, so each reported Hausdorff distance is an upper bound, at most h above the truth.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy import ndimage as ndi
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from ._validate import as_mask, check_connectivity
+from .mesh import Mesh
+from .morphology import inner_gradient
+
+__all__ = [
+    "FidelityReport",
+    "edge_table",
+    "fidelity_report",
+    "hausdorff",
+    "phase_boundary",
+    "pixel_phase",
+    "topology",
+]
+
+
+@dataclass
+class FidelityReport:
+    """Figures of merit of a mesh against its mask (see `fidelity_report`)."""
+
+    shape: tuple
+    n_points: int
+    n_triangles: int
+    triangles_per_pixel: float
+    min_angle: dict
+    radius_ratio: dict
+    area: dict
+    hausdorff_contour: float
+    hausdorff_interpixel: float
+    topology: dict
+    conformity: dict
+    pixel_disagreement: float
+    sample_step: float
+    checks: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """All the checks pass (Hausdorff, topology, conformity, pixel agreement)."""
+        return all(self.checks.values())
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["ok"] = self.ok
+        return _plain(d)
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(), **kw)
+
+    def summary(self) -> str:
+        """A few lines for a terminal or a widget."""
+        t = self.topology
+        ph = ", ".join(
+            f"phase {p}: {t['image'][p]['components']} comp/{t['image'][p]['holes']} holes "
+            f"(mesh {t['mesh'][p]['components']}/{t['mesh'][p]['holes']})"
+            for p in sorted(t["image"])
+        )
+        lines = [
+            f"{self.n_triangles} triangles, {self.n_points} points "
+            f"({self.triangles_per_pixel:.4f} per pixel of {self.shape[0]}x{self.shape[1]})",
+            f"min angle: min {self.min_angle['min']:.1f}, p5 {self.min_angle['p5']:.1f}, "
+            f"median {self.min_angle['median']:.1f} deg; under 20 deg: "
+            f"{100 * self.min_angle['fraction_below_20']:.2f} %",
+            f"Hausdorff: to contour pixel centres {self.hausdorff_contour:.3f} px, "
+            f"to inter-pixel boundary {self.hausdorff_interpixel:.3f} px",
+            f"topology {'kept' if t['match'] else 'CHANGED'}: {ph}",
+            f"conformity {'exact' if self.conformity['ok'] else 'BROKEN'}; pixels in the other "
+            f"phase: {100 * self.pixel_disagreement:.3f} %",
+            "checks: " + ("all pass" if self.ok else
+                          "FAILED " + ", ".join(k for k, v in self.checks.items() if not v)),
+        ]
+        return "\n".join(lines)
+
+
+def _plain(x):
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, float) and not np.isfinite(x):
+        return None if np.isnan(x) else ("inf" if x > 0 else "-inf")
+    return x
+
+
+# ---------------------------------------------------------------------------------------------
+# edges and adjacency
+# ---------------------------------------------------------------------------------------------
+
+
+def edge_table(triangles: np.ndarray, n_points: int):
+    """Unique edges of a triangulation and the triangles on each side.
+
+    Returns
+    -------
+    edges : (F, 2) ndarray of int64
+        Sorted vertex pairs.
+    tri : (F, 2) ndarray of int64
+        The triangles sharing each edge (-1 where only one does).
+    count : (F,) ndarray of int64
+        How many triangles use each edge.
+    """
+    tris = np.asarray(triangles, dtype=np.int64)
+    a = tris[:, [0, 1, 2]].ravel()
+    b = tris[:, [1, 2, 0]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * n_points + hi
+    owner = np.repeat(np.arange(len(tris)), 3)
+    order = np.argsort(key, kind="stable")
+    key, owner = key[order], owner[order]
+    first = np.r_[True, key[1:] != key[:-1]]
+    uid = np.cumsum(first) - 1
+    count = np.bincount(uid)
+    ukey = key[first]
+    edges = np.stack([ukey // n_points, ukey % n_points], 1)
+    tri = np.full((len(ukey), 2), -1, np.int64)
+    tri[uid[first], 0] = owner[first]
+    second = ~first
+    tri[uid[second], 1] = owner[second]
+    return edges, tri, count
+
+
+def phase_boundary(mesh: Mesh) -> np.ndarray:
+    """(F, 2) edges of L(X): the edges between triangles of different phases."""
+    edges, tri, _ = edge_table(mesh.triangles, mesh.n_points)
+    both = tri[:, 1] >= 0
+    differ = np.zeros(len(edges), bool)
+    differ[both] = mesh.phase[tri[both, 0]] != mesh.phase[tri[both, 1]]
+    return edges[differ]
+
+
+# ---------------------------------------------------------------------------------------------
+# Hausdorff distances
+# ---------------------------------------------------------------------------------------------
+
+
+def _sample(a: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
+    L = np.hypot(*(b - a).T)
+    ns = np.ceil(L / h).astype(np.int64) + 1
+    rep = np.repeat(np.arange(len(a)), ns)
+    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
+    t = (k / np.repeat(np.maximum(ns - 1, 1), ns))[:, None]
+    return a[rep] + t * (b[rep] - a[rep])
+
+
+def hausdorff(points_a: np.ndarray, points_b: np.ndarray, *, lipschitz: float = 0.0) -> float:
+    """Hausdorff distance between two finite point sets (plus a sampling allowance)."""
+    if len(points_a) == 0 and len(points_b) == 0:
+        return 0.0
+    if len(points_a) == 0 or len(points_b) == 0:
+        return float("inf")
+    da, _ = cKDTree(points_b).query(points_a)
+    db, _ = cKDTree(points_a).query(points_b)
+    return float(max(da.max(), db.max()) + lipschitz)
+
+
+def _crack_segments(mask: np.ndarray):
+    """Unit segments of the inter-pixel boundary between X and Xᶜ (inside the image)."""
+    a, b = mask[:-1, :], mask[1:, :]
+    i, j = np.nonzero(a != b)
+    hs = np.stack([np.c_[i + 0.5, j - 0.5], np.c_[i + 0.5, j + 0.5]], 1)
+    a, b = mask[:, :-1], mask[:, 1:]
+    i, j = np.nonzero(a != b)
+    vs = np.stack([np.c_[i - 0.5, j + 0.5], np.c_[i + 0.5, j + 0.5]], 1)
+    return np.concatenate([hs, vs]).reshape(-1, 2, 2)
+
+
+# ---------------------------------------------------------------------------------------------
+# pixel phases and topology
+# ---------------------------------------------------------------------------------------------
+
+
+def pixel_phase(mesh: Mesh, *, chunk: int = 2_000_000):
+    """Which phases cover each pixel centre, and the mesh component there.
+
+    Returns
+    -------
+    covered : dict of phase -> (M, N) ndarray of bool
+        The pixel centre lies in (or on the boundary of) a triangle of that phase.
+    component : dict of phase -> (M, N) ndarray of int64
+        Component (by shared edges) of that phase's triangles at the pixel, -1 if none.
+    n_components : dict of phase -> int
+    """
+    H, W = mesh.shape
+    comp, ncomp = _triangle_components(mesh)
+    phases = [int(p) for p in np.unique(mesh.phase)]
+    covered = {p: np.zeros((H, W), bool) for p in phases}
+    component = {p: np.full((H, W), -1, np.int64) for p in phases}
+    P = mesh.points[mesh.triangles]  # (T, 3, 2)
+    r0 = np.clip(np.ceil(P[:, :, 0].min(1) - 1e-9), 0, H - 1).astype(np.int64)
+    r1 = np.clip(np.floor(P[:, :, 0].max(1) + 1e-9), 0, H - 1).astype(np.int64)
+    c0 = np.clip(np.ceil(P[:, :, 1].min(1) - 1e-9), 0, W - 1).astype(np.int64)
+    c1 = np.clip(np.floor(P[:, :, 1].max(1) + 1e-9), 0, W - 1).astype(np.int64)
+    nr = np.maximum(r1 - r0 + 1, 0)
+    nc = np.maximum(c1 - c0 + 1, 0)
+    npx = nr * nc
+    cum = np.cumsum(npx)
+    start = 0
+    T = len(P)
+    while start < T:
+        base = cum[start - 1] if start else 0
+        stop = int(np.searchsorted(cum, base + chunk, side="right"))
+        stop = max(stop, start + 1)
+        sl = slice(start, stop)
+        cnt = npx[sl]
+        rep = np.repeat(np.arange(start, stop), cnt)
+        k = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        pr = r0[rep] + k // nc[rep]
+        pc = c0[rep] + k % nc[rep]
+        q = np.stack([pr, pc], 1).astype(np.float64)
+        a, b, c = P[rep, 0], P[rep, 1], P[rep, 2]
+        area = _orient(a, b, c)
+        w0 = _orient(b, c, q) * np.sign(area)
+        w1 = _orient(c, a, q) * np.sign(area)
+        w2 = _orient(a, b, q) * np.sign(area)
+        eps = 1e-9 * np.abs(area)
+        inside = (w0 >= -eps) & (w1 >= -eps) & (w2 >= -eps) & (area != 0)
+        rep, pr, pc = rep[inside], pr[inside], pc[inside]
+        ph = mesh.phase[rep]
+        for p in phases:
+            sel = ph == p
+            covered[p][pr[sel], pc[sel]] = True
+            component[p][pr[sel], pc[sel]] = comp[rep[sel]]
+        start = stop
+    n_components = {p: int(len(np.unique(comp[mesh.phase == p]))) for p in phases}
+    return covered, component, n_components
+
+
+def _orient(a, b, c):
+    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
+        c[..., 0] - a[..., 0]
+    )
+
+
+def _triangle_components(mesh: Mesh):
+    """Components of same-phase triangles joined by a shared edge."""
+    _, tri, _ = edge_table(mesh.triangles, mesh.n_points)
+    both = tri[:, 1] >= 0
+    t0, t1 = tri[both, 0], tri[both, 1]
+    same = mesh.phase[t0] == mesh.phase[t1]
+    T = mesh.n_triangles
+    g = coo_matrix((np.ones(same.sum()), (t0[same], t1[same])), shape=(T, T))
+    return connected_components(g, directed=False)[::-1]
+
+
+def topology(mask, *, connectivity: int = 2) -> dict:
+    """Components and holes of X and Xᶜ in the image.
+
+    X uses `connectivity`, Xᶜ the dual one. A hole of a phase is a component of the other
+    phase that does not touch the image border.
+    """
+    x = as_mask(mask)
+    conn = check_connectivity(connectivity)
+    out = {}
+    labels = {}
+    for p, region, c in ((1, x, conn), (0, ~x, 3 - conn)):
+        lab, n = ndi.label(region, structure=ndi.generate_binary_structure(2, c))
+        labels[p] = (lab, n)
+    for p in (0, 1):
+        lab, n = labels[p]
+        olab, on = labels[1 - p]
+        border = np.unique(np.r_[olab[0], olab[-1], olab[:, 0], olab[:, -1]])
+        holes = on - np.count_nonzero(border > 0)
+        out[p] = {"components": int(n), "holes": int(holes)}
+    return out
+
+
+def _mesh_topology(mesh: Mesh, comp: np.ndarray) -> dict:
+    """Components and holes of each phase in the mesh (triangles joined by shared edges)."""
+    edges, tri, count = edge_table(mesh.triangles, mesh.n_points)
+    on_border = tri[:, 1] < 0
+    border_tris = tri[on_border, 0]
+    out = {}
+    for p in (0, 1):
+        mine = mesh.phase == p
+        n = int(len(np.unique(comp[mine]))) if mine.any() else 0
+        other = ~mine
+        if other.any():
+            ocomps = np.unique(comp[other])
+            touching = np.unique(comp[border_tris[other[border_tris]]])
+            holes = int(len(ocomps) - len(touching))
+        else:
+            holes = 0
+        out[p] = {"components": n, "holes": holes}
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# the report
+# ---------------------------------------------------------------------------------------------
+
+
+def fidelity_report(
+    mesh: Mesh,
+    mask,
+    *,
+    connectivity: int = 2,
+    sample_step: float | None = None,
+) -> FidelityReport:
+    """Measure a mesh against its mask.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    mask : (M, N) array_like of bool
+        X, the segmentation the mesh was made from.
+    connectivity : {1, 2}
+        The rule the mesh follows (X 8-connected by default).
+    sample_step : float, optional
+        Sampling step h along curves for the Hausdorff distances (default 0.05 px, 0.1 px
+        above 4 million pixels). Reported distances are upper bounds, within h of the truth.
+
+    Returns
+    -------
+    FidelityReport
+        ``hausdorff_contour``: between the mesh's phase boundary L(X) and the centres of the
+        contour pixels ∂⁻X (the article's definition; pixels of X sharing an edge with Xᶜ).
+        ``hausdorff_interpixel``: between L(X) and the inter-pixel boundary. ``topology``:
+        components and holes of each phase in the image and in the mesh, and whether every
+        image component maps to exactly one mesh component of the same phase and back.
+        ``conformity``: total area, edge manifoldness, orientation. ``pixel_disagreement``:
+        fraction of pixel centres not covered by a triangle of their own phase.
+    """
+    x = as_mask(mask)
+    conn = check_connectivity(connectivity)
+    H, W = x.shape
+    if tuple(mesh.shape) != (H, W):
+        raise ValueError(f"mesh shape {tuple(mesh.shape)} differs from mask shape {(H, W)}")
+    h = sample_step if sample_step is not None else (0.05 if H * W <= 4_000_000 else 0.1)
+    pts, tris = mesh.points, mesh.triangles
+
+    # --- quality ---------------------------------------------------------------------------
+    ang = mesh.angles().min(1) if len(tris) else np.zeros(1)
+    min_angle = {
+        "min": float(ang.min()),
+        "p5": float(np.percentile(ang, 5)),
+        "median": float(np.median(ang)),
+        "fraction_below_20": float(np.mean(ang < 20.0)),
+    }
+    P = pts[tris]
+    la = np.linalg.norm(P[:, 1] - P[:, 2], axis=1)
+    lb = np.linalg.norm(P[:, 2] - P[:, 0], axis=1)
+    lc = np.linalg.norm(P[:, 0] - P[:, 1], axis=1)
+    area_t = mesh.areas()
+    s = 0.5 * (la + lb + lc)
+    r_in = np.abs(area_t) / np.maximum(s, 1e-300)
+    r_out = la * lb * lc / np.maximum(4 * np.abs(area_t), 1e-300)
+    rr = 2 * r_in / np.maximum(r_out, 1e-300)
+    radius_ratio = {"min": float(rr.min()), "median": float(np.median(rr))}
+
+    # --- areas and conformity -------------------------------------------------------------
+    area = {}
+    for p, npx in ((1, int(x.sum())), (0, int((~x).sum()))):
+        a = float(area_t[mesh.phase == p].sum())
+        area[p] = {"mesh": a, "pixels": npx, "relative_error": (a - npx) / max(npx, 1)}
+    edges, etri, count = edge_table(tris, len(pts))
+    boundary = count == 1
+    bp = pts[edges[boundary]]
+    on_rect = (
+        (np.all(np.isclose(bp[:, :, 0], -0.5), 1)) | (np.all(np.isclose(bp[:, :, 0], H - 0.5), 1))
+        | (np.all(np.isclose(bp[:, :, 1], -0.5), 1)) | (np.all(np.isclose(bp[:, :, 1], W - 0.5), 1))
+    )
+    used = np.zeros(len(pts), bool)
+    used[tris.ravel()] = True
+    conformity = {
+        "total_area": float(area_t.sum()),
+        "image_area": float(H * W),
+        "area_error": float(abs(area_t.sum() - H * W)),
+        "inverted_or_degenerate": int(np.count_nonzero(area_t <= 0)),
+        "edges_in_more_than_two_triangles": int(np.count_nonzero(count > 2)),
+        "boundary_edges_off_the_rectangle": int(np.count_nonzero(~on_rect)),
+        "unused_points": int(np.count_nonzero(~used)),
+    }
+    conformity["ok"] = bool(
+        conformity["area_error"] <= 1e-6 * H * W
+        and conformity["inverted_or_degenerate"] == 0
+        and conformity["edges_in_more_than_two_triangles"] == 0
+        and conformity["boundary_edges_off_the_rectangle"] == 0
+    )
+
+    # --- Hausdorff distances --------------------------------------------------------------
+    lx = phase_boundary(mesh)
+    lpts = _sample(pts[lx[:, 0]], pts[lx[:, 1]], h) if len(lx) else np.zeros((0, 2))
+    centres = np.argwhere(inner_gradient(x, footprint="cross")).astype(np.float64)
+    if x.all() or not x.any():
+        centres = np.zeros((0, 2))
+    hd_contour = hausdorff(centres, lpts, lipschitz=0.5 * h)
+    crack = _crack_segments(x)
+    cpts = _sample(crack[:, 0], crack[:, 1], h) if len(crack) else np.zeros((0, 2))
+    hd_interpixel = hausdorff(cpts, lpts, lipschitz=h)
+    if len(cpts) == 0 and len(lpts) == 0:
+        hd_contour = hd_interpixel = 0.0
+
+    # --- topology and pixel agreement -----------------------------------------------------
+    img_topo = topology(x, connectivity=conn)
+    covered, component, _ = pixel_phase(mesh)
+    comp, _ = _triangle_components(mesh)
+    mesh_topo = _mesh_topology(mesh, comp)
+    match = img_topo == mesh_topo
+    disagree = np.zeros((H, W), bool)
+    for p, region in ((1, x), (0, ~x)):
+        cov = covered.get(p, np.zeros((H, W), bool))
+        disagree |= region & ~cov
+    # every image component maps to one mesh component of its phase, and back
+    for p, region, c in ((1, x, conn), (0, ~x, 3 - conn)):
+        lab, n = ndi.label(region, structure=ndi.generate_binary_structure(2, c))
+        if n == 0:
+            continue
+        mc = component.get(p)
+        if mc is None:
+            match = False
+            continue
+        sel = (lab > 0) & (mc >= 0)
+        pairs = np.unique(np.stack([lab[sel], mc[sel]], 1), axis=0)
+        one_to_one = (
+            len(pairs) == n
+            and len(np.unique(pairs[:, 0])) == n
+            and len(np.unique(pairs[:, 1])) == n
+            and mesh_topo[p]["components"] == n
+        )
+        match = match and one_to_one
+    topo = {"image": img_topo, "mesh": mesh_topo, "match": bool(match)}
+    pixel_disagreement = float(disagree.mean())
+
+    checks = {
+        "hausdorff_contour_below_1px": hd_contour < 1.0,
+        "hausdorff_interpixel_at_most_1px": hd_interpixel <= 1.0,
+        "topology_kept": bool(match),
+        "conforming": conformity["ok"],
+        "pixel_disagreement_at_most_0.5%": pixel_disagreement <= 0.005,
+    }
+    return FidelityReport(
+        shape=(H, W), n_points=int(len(pts)), n_triangles=int(len(tris)),
+        triangles_per_pixel=len(tris) / (H * W), min_angle=min_angle, radius_ratio=radius_ratio,
+        area=area, hausdorff_contour=hd_contour, hausdorff_interpixel=hd_interpixel,
+        topology=topo, conformity=conformity, pixel_disagreement=pixel_disagreement,
+        sample_step=float(h), checks=checks,
+    )

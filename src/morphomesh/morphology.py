@@ -1,0 +1,143 @@
+"""Stage 1 and 2: the morphological contour and the thin zones (article §2.2, §2.6, §2.10).
+
+Notation of the article: X is the object, Xᶜ its complement, B the unit structuring element, B(r)
+the disc of radius r, ε, δ and γ erosion, dilation and opening.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage as ndi
+
+from ._validate import as_mask, check_positive
+
+__all__ = ["ThinZones", "disk", "inner_gradient", "opening_disk", "outer_gradient", "thin_zones"]
+
+_CROSS = ndi.generate_binary_structure(2, 1)
+_SQUARE = ndi.generate_binary_structure(2, 2)
+
+
+def _footprint(footprint: str) -> np.ndarray:
+    if footprint == "cross":
+        return _CROSS
+    if footprint == "square":
+        return _SQUARE
+    raise ValueError(f"footprint must be 'cross' or 'square', got {footprint!r}")
+
+
+def inner_gradient(mask, *, footprint: str = "cross") -> np.ndarray:
+    """Inner morphological gradient ∂⁻X = X \\ ε_B(X): the contour pixels of X.
+
+    The image border belongs to the domain, not to ∂X: outside the image counts as X, so an
+    object is not given a contour where the image cuts it.
+
+    Parameters
+    ----------
+    mask : (M, N) array_like of bool
+        The object X (an integer label image is read as X = label > 0).
+    footprint : {'cross', 'square'}
+        The unit element B. With ``'cross'`` (the default) a contour pixel shares an edge with
+        Xᶜ: these are exactly the pixels along the inter-pixel boundary where the mesh puts the
+        phase boundary, and the set against which the Hausdorff distance (i) is measured. With
+        ``'square'`` pixels touching Xᶜ only at a corner are contour too (Beucher's 8-neighbour
+        gradient); such a pixel lies 0.71 px from the inter-pixel boundary's corner.
+
+    Returns
+    -------
+    contour : (M, N) ndarray of bool
+    """
+    x = as_mask(mask)
+    return x & ~ndi.binary_erosion(x, structure=_footprint(footprint), border_value=1)
+
+
+def outer_gradient(mask, *, footprint: str = "cross") -> np.ndarray:
+    """Contour of the complement, ∂⁻(Xᶜ) = Xᶜ \\ ε_B(Xᶜ): the pixels of Xᶜ that touch X."""
+    return inner_gradient(~as_mask(mask), footprint=footprint)
+
+
+def disk(radius: float) -> np.ndarray:
+    """The digital disc B(r) = {(i, j) : i² + j² <= r²} as a boolean footprint."""
+    r = check_positive(radius, "radius")
+    k = math.floor(r)
+    i, j = np.mgrid[-k : k + 1, -k : k + 1]
+    return i * i + j * j <= r * r
+
+
+def opening_disk(mask, radius: float) -> np.ndarray:
+    """Opening X ∘ B(r) = δ_B(r)(ε_B(r)(X)) of X by the disc of radius r.
+
+    Outside the image X is continued by replicating the border pixels, so an object cut by the
+    image border is not thin because of the cut. Small radii use the disc footprint directly;
+    from r = 8 on, two Euclidean distance transforms make the cost independent of r (the
+    erosion keeps the pixels farther than r from Xᶜ, the dilation takes every pixel within r of
+    what is left).
+
+    Parameters
+    ----------
+    mask : (M, N) array_like of bool
+    radius : float
+        r > 0, in pixels.
+
+    Returns
+    -------
+    opened : (M, N) ndarray of bool
+        Equal to ``skimage.morphology.opening(mask, disk(r))`` away from the image border.
+    """
+    x = as_mask(mask)
+    r = check_positive(radius, "radius")
+    pad = 2 * math.ceil(r) + 2
+    xp = np.pad(x, pad, mode="edge")
+    if not xp.any() or xp.all():
+        return x.copy()
+    if r < 8:
+        fp = disk(r)
+        opened = ndi.binary_dilation(ndi.binary_erosion(xp, fp, border_value=1), fp)
+    else:
+        eroded = ndi.distance_transform_edt(xp) > r
+        if not eroded.any():
+            return np.zeros_like(x)
+        opened = ndi.distance_transform_edt(~eroded) <= r
+    return opened[pad:-pad, pad:-pad] & x
+
+
+@dataclass(frozen=True)
+class ThinZones:
+    """The thin parts of a set and of its contour (article eqs. 12, 14, 15).
+
+    Attributes
+    ----------
+    region : (M, N) ndarray of bool
+        P(X) = X \\ (X ∘ B(r)): what the opening by the disc of radius r removes.
+    contour : (M, N) ndarray of bool
+        P_g = P(X) ∩ ∂⁻X: the contour pixels in thin zones, sampled λ/f there.
+    radius : float
+        The radius r of the opening.
+    """
+
+    region: np.ndarray
+    contour: np.ndarray
+    radius: float
+
+
+def thin_zones(mask, radius: float = 2.0) -> ThinZones:
+    """Thin zones P(X) = X \\ (X ∘ B(r)) and their contour part P_g = P(X) ∩ ∂⁻X.
+
+    Call it on ``~mask`` for the narrow gaps of the complement.
+
+    Parameters
+    ----------
+    mask : (M, N) array_like of bool
+    radius : float
+        r > 0: parts of X narrower than about 2r are thin.
+
+    Returns
+    -------
+    ThinZones
+    """
+    x = as_mask(mask)
+    r = check_positive(radius, "radius")
+    region = x & ~opening_disk(x, r)
+    return ThinZones(region=region, contour=region & inner_gradient(x), radius=r)

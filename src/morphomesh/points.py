@@ -1,0 +1,287 @@
+"""Stage 6: interior points by a hit-and-run walk with repulsion (article §2.7, §2.10).
+
+From the current point x a random line L through x is drawn and the walk moves to a uniform
+point of L ∩ X; the walk is uniform in X, whatever its shape. A point is kept only if it lies at
+least the repulsion distance θ from every kept point (θ/f in the thin zones P(X)) and at least
+β·θ from the PSLG, which gives near-equilateral triangles without a later optimisation. Many
+walks run side by side so each step is one vectorised batch; a background grid of cell θ/(f√2)
+holds at most one kept point per cell, so each repulsion test is O(1) (as in Bridson's Poisson
+disc sampling). The process stops when a batch adds almost nothing (saturation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ._validate import as_mask, check_positive
+
+__all__ = ["InteriorPoints", "hit_and_run", "interior_points", "sample_segments"]
+
+
+@dataclass(frozen=True)
+class InteriorPoints:
+    """Points spread inside each phase.
+
+    Attributes
+    ----------
+    points : (P, 2) ndarray of float64
+        (row, col) of each point.
+    phase : (P,) ndarray of int8
+        1 for a point of X, 0 for one of Xᶜ.
+    thin : (P,) ndarray of bool
+        The point lies in a thin zone (and was placed at the denser spacing).
+    stats : dict
+        Per phase: candidates drawn, batches, points kept.
+    """
+
+    points: np.ndarray
+    phase: np.ndarray
+    thin: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+
+def sample_segments(vertices: np.ndarray, segments: np.ndarray, step: float) -> np.ndarray:
+    """Points along every segment, no farther than `step` apart, endpoints included."""
+    a = vertices[segments[:, 0]]
+    b = vertices[segments[:, 1]]
+    L = np.hypot(*(b - a).T)
+    ns = np.maximum(np.ceil(L / step).astype(np.int64), 1)
+    rep = np.repeat(np.arange(len(segments)), ns)
+    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
+    t = (k / np.repeat(ns, ns))[:, None]
+    pts = a[rep] + t * (b[rep] - a[rep])
+    return np.concatenate([pts, vertices])
+
+
+def hit_and_run(
+    region,
+    *,
+    spacing: float,
+    seed=0,
+    thin=None,
+    thin_factor: float = 2.0,
+    avoid: np.ndarray | None = None,
+    avoid_factor: float = 0.8,
+    walkers: int = 2048,
+    stop_fraction: float = 0.005,
+    max_batches: int = 400,
+    max_tries: int = 24,
+):
+    """Repulsive points in `region` drawn by hit-and-run walks.
+
+    Parameters
+    ----------
+    region : (M, N) array_like of bool
+        The set to fill (a pixel counts as in it at its whole square).
+    spacing : float
+        θ, the repulsion distance between kept points, in pixels.
+    seed : int or numpy.random.Generator
+        Seed of the walk; the same seed gives the same points.
+    thin : (M, N) array_like of bool, optional
+        Thin zones, filled at spacing θ / `thin_factor`.
+    thin_factor : float
+        f >= 1.
+    avoid : (K, 2) ndarray, optional
+        Points (the PSLG, sampled) to keep at least ``avoid_factor`` × the local spacing away.
+    avoid_factor : float
+        β, distance to `avoid` in units of the local spacing.
+    walkers : int
+        Walks run side by side (one batch = one step of each).
+    stop_fraction : float
+        Stop when a batch keeps fewer than this fraction of its candidates.
+    max_batches : int
+        Hard limit on the number of batches.
+    max_tries : int
+        Tries per step to land in `region` on the random line before the walk stays put.
+
+    Returns
+    -------
+    points : (P, 2) ndarray of float64
+    thin_flag : (P,) ndarray of bool
+    stats : dict
+    """
+    X = as_mask(region, name="region")
+    theta = check_positive(spacing, "spacing")
+    f = check_positive(thin_factor, "thin_factor")
+    if f < 1:
+        raise ValueError(f"thin_factor must be >= 1, got {f}")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    H, W = X.shape
+    T = as_mask(thin, name="thin") & X if thin is not None else None
+    stats = {"candidates": 0, "batches": 0}
+    flat = np.flatnonzero(X)
+    if len(flat) == 0:
+        return np.zeros((0, 2)), np.zeros(0, bool), stats
+    r_min = theta / f if T is not None and T.any() else theta
+    cell = r_min / math.sqrt(2.0)
+    gh, gw = int(math.ceil(H / cell)) + 1, int(math.ceil(W / cell)) + 1
+    grid = np.full((gh, gw), -1, np.int64)
+    kk = int(math.ceil(theta / cell))
+    off = np.arange(-kk, kk + 1)
+    dr, dc = np.meshgrid(off, off, indexing="ij")
+    dr, dc = dr.ravel(), dc.ravel()
+    tree = cKDTree(avoid) if avoid is not None and len(avoid) else None
+
+    kept_pts = np.zeros((0, 2))
+    kept_r = np.zeros(0)
+    kept_thin = np.zeros(0, bool)
+
+    def inside(p):
+        i = np.clip(np.rint(p[:, 0]).astype(np.int64), 0, H - 1)
+        j = np.clip(np.rint(p[:, 1]).astype(np.int64), 0, W - 1)
+        return X[i, j], i, j
+
+    start = flat[rng.integers(0, len(flat), size=walkers)]
+    x = np.stack([start // W, start % W], 1).astype(np.float64)
+    x += rng.uniform(-0.5, 0.5, size=x.shape)
+    lo = np.array([-0.5, -0.5])
+    hi = np.array([H - 0.5, W - 0.5])
+    quiet = 0
+    for _ in range(max_batches):
+        stats["batches"] += 1
+        # --- one hit-and-run step of every walk: a uniform point of L ∩ X -------------------
+        ang = rng.uniform(0.0, np.pi, size=walkers)
+        u = np.stack([np.sin(ang), np.cos(ang)], 1)
+        flat_u = np.abs(u) < 1e-12
+        safe_u = np.where(flat_u, 1.0, u)
+        ta = (lo - x) / safe_u
+        tb = (hi - x) / safe_u
+        t_lo = np.where(flat_u, -np.inf, np.minimum(ta, tb))
+        t_hi = np.where(flat_u, np.inf, np.maximum(ta, tb))
+        tmin = t_lo.max(axis=1)
+        tmax = t_hi.min(axis=1)
+        new = x.copy()
+        pending = np.arange(walkers)
+        for _try in range(max_tries):
+            t = rng.uniform(tmin[pending], tmax[pending])
+            y = x[pending] + t[:, None] * u[pending]
+            ok, _, _ = inside(y)
+            new[pending[ok]] = y[ok]
+            pending = pending[~ok]
+            if len(pending) == 0:
+                break
+        moved = np.ones(walkers, bool)
+        moved[pending] = False
+        x = new
+        cand = x[moved]
+        stats["candidates"] += len(cand)
+        if len(cand) == 0:
+            continue
+        _, ci, cj = inside(cand)
+        is_thin = T[ci, cj] if T is not None else np.zeros(len(cand), bool)
+        r = np.where(is_thin, theta / f, theta)
+        ok = np.ones(len(cand), bool)
+        # --- repulsion from the PSLG --------------------------------------------------------
+        if tree is not None:
+            dist, _ = tree.query(cand, distance_upper_bound=avoid_factor * theta)
+            ok &= dist >= avoid_factor * r
+        # --- repulsion from kept points (grid) ------------------------------------------------
+        gi = np.floor((cand[:, 0] + 0.5) / cell).astype(np.int64)
+        gj = np.floor((cand[:, 1] + 0.5) / cell).astype(np.int64)
+        ni = gi[:, None] + dr[None, :]
+        nj = gj[:, None] + dc[None, :]
+        valid = (ni >= 0) & (ni < gh) & (nj >= 0) & (nj < gw)
+        nb = np.where(valid, grid[np.clip(ni, 0, gh - 1), np.clip(nj, 0, gw - 1)], -1)
+        has = nb >= 0
+        if has.any() and len(kept_pts):
+            q = kept_pts[np.maximum(nb, 0)]
+            dd = np.hypot(q[..., 0] - cand[:, None, 0], q[..., 1] - cand[:, None, 1])
+            rr = np.minimum(r[:, None], kept_r[np.maximum(nb, 0)])
+            ok &= ~np.any(has & (dd < rr), axis=1)
+        idx = np.flatnonzero(ok)
+        # --- conflicts inside the batch: the earlier candidate wins ----------------------------
+        if len(idx) > 1:
+            pairs = cKDTree(cand[idx]).query_pairs(theta, output_type="ndarray")
+            if len(pairs):
+                a, b = pairs[:, 0], pairs[:, 1]
+                dd = np.hypot(*(cand[idx[a]] - cand[idx[b]]).T)
+                close = dd < np.minimum(r[idx[a]], r[idx[b]])
+                drop = np.unique(np.maximum(a[close], b[close]))
+                idx = np.delete(idx, drop)
+        if len(idx):
+            base = len(kept_pts)
+            kept_pts = np.concatenate([kept_pts, cand[idx]])
+            kept_r = np.concatenate([kept_r, r[idx]])
+            kept_thin = np.concatenate([kept_thin, is_thin[idx]])
+            grid[gi[idx], gj[idx]] = base + np.arange(len(idx))
+        if len(idx) < stop_fraction * walkers:
+            quiet += 1
+            if quiet >= 3:
+                break
+        else:
+            quiet = 0
+    stats["points"] = len(kept_pts)
+    return kept_pts, kept_thin, stats
+
+
+def interior_points(
+    mask,
+    vertices: np.ndarray,
+    segments: np.ndarray,
+    *,
+    spacing: float = 12.0,
+    spacing_complement: float | None = None,
+    thin=None,
+    thin_complement=None,
+    thin_factor: float = 2.0,
+    avoid_factor: float = 0.8,
+    seed=0,
+) -> InteriorPoints:
+    """Interior points of X and of Xᶜ, kept away from the PSLG.
+
+    Parameters
+    ----------
+    mask : (M, N) array_like of bool
+        X.
+    vertices, segments : ndarray
+        The PSLG (see `build_pslg`), which the points keep away from.
+    spacing : float
+        θ in X, in pixels.
+    spacing_complement : float, optional
+        θ in Xᶜ (default: the same as X).
+    thin, thin_complement : (M, N) array_like of bool, optional
+        P(X) and P(Xᶜ), filled at θ / `thin_factor`.
+    thin_factor : float
+        f >= 1.
+    avoid_factor : float
+        β: points stay β × the local spacing away from the PSLG.
+    seed : int
+        The same seed gives the same points, bit for bit.
+
+    Returns
+    -------
+    InteriorPoints
+    """
+    X = as_mask(mask)
+    theta = check_positive(spacing, "spacing")
+    theta_c = theta if spacing_complement is None else check_positive(
+        spacing_complement, "spacing_complement")
+    beta = check_positive(avoid_factor, "avoid_factor")
+    rng = np.random.default_rng(seed)
+    seeds = rng.integers(0, 2**63 - 1, size=2)
+    r_min = min(theta, theta_c) / thin_factor
+    avoid = sample_segments(vertices, segments, 0.5 * beta * r_min) if len(segments) else None
+    pts, phases, thins, stats = [], [], [], {}
+    for ph, region, th, t_thin, s in (
+        (1, X, theta, thin, seeds[0]),
+        (0, ~X, theta_c, thin_complement, seeds[1]),
+    ):
+        p, tf, st = hit_and_run(
+            region, spacing=th, seed=np.random.default_rng(s), thin=t_thin,
+            thin_factor=thin_factor, avoid=avoid, avoid_factor=beta,
+        )
+        pts.append(p)
+        phases.append(np.full(len(p), ph, np.int8))
+        thins.append(tf)
+        stats["X" if ph else "Xc"] = st
+    return InteriorPoints(
+        points=np.concatenate(pts), phase=np.concatenate(phases), thin=np.concatenate(thins),
+        stats=stats,
+    )

@@ -1,0 +1,758 @@
+"""Stage 5: the planar straight-line graph (article §2.5–2.6).
+
+Vertices are placed along each ordered contour chain: at every remarkable point, at the chain's
+ends, and as far apart as the contour spacing λ allows (λ/f in thin zones) while the polygon
+stays faithful and injective:
+
+* every chord keeps the inter-pixel boundary it replaces within the tolerance (so the Hausdorff
+  distance to the inter-pixel boundary is at most the tolerance), keeps the centre of every
+  contour pixel it passes within the tolerance, and on its own side (so no pixel changes phase);
+* the ratio k of geodesic (along the contour) to Euclidean length stays within [1, k_max];
+* no two segments cross or touch, checked on the whole graph and repaired by inserting vertices.
+
+Candidate vertices are the pixel corners of the inter-pixel boundary; at a saddle (two pixels of
+one phase touching at a corner) the corner itself is replaced by the midpoints of its two edges,
+so the phase that the connectivity rule joins gets a bridge of positive width (0.71 px) and the
+other phase is cut there. Every part of either phase, even one pixel wide, keeps positive area.
+
+The image rectangle [-0.5, M - 0.5] × [-0.5, N - 0.5] is part of the graph: its four corners,
+the ends of the chains that reach it, and points spaced along its sides.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ._validate import check_positive
+from .contour import ContourLoops
+from .mesh import INTERFACE
+from .skeleton import RemarkablePoints, _start_is_saddle
+
+__all__ = ["PSLG", "build_pslg", "segment_intersections"]
+
+
+
+@dataclass(frozen=True)
+class PSLG:
+    """Planar straight-line graph of the phase boundary and of the image rectangle.
+
+    Attributes
+    ----------
+    vertices : (V, 2) ndarray of float64
+        (row, col) of each vertex.
+    segments : (S, 2) ndarray of int64
+        Vertex pairs. An interface segment runs with X on its left (on screen).
+    kind : (S,) ndarray of int8
+        0 for a segment of the interface between X and Xᶜ, 1 for one on the image border.
+    side : (S,) ndarray of int8
+        For border segments the side of the image (0 top, 1 right, 2 bottom, 3 left), -1 else.
+    chain_vertices : (T,) ndarray of int64
+        The vertices of each interface chain in order, grouped by chain; a closed chain ends
+        with its first vertex again.
+    chain_offsets : (K + 1,) ndarray of int64
+    chain_closed : (K,) ndarray of bool
+    remarkable : (V,) ndarray of int8
+        Kind of remarkable point at each vertex (0 convexity, 1 concavity, 2 cusp), -1 if none.
+    shape : tuple of int
+        (M, N), the image shape.
+    stats : dict
+        What the construction did: candidate points, vertices, repairs.
+    """
+
+    vertices: np.ndarray
+    segments: np.ndarray
+    kind: np.ndarray
+    side: np.ndarray
+    chain_vertices: np.ndarray
+    chain_offsets: np.ndarray
+    chain_closed: np.ndarray
+    remarkable: np.ndarray
+    shape: tuple
+    stats: dict
+
+    @property
+    def n_chains(self) -> int:
+        return len(self.chain_offsets) - 1
+
+    def chain(self, k: int) -> np.ndarray:
+        """(n, 2) vertex positions of chain k (a closed chain repeats its first vertex)."""
+        idx = self.chain_vertices[self.chain_offsets[k] : self.chain_offsets[k + 1]]
+        return self.vertices[idx]
+
+    def chains(self) -> list[np.ndarray]:
+        return [self.chain(k) for k in range(self.n_chains)]
+
+    @property
+    def interface_segments(self) -> np.ndarray:
+        return self.segments[self.kind == INTERFACE]
+
+
+# ---------------------------------------------------------------------------------------------
+# dense candidate points along the chains
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Dense:
+    pos: np.ndarray  # (n, 2) candidate vertex positions, chains one after the other
+    arc: np.ndarray  # (n,) geodesic (crack) length from the chain start
+    warc: np.ndarray  # (n,) thin-weighted length from the chain start
+    chk: np.ndarray  # (n, 3, 2) check points of the step m -> m+1: X centre, Xᶜ centre, crack
+    offsets: np.ndarray  # (K + 1,) chain k holds points offsets[k]:offsets[k+1]
+    closed: np.ndarray  # (K,)
+    mandatory: np.ndarray  # (n,) bool
+    remarkable: np.ndarray  # (n,) int8, -1 where none
+    chain_of: np.ndarray  # (n,) chain index
+    last: np.ndarray  # (n,) index of the chain's last point
+
+
+def _dense_points(
+    loops: ContourLoops,
+    thin_x: np.ndarray | None,
+    thin_c: np.ndarray | None,
+    thin_factor: float,
+    remarkable: RemarkablePoints | None,
+    all_midpoints: bool = True,
+) -> _Dense:
+    E = len(loops.start)
+    K = loops.n_chains
+    ce = loops.chain_edges
+    clen = np.diff(loops.chain_offsets)
+    cid = np.repeat(np.arange(K), clen)
+    pos_in_chain = np.arange(len(ce)) - loops.chain_offsets[cid]
+
+    rem_kind = np.full(E, -1, np.int8)
+    if remarkable is not None and len(remarkable):
+        rem_kind[remarkable.edge] = remarkable.kind
+    # closed chains start at their first remarkable point
+    shift = np.zeros(K, np.int64)
+    is_rem = rem_kind[ce] >= 0
+    closed = loops.chain_closed
+    if is_rem.any():
+        r_idx = np.flatnonzero(is_rem & closed[cid])
+        if len(r_idx):
+            rc = cid[r_idx]
+            first = np.flatnonzero(np.r_[True, rc[1:] != rc[:-1]])
+            shift[rc[first]] = pos_in_chain[r_idx[first]]
+    rot = loops.chain_offsets[cid] + (pos_in_chain + shift[cid]) % clen[cid]
+    ce = ce[rot]
+
+    start_sad = _start_is_saddle(loops)[ce]
+    end_sad = loops.saddle_end[ce]
+    has_b = ~start_sad if all_midpoints else end_sad & ~start_sad
+    cnt = 1 + has_b.astype(np.int64)
+    # dense layout: per chain, the points of its edges then one closing point
+    per_chain = np.add.reduceat(cnt, loops.chain_offsets[:-1]) + 1 if K else np.zeros(0, int)
+    offsets = np.r_[0, np.cumsum(per_chain)].astype(np.int64)
+    n = int(offsets[-1])
+    excl = np.cumsum(cnt) - cnt  # exclusive cumsum, global
+    chain_excl = excl[loops.chain_offsets[:-1]] if K else np.zeros(0, int)
+    a_idx = offsets[cid] + excl - chain_excl[cid]
+    b_idx = a_idx + 1
+
+    s = loops.start[ce]
+    e = loops.end[ce]
+    mid = 0.5 * (s + e)
+    pos = np.zeros((n, 2))
+    arc = np.zeros(n)
+    edge_of = np.full(n, -1, np.int64)
+    is_mid = np.zeros(n, bool)
+    pos[a_idx] = np.where(start_sad[:, None], mid, s)
+    arc[a_idx] = pos_in_chain + np.where(start_sad, 0.5, 0.0)
+    edge_of[a_idx] = ce
+    is_mid[a_idx] = start_sad
+    bi = b_idx[has_b]
+    pos[bi] = mid[has_b]
+    arc[bi] = pos_in_chain[has_b] + 0.5
+    edge_of[bi] = ce[has_b]
+    is_mid[bi] = True
+    # closing points
+    last_idx = offsets[1:] - 1
+    first_idx = offsets[:-1]
+    last_edge = ce[loops.chain_offsets[1:] - 1] if K else np.zeros(0, int)
+    pos[last_idx] = np.where(closed[:, None], pos[first_idx], loops.end[last_edge])
+    arc[last_idx] = clen + np.where(closed, arc[first_idx], 0.0)
+
+    # check points of each step m -> m+1
+    chk = np.zeros((n, 3, 2))
+    valid = edge_of >= 0
+    ev = edge_of[valid]
+    chk[valid, 0] = loops.left[ev]
+    chk[valid, 1] = loops.right[ev]
+    nxt = np.minimum(np.arange(n) + 1, n - 1)
+    cut = valid & is_mid & np.where(valid, loops.saddle_end[np.maximum(edge_of, 0)], False)
+    # a midpoint followed by the end corner of its own edge is not a cut
+    chk[:, 2] = pos[nxt]
+    chk[cut, 2] = loops.end[edge_of[cut]]
+    chk[~valid] = pos[~valid, None, :]
+
+    chain_of = np.repeat(np.arange(K), per_chain)
+    # thin-weighted arc length
+    w = np.ones(n)
+    if thin_x is not None or thin_c is not None:
+        thin = np.zeros(len(ev), bool)
+        if thin_x is not None:
+            lp = loops.left[ev]
+            thin |= thin_x[lp[:, 0], lp[:, 1]]
+        if thin_c is not None:
+            rp = loops.right[ev]
+            thin |= thin_c[rp[:, 0], rp[:, 1]]
+        w[np.flatnonzero(valid)[thin]] = thin_factor
+    step = np.diff(arc, append=arc[-1] if n else 0.0) * w
+    step[last_idx] = 0.0
+    cum = np.cumsum(step) - step
+    warc = cum - np.repeat(cum[first_idx], per_chain)
+
+    mandatory = np.zeros(n, bool)
+    mandatory[first_idx] = True
+    mandatory[last_idx] = True
+    rk = np.full(n, -1, np.int8)
+    rk[a_idx] = rem_kind[ce]
+    rk[is_mid] = -1
+    mandatory |= rk >= 0
+    # a closed chain also keeps the point halfway round, so no loop collapses to a chord
+    if closed.any():
+        half = arc[first_idx] + 0.5 * clen
+        cidx = np.flatnonzero(closed)
+        # first point of the chain with arc >= half
+        key = chain_of.astype(np.float64) * (4.0 * (clen.max() + 2)) + arc
+        targets = cidx.astype(np.float64) * (4.0 * (clen.max() + 2)) + half[cidx]
+        hp = np.searchsorted(key, targets)
+        hp = np.clip(hp, first_idx[cidx] + 1, last_idx[cidx] - 1)
+        ok = last_idx[cidx] - first_idx[cidx] >= 2
+        mandatory[hp[ok]] = True
+    return _Dense(
+        pos=pos, arc=arc, warc=warc, chk=chk, offsets=offsets, closed=closed.copy(),
+        mandatory=mandatory, remarkable=rk, chain_of=chain_of,
+        last=np.repeat(last_idx, per_chain),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# greedy reach by angular sleeves, for all candidate starts at once
+# ---------------------------------------------------------------------------------------------
+
+
+def _cross(u, v):
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
+    """For every candidate m, the farthest candidate j it may be joined to by one chord.
+
+    Each check point q at distance ρ and angle φ from m (relative to the first step) allows
+    chord directions within asin(tol/ρ) of φ; a pixel centre must also stay on its own side,
+    which halves its interval. The intersection of the intervals of all the steps the chord
+    replaces is updated as the chord grows, so the whole scan costs O(n · λ). Chords are checked
+    exactly afterwards; the sleeve only proposes them.
+    """
+    n = len(d.pos)
+    nxt = np.arange(1, n + 1)
+    nxt = np.minimum(nxt, d.last)  # default: the next point (or itself at a chain end)
+    # next mandatory index after m
+    mand_idx = np.flatnonzero(d.mandatory)
+    nm = mand_idx[np.minimum(np.searchsorted(mand_idx, np.arange(n), side="right"),
+                             len(mand_idx) - 1)]
+    limit = np.minimum(nm, d.last)
+    alive = np.flatnonzero(limit > np.arange(n) + 1)
+    max_steps = int(np.ceil(2.0 * spacing)) + 2
+    valid = np.zeros((n, max_steps + 1), bool)
+    valid[:, 1] = True
+    if len(alive) == 0:
+        return nxt, valid
+    p0 = d.pos[alive]
+    ref = d.pos[alive + 1] - p0
+    ref /= np.linalg.norm(ref, axis=1, keepdims=True)
+    lo = np.full(len(alive), -np.pi)
+    hi = np.full(len(alive), np.pi)
+    reach_far = np.zeros(len(alive))
+    best = alive + 1
+    m = alive.copy()
+    lim = limit[alive]
+    for t in range(1, max_steps + 1):
+        seg = m + t - 1  # the step (seg -> seg + 1) now covered by the chord
+        for c, side in ((0, 1.0), (1, -1.0), (2, 0.0)):
+            v = d.chk[seg, c] - p0
+            rho = np.hypot(v[:, 0], v[:, 1])
+            phi = np.arctan2(_cross(ref, v), (ref * v).sum(1))
+            alpha = np.where(rho > tol, np.arcsin(np.minimum(tol / np.maximum(rho, 1e-12), 1)),
+                             np.pi)
+            if side > 0:
+                lo = np.maximum(lo, phi - alpha)
+                hi = np.minimum(hi, np.where(rho > 1e-12, phi, hi))
+            elif side < 0:
+                lo = np.maximum(lo, np.where(rho > 1e-12, phi, lo))
+                hi = np.minimum(hi, phi + alpha)
+            else:
+                lo = np.maximum(lo, phi - alpha)
+                hi = np.minimum(hi, phi + alpha)
+            reach_far = np.maximum(reach_far, rho - tol)
+        j = m + t
+        v = d.pos[j] - p0
+        L = np.hypot(v[:, 0], v[:, 1])
+        th = np.arctan2(_cross(ref, v), (ref * v).sum(1))
+        ok = (
+            (th >= lo - 1e-9) & (th <= hi + 1e-9) & (L >= reach_far) & (L > 0)
+            & (d.arc[j] - d.arc[m] <= k_max * L + 1e-9)
+            & (d.warc[j] - d.warc[m] <= spacing + 1e-9)
+            & (j <= lim)
+        )
+        best = np.where(ok, j, best)
+        valid[m[ok], t] = True
+        keep = (lo <= hi + 1e-9) & (j < lim) & (d.warc[j] - d.warc[m] < spacing)
+        if not keep.all():
+            nxt[m] = np.maximum(nxt[m], best)
+            idx = np.flatnonzero(keep)
+            m, p0, ref, lo, hi = m[idx], p0[idx], ref[idx], lo[idx], hi[idx]
+            reach_far, best, lim = reach_far[idx], best[idx], lim[idx]
+            if len(m) == 0:
+                break
+    if len(m):
+        nxt[m] = np.maximum(nxt[m], best)
+    return nxt, valid
+
+
+def _lookahead(nxt: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Choose, among the valid chords from each point, the one whose end reaches farthest.
+
+    Plain greedy (always the longest chord) often ends a chord where the next one can only be
+    short; looking one chord ahead removes most of those short segments.
+    """
+    n, T = valid.shape
+    idx = np.arange(n)
+    J = np.minimum(idx[:, None] + np.arange(T)[None, :], n - 1)
+    score = np.where(valid, nxt[J] * (T + 1) + np.arange(T)[None, :], -1)
+    best_t = np.argmax(score, axis=1)
+    out = idx + best_t
+    out[~valid.any(axis=1)] = nxt[~valid.any(axis=1)]
+    return np.minimum(np.maximum(out, np.minimum(idx + 1, nxt)), nxt)
+
+
+def _path(nxt: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Mark every index reached from `starts` by following `nxt` (pointer doubling)."""
+    mark = np.zeros(len(nxt), bool)
+    mark[starts] = True
+    jump = nxt.copy()
+    while True:
+        idx = np.flatnonzero(mark)
+        before = len(idx)
+        mark[jump[idx]] = True
+        if np.count_nonzero(mark) == before and np.array_equal(jump[jump], jump):
+            return mark
+        jump = jump[jump]
+
+
+# ---------------------------------------------------------------------------------------------
+# exact checks and repair
+# ---------------------------------------------------------------------------------------------
+
+
+def _point_segment(q, a, b):
+    """Distance from q to segment ab, the projection parameter t, and the cross product."""
+    ab = b - a
+    aq = q - a
+    ll = (ab * ab).sum(-1)
+    t = np.where(ll > 0, (aq * ab).sum(-1) / np.where(ll > 0, ll, 1.0), 0.0)
+    tc = np.clip(t, 0.0, 1.0)
+    diff = aq - tc[..., None] * ab
+    return np.hypot(diff[..., 0], diff[..., 1]), t, _cross(ab, aq)
+
+
+def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
+    """Exact check of chords i -> j over the steps they replace; worst step per chord."""
+    cnt = j - i
+    rep = np.repeat(np.arange(len(i)), cnt)
+    start = np.repeat(np.cumsum(cnt) - cnt, cnt)
+    mm = i[rep] + (np.arange(len(rep)) - start)
+    a = d.pos[i[rep]]
+    b = d.pos[j[rep]]
+    bad = np.zeros(len(mm))
+    for c, side in ((0, 1.0), (1, -1.0), (2, 0.0)):
+        dist, t, cr = _point_segment(d.chk[mm, c], a, b)
+        bad = np.maximum(bad, dist - tol)
+        if side != 0:
+            inside = (t > 0) & (t < 1)
+            wrong = inside & (side * cr < 0)
+            bad = np.where(wrong, np.maximum(bad, 1.0 + np.abs(cr)), bad)
+    worst = np.full(len(i), -np.inf)
+    np.maximum.at(worst, rep, bad)
+    # index of the worst step of each chord
+    order = np.lexsort((-bad, rep))
+    first = np.r_[0, np.cumsum(cnt)[:-1]]
+    worst_m = mm[order[first]] if len(order) else np.zeros(0, np.int64)
+    return worst, worst_m
+
+
+def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Pairs of segments that cross, touch or overlap (sharing an endpoint does not count).
+
+    Exact for coordinates that are multiples of 1/2 (all orientation tests are then exact in
+    double precision); a uniform grid keeps it O(S) for segments of bounded length.
+
+    Parameters
+    ----------
+    points : (V, 2) ndarray of float64
+    segments : (S, 2) ndarray of int
+
+    Returns
+    -------
+    pairs : (P, 2) ndarray of int64
+        Indices of intersecting segments, first < second.
+    """
+    segments = np.asarray(segments, dtype=np.int64)
+    S = len(segments)
+    if S < 2:
+        return np.zeros((0, 2), np.int64)
+    P = points[segments[:, 0]]
+    Q = points[segments[:, 1]]
+    lo = np.minimum(P, Q)
+    hi = np.maximum(P, Q)
+    length = np.hypot(*(Q - P).T)
+    cs = max(1.0, float(np.percentile(length, 90)))
+    c0 = np.floor(lo / cs).astype(np.int64)
+    c1 = np.floor(hi / cs).astype(np.int64)
+    span = c1 - c0 + 1
+    ncell = span[:, 0] * span[:, 1]
+    seg_rep = np.repeat(np.arange(S), ncell)
+    k = np.arange(len(seg_rep)) - np.repeat(np.cumsum(ncell) - ncell, ncell)
+    cr = c0[seg_rep, 0] + k // span[seg_rep, 1]
+    cc = c0[seg_rep, 1] + k % span[seg_rep, 1]
+    key = (cr - cr.min()) * (cc.max() - cc.min() + 1) + (cc - cc.min())
+    order = np.argsort(key, kind="stable")
+    key, seg_rep = key[order], seg_rep[order]
+    gstart = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    gsize = np.diff(np.r_[gstart, len(key)])
+    gpos = np.arange(len(key)) - np.repeat(gstart, gsize)
+    n_later = np.repeat(gsize, gsize) - gpos - 1
+    first = np.repeat(np.arange(len(key)), n_later)
+    off = np.arange(len(first)) - np.repeat(np.cumsum(n_later) - n_later, n_later)
+    second = first + 1 + off
+    sa, sb = seg_rep[first], seg_rep[second]
+    sa, sb = np.minimum(sa, sb), np.maximum(sa, sb)
+    keep = sa != sb
+    pair_key = np.unique(sa[keep] * S + sb[keep])
+    sa, sb = pair_key // S, pair_key % S
+    # bounding boxes must overlap
+    ov = np.all((lo[sa] <= hi[sb]) & (lo[sb] <= hi[sa]), axis=1)
+    sa, sb = sa[ov], sb[ov]
+    ea, eb = segments[sa], segments[sb]
+    shared = (ea[:, :, None] == eb[:, None, :])
+    n_shared = shared.sum((1, 2))
+    p1, q1, p2, q2 = P[sa], Q[sa], P[sb], Q[sb]
+
+    def orient(a, b, c):
+        return _cross(b - a, c - a)
+
+    o1, o2 = orient(p1, q1, p2), orient(p1, q1, q2)
+    o3, o4 = orient(p2, q2, p1), orient(p2, q2, q1)
+    general = (o1 * o2 <= 0) & (o3 * o4 <= 0)
+    collinear = (o1 == 0) & (o2 == 0)
+    hit = np.where(n_shared == 0, general, False)
+    # segments sharing one endpoint intersect only if they fold onto each other
+    one = n_shared == 1
+    if one.any():
+        ia, ib = np.nonzero(shared[one].reshape(-1, 4))[1] // 2, None
+        flat = shared[one].reshape(-1, 4)
+        pos = np.argmax(flat, axis=1)
+        ia, ib = pos // 2, pos % 2
+        A = ea[one]
+        B = eb[one]
+        sv = points[A[np.arange(len(A)), ia]]
+        oa = points[A[np.arange(len(A)), 1 - ia]]
+        ob = points[B[np.arange(len(B)), 1 - ib]]
+        fold = (_cross(oa - sv, ob - sv) == 0) & (((oa - sv) * (ob - sv)).sum(1) > 0)
+        hit[np.flatnonzero(one)] = fold
+    hit |= (n_shared == 0) & collinear & general
+    hit |= n_shared >= 2  # duplicate segment
+    return np.stack([sa[hit], sb[hit]], 1)
+
+
+# ---------------------------------------------------------------------------------------------
+# assembly
+# ---------------------------------------------------------------------------------------------
+
+
+def _border_vertices(shape, ends: np.ndarray, spacing: float):
+    """Points along the image rectangle: corners, chain ends, and fill points."""
+    H, W = shape
+    r0, r1, c0, c1 = -0.5, H - 0.5, -0.5, W - 0.5
+    # parametrise the rectangle clockwise on screen from the top-left corner
+    per = 2.0 * (W + H)
+
+    def param(p):
+        r, c = p[:, 0], p[:, 1]
+        s = np.where(
+            r == r0, c - c0,
+            np.where(c == c1, W + (r - r0), np.where(r == r1, W + H + (c1 - c), 2 * W + H
+                                                     + (r1 - r))),
+        )
+        return s
+
+    corners = np.array([[r0, c0], [r0, c1], [r1, c1], [r1, c0]])
+    fixed = np.concatenate([corners, ends]) if len(ends) else corners
+    s = param(fixed)
+    order = np.argsort(s, kind="stable")
+    s_sorted = s[order]
+    gaps = np.diff(np.r_[s_sorted, s_sorted[0] + per])
+    n_fill = np.maximum(np.ceil(gaps / spacing - 1e-9).astype(np.int64) - 1, 0)
+    rep = np.repeat(np.arange(len(s_sorted)), n_fill)
+    k = np.arange(len(rep)) - np.repeat(np.cumsum(n_fill) - n_fill, n_fill) + 1
+    s_fill = (s_sorted[rep] + gaps[rep] * k / (n_fill[rep] + 1)) % per
+
+    def point(s):
+        s = np.asarray(s)
+        out = np.zeros((len(s), 2))
+        top = s < W
+        right = (s >= W) & (s < W + H)
+        bottom = (s >= W + H) & (s < 2 * W + H)
+        left = s >= 2 * W + H
+        out[top] = np.c_[np.full(top.sum(), r0), c0 + s[top]]
+        out[right] = np.c_[r0 + (s[right] - W), np.full(right.sum(), c1)]
+        out[bottom] = np.c_[np.full(bottom.sum(), r1), c1 - (s[bottom] - W - H)]
+        out[left] = np.c_[r1 - (s[left] - 2 * W - H), np.full(left.sum(), c0)]
+        return out
+
+    # snap fill points to multiples of 1/2 so all PSLG coordinates stay exact
+    fill = np.round(point(s_fill) * 2.0) / 2.0
+    if len(fill):
+        s_snap = param(fill)
+        clash = np.isin(s_snap, s_sorted) | np.r_[False, np.diff(np.sort(s_snap)) == 0][
+            np.argsort(np.argsort(s_snap, kind="stable"), kind="stable")]
+        fill = fill[~clash]
+    return fixed, fill, param, per
+
+
+def build_pslg(
+    loops: ContourLoops,
+    *,
+    remarkable: RemarkablePoints | None = None,
+    thin_contour: np.ndarray | None = None,
+    thin_contour_complement: np.ndarray | None = None,
+    spacing: float = 10.0,
+    thin_factor: float = 2.0,
+    tolerance: float = 0.9,
+    k_max: float = 3.0,
+    border_spacing: float | None = None,
+    max_repairs: int = 60,
+) -> PSLG:
+    """Build the PSLG of the interface between X and Xᶜ and of the image rectangle.
+
+    Parameters
+    ----------
+    loops : ContourLoops
+        The loops of X (from `geodesic_loops`).
+    remarkable : RemarkablePoints, optional
+        Fixed vertices (from `remarkable_points`).
+    thin_contour, thin_contour_complement : (M, N) ndarray of bool, optional
+        P_g(X) and P_g(Xᶜ): where the contour is sampled `thin_factor` times more densely.
+    spacing : float
+        λ, the largest geodesic length of a segment, in pixels.
+    thin_factor : float
+        f >= 1: λ/f in thin zones (the article's densification, f = 2).
+    tolerance : float
+        Largest distance, in pixels, from a segment to the inter-pixel boundary it replaces and
+        to the centres of the contour pixels along it. Below 1 keeps the Hausdorff distances
+        under a pixel.
+    k_max : float
+        Largest ratio of geodesic to Euclidean length of a segment (the article's 1 <= k <= 3).
+    border_spacing : float, optional
+        Spacing of the points along the image sides (default: 2λ).
+    max_repairs : int
+        Rounds of exact checking and vertex insertion before giving up.
+
+    Returns
+    -------
+    PSLG
+
+    Raises
+    ------
+    RuntimeError
+        If the graph could not be made injective within `max_repairs` rounds (a bug: the
+        polygon through every candidate point is always valid).
+    """
+    lam = check_positive(spacing, "spacing")
+    f = check_positive(thin_factor, "thin_factor")
+    if f < 1:
+        raise ValueError(f"thin_factor must be >= 1, got {f}")
+    tol = check_positive(tolerance, "tolerance")
+    if tol < 0.75:
+        raise ValueError(f"tolerance must be >= 0.75 px (a pixel centre to its corner), got {tol}")
+    k_max = check_positive(k_max, "k_max")
+    if k_max < 1:
+        raise ValueError(f"k_max must be >= 1, got {k_max}")
+    bsp = 2.0 * lam if border_spacing is None else check_positive(border_spacing, "border_spacing")
+    shape = tuple(loops.shape)
+    stats: dict = {}
+
+    d = _dense_points(loops, thin_contour, thin_contour_complement, f, remarkable)
+    n = len(d.pos)
+    stats["candidates"] = n
+    if n:
+        ends = np.concatenate(
+            [d.pos[d.offsets[:-1]][~d.closed], d.pos[d.offsets[1:] - 1][~d.closed]]
+        )
+        nxt, valid = _reach(d, lam, tol, k_max)
+    else:
+        ends = np.zeros((0, 2))
+        valid = np.zeros((0, 2), bool)
+    fixed, fill, param, per = _border_vertices(shape, ends, bsp)
+    centre_trees = _centre_trees(loops) if n else None
+
+    # --- choose chords, check them exactly, reject the failures and choose again ------------
+    # The sleeve proposes; each chosen chord is then checked exactly (distances and sides),
+    # for its distance to the contour pixel centres all along it, and against every other
+    # segment for crossings. A chord that fails is removed from the valid set and the path is
+    # chosen again; single steps along the contour are always valid, so this ends.
+    rounds = 0
+    rejected = 0
+    T = valid.shape[1]
+    while True:
+        keep = np.zeros(n, bool)
+        if n:
+            far_t = T - 1 - np.argmax(valid[:, ::-1], axis=1)
+            nxt = np.minimum(np.arange(n) + far_t, d.last)
+            keep = _path(_lookahead(nxt, valid), d.offsets[:-1])
+        keep |= d.mandatory
+        kept = np.flatnonzero(keep)
+        i, j = _consecutive(kept, d)
+        bad = np.zeros(len(i), bool)
+        if len(i):
+            worst, _ = _chord_badness(d, i, j, tol)
+            bad = worst > 0
+            bad |= _far_from_centres(d, i, j, centre_trees) & ~bad
+        verts, segs, kind, side, vid = _assemble(d, kept, i, j, fixed, fill, param, per, shape)
+        hits = segment_intersections(verts, segs)
+        if len(hits):
+            hs = hits.ravel()
+            hs = hs[hs < len(i)]
+            if not np.any(j[hs] - i[hs] >= 2):
+                raise RuntimeError(
+                    "PSLG stage: segments of the dense contour intersect; the contour tracing "
+                    "produced a non-simple boundary"
+                )
+            bad[hs] = True
+        bad &= j - i >= 2
+        if not bad.any():
+            break
+        rounds += 1
+        if rounds > max_repairs:
+            raise RuntimeError(
+                f"PSLG stage: could not make the graph injective in {max_repairs} rounds"
+            )
+        valid[i[bad], j[bad] - i[bad]] = False
+        rejected += int(bad.sum())
+    stats["repair_rounds"] = rounds
+    stats["rejected_chords"] = rejected
+    stats["vertices"] = int(len(verts))
+    stats["interface_segments"] = int(len(i))
+
+    # chains as vertex lists
+    ch = d.chain_of[kept]
+    counts = np.bincount(ch, minlength=len(d.closed))
+    chain_offsets = np.r_[0, np.cumsum(counts)].astype(np.int64)
+    rem = np.full(len(verts), -1, np.int8)
+    is_rem = d.remarkable[kept] >= 0
+    rem[vid[kept[is_rem]]] = d.remarkable[kept[is_rem]]
+    return PSLG(
+        vertices=verts, segments=segs, kind=kind, side=side, chain_vertices=vid[kept],
+        chain_offsets=chain_offsets, chain_closed=d.closed.copy(), remarkable=rem,
+        shape=shape, stats=stats,
+    )
+
+
+def _consecutive(kept: np.ndarray, d: _Dense):
+    """Chords between consecutive kept candidates of the same chain."""
+    if len(kept) < 2:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    i, j = kept[:-1], kept[1:]
+    same = d.chain_of[i] == d.chain_of[j]
+    return i[same], j[same]
+
+
+def _centre_trees(loops: ContourLoops):
+    iface = ~loops.border
+    xs = np.unique(loops.left[iface], axis=0).astype(np.float64)
+    cs = np.unique(loops.right[iface], axis=0).astype(np.float64)
+    return cKDTree(xs), cKDTree(cs)
+
+
+def _sample_chords(a, b, h):
+    """Points every <= h along each chord a -> b, endpoints included, and their chord index."""
+    L = np.hypot(*(b - a).T)
+    ns = np.ceil(L / h).astype(np.int64) + 1
+    rep = np.repeat(np.arange(len(a)), ns)
+    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
+    t = k / np.repeat(np.maximum(ns - 1, 1), ns)
+    return a[rep] + t[:, None] * (b[rep] - a[rep]), rep
+
+
+def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
+    """Chords with a point at `bound` or more from every contour pixel centre of a phase.
+
+    Distance to a point set is 1-Lipschitz along the chord, so a chord sampled every h with all
+    samples closer than ``bound - h/2`` is closer than `bound` everywhere. A coarse pass
+    (h = 1/4) clears most chords; the rest are decided at h = 1/20.
+    """
+    far = np.zeros(len(i), bool)
+    cand = np.flatnonzero(j - i > 1)  # a single step stays within 0.8 px of its own pixels
+    for h in (0.25, 0.05):
+        if len(cand) == 0:
+            break
+        pts, rep = _sample_chords(d.pos[i[cand]], d.pos[j[cand]], h)
+        worst = np.zeros(len(cand))
+        for tree in trees:
+            dist, _ = tree.query(pts, distance_upper_bound=bound + 1.0)
+            np.maximum.at(worst, rep, np.minimum(dist, bound + 1.0))
+        unsure = worst > bound - 0.5 * h
+        if h == 0.05:
+            far[cand[unsure]] = True
+        cand = cand[unsure]
+    return far
+
+
+def _assemble(d: _Dense, kept, i, j, fixed, fill, param, per, shape):
+    """Vertices and segments of the graph: chain vertices, then border vertices."""
+    n = len(d.pos)
+    vid = np.full(n, -1, np.int64)
+    # closing point of a closed chain is the chain's first vertex
+    is_close = np.zeros(n, bool)
+    if n:
+        lasts = d.offsets[1:] - 1
+        is_close[lasts[d.closed]] = True
+    own = kept[~is_close[kept]]
+    vid[own] = np.arange(len(own))
+    if n:
+        lasts = d.offsets[1:] - 1
+        firsts = d.offsets[:-1]
+        vid[lasts[d.closed]] = vid[firsts[d.closed]]
+    chain_pts = d.pos[own]
+    # open chain ends are on the border; they are the `fixed` border points after the corners
+    H, W = shape
+    open_last = d.offsets[1:][~d.closed] - 1 if n else np.zeros(0, np.int64)
+    open_first = d.offsets[:-1][~d.closed] if n else np.zeros(0, np.int64)
+    corners = fixed[:4]
+    n_chain = len(own)
+    verts = np.concatenate([chain_pts, corners, fill])
+    corner_ids = n_chain + np.arange(4)
+    fill_ids = n_chain + 4 + np.arange(len(fill))
+    border_pts_ids = np.concatenate([vid[open_first], vid[open_last], corner_ids, fill_ids])
+    border_pts = verts[border_pts_ids]
+    s = param(border_pts)
+    order = np.lexsort((border_pts_ids, s))
+    ring = border_pts_ids[order]
+    # drop duplicate positions (a chain end at a corner of the image)
+    s_sorted = s[order]
+    dup = np.r_[False, np.diff(s_sorted) == 0]
+    ring = ring[~dup]
+    bsegs = np.stack([ring, np.roll(ring, -1)], 1)
+    smid = param(0.5 * (verts[bsegs[:, 0]] + verts[bsegs[:, 1]]))
+    # segment between last and first wraps: its midpoint parameter is on the left side
+    bside = np.where(smid < W, 0, np.where(smid < W + H, 1, np.where(smid < 2 * W + H, 2, 3)))
+    isegs = np.stack([vid[i], vid[j]], 1) if len(i) else np.zeros((0, 2), np.int64)
+    segs = np.concatenate([isegs, bsegs]).astype(np.int64)
+    kind = np.r_[np.zeros(len(isegs), np.int8), np.ones(len(bsegs), np.int8)]
+    side = np.r_[np.full(len(isegs), -1, np.int8), bside.astype(np.int8)]
+    return verts, segs, kind, side, vid

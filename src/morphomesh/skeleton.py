@@ -1,0 +1,206 @@
+"""Stage 3: skeletons of X and Xᶜ and the remarkable contour points (article §2.4).
+
+End points of the skeleton S(X) mark the convexities (peaks) of X; end points of the exoskeleton
+S(Xᶜ) mark its concavities and cusps. Each end point is carried to the contour point its branch
+points at and becomes a fixed vertex of the PSLG.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage as ndi
+from scipy.spatial import cKDTree
+from skimage.morphology import skeletonize
+
+from ._validate import as_mask, check_connectivity, check_positive
+from .contour import ContourLoops, geodesic_loops
+
+__all__ = [
+    "CONCAVITY",
+    "CONVEXITY",
+    "CUSP",
+    "KIND_NAMES",
+    "RemarkablePoints",
+    "end_points",
+    "remarkable_points",
+    "skeleton",
+]
+
+CONVEXITY, CONCAVITY, CUSP = 0, 1, 2
+#: Names of the kinds, indexed by kind code (the article's Figure 4: red, green, blue).
+KIND_NAMES = ("convexity", "concavity", "cusp")
+
+_NEIGHBOURS = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], dtype=np.uint8)
+
+
+def skeleton(mask) -> np.ndarray:
+    """Thin homotopic skeleton S(X) (one pixel wide, same components as X).
+
+    The maximal-ball skeleton of Lantuéjoul (article eq. 5) is not connected in its discrete
+    form; the thinning skeleton has the same end points where they matter and is what the
+    article draws (Figures 6–7).
+
+    Parameters
+    ----------
+    mask : (M, N) array_like of bool
+
+    Returns
+    -------
+    skel : (M, N) ndarray of bool
+    """
+    x = as_mask(mask)
+    if not x.any():
+        return x
+    return skeletonize(x)
+
+
+def end_points(skel) -> np.ndarray:
+    """End points of a skeleton by hit-or-miss: pixels with at most one skeleton neighbour.
+
+    The union of the hit-or-miss transforms by the eight end-point configurations (centre set,
+    one of the eight neighbours set, the others clear) is the set of skeleton pixels with
+    exactly one 8-neighbour; an isolated skeleton pixel (a blob thinned to a point) is an
+    extremity too.
+
+    Parameters
+    ----------
+    skel : (M, N) array_like of bool
+
+    Returns
+    -------
+    ends : (M, N) ndarray of bool
+    """
+    s = as_mask(skel, name="skel")
+    count = ndi.convolve(s.astype(np.uint8), _NEIGHBOURS, mode="constant", cval=0)
+    return s & (count <= 1)
+
+
+@dataclass(frozen=True)
+class RemarkablePoints:
+    """Remarkable contour points with their kind.
+
+    Attributes
+    ----------
+    position : (K, 2) ndarray of float64
+        (row, col) of each point on the inter-pixel boundary (a pixel corner).
+    origin : (K, 2) ndarray of int64
+        The skeleton end point each was carried from.
+    kind : (K,) ndarray of int8
+        0 convexity (from S(X)), 1 concavity, 2 cusp (both from S(Xᶜ)); see `KIND_NAMES`.
+    edge : (K,) ndarray of int64
+        Index, in the contour loops, of the boundary edge that starts at `position`.
+    """
+
+    position: np.ndarray
+    origin: np.ndarray
+    kind: np.ndarray
+    edge: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    @property
+    def kind_names(self) -> np.ndarray:
+        """(K,) kind of each point as a string."""
+        return np.asarray(KIND_NAMES, dtype=object)[self.kind]
+
+
+def remarkable_points(
+    mask,
+    *,
+    connectivity: int = 2,
+    max_depth: float = 4.0,
+    cusp_angle: float = 90.0,
+    loops: ContourLoops | None = None,
+    skeletons: tuple[np.ndarray, np.ndarray] | None = None,
+) -> RemarkablePoints:
+    """Remarkable points: skeleton end points of X and Xᶜ carried to the contour.
+
+    Parameters
+    ----------
+    mask : (M, N) array_like of bool
+    connectivity : {1, 2}
+        Connectivity of X (as in `geodesic_loops`).
+    max_depth : float
+        End points farther than this from the boundary between the phases (in pixels) are
+        dropped: the branch ends inside a broad round part (the centre of a disc, the middle of
+        the background) and points at no feature of the contour.
+    cusp_angle : float
+        An exoskeleton end point whose complement wedge opens by less than this angle (in
+        degrees, measured 4 px along the contour on each side) is a cusp, otherwise a concavity.
+    loops : ContourLoops, optional
+        The loops of X, if already traced.
+    skeletons : tuple of two (M, N) ndarrays of bool, optional
+        S(X) and S(Xᶜ), if already computed.
+
+    Returns
+    -------
+    RemarkablePoints
+        Sorted by contour edge; a contour point reached by several end points is kept once,
+        with the kind of the first (convexities before concavities and cusps).
+    """
+    x = as_mask(mask)
+    check_connectivity(connectivity)
+    depth = check_positive(max_depth, "max_depth")
+    cusp = check_positive(cusp_angle, "cusp_angle")
+    if loops is None:
+        loops = geodesic_loops(x, connectivity=connectivity)
+    if skeletons is None:
+        skeletons = (skeleton(x), skeleton(~x))
+    iface = np.flatnonzero(~loops.border & ~_start_is_saddle(loops))
+    empty = RemarkablePoints(
+        position=np.zeros((0, 2)), origin=np.zeros((0, 2), np.int64),
+        kind=np.zeros(0, np.int8), edge=np.zeros(0, np.int64),
+    )
+    if len(iface) == 0:
+        return empty
+    ends_x = np.argwhere(end_points(skeletons[0]))
+    ends_c = np.argwhere(end_points(skeletons[1]))
+    origin = np.concatenate([ends_x, ends_c]).astype(np.int64)
+    if len(origin) == 0:
+        return empty
+    is_exo = np.r_[np.zeros(len(ends_x), bool), np.ones(len(ends_c), bool)]
+    tree = cKDTree(loops.start[iface])
+    dist, nearest = tree.query(origin.astype(np.float64), distance_upper_bound=depth + 0.75)
+    ok = np.isfinite(dist)
+    origin, is_exo, edge = origin[ok], is_exo[ok], iface[nearest[ok]]
+    # one point per contour corner, convexities first
+    _, first = np.unique(edge, return_index=True)
+    origin, is_exo, edge = origin[first], is_exo[first], edge[first]
+    kind = np.where(is_exo, CONCAVITY, CONVEXITY).astype(np.int8)
+    if is_exo.any():
+        angle = _opening_angle(loops, edge[is_exo], window=4)
+        kind[np.flatnonzero(is_exo)[angle < cusp]] = CUSP
+    return RemarkablePoints(
+        position=loops.start[edge].copy(), origin=origin, kind=kind, edge=edge.astype(np.int64)
+    )
+
+
+def _start_is_saddle(loops: ContourLoops) -> np.ndarray:
+    """(E,) bool: the edge starts at a saddle corner (the previous edge ends there)."""
+    prev = np.arange(len(loops.start)) - 1
+    first = loops.offsets[:-1]
+    last = loops.offsets[1:] - 1
+    prev[first] = last
+    return loops.saddle_end[prev] if len(prev) else np.zeros(0, bool)
+
+
+def _opening_angle(loops: ContourLoops, edge: np.ndarray, window: int) -> np.ndarray:
+    """Angle (degrees) of the complement's wedge at the start corner of each edge."""
+    loop_len = np.diff(loops.offsets)
+    loop_of = np.searchsorted(loops.offsets, edge, side="right") - 1
+    base = loops.offsets[loop_of]
+    n = loop_len[loop_of]
+    pos = edge - base
+    w = np.minimum(window, np.maximum(n // 3, 1))
+    p = loops.start[edge]
+    before = loops.start[base + (pos - w) % n] - p
+    after = loops.start[base + (pos + w) % n] - p
+    # walking with X on the left, the complement is on the right: its wedge is the angle
+    # swept clockwise on screen from `after` to `before`.
+    cross = after[:, 0] * before[:, 1] - after[:, 1] * before[:, 0]
+    dot = (after * before).sum(1)
+    ang = np.degrees(np.arctan2(cross, dot)) % 360.0
+    return 360.0 - ang

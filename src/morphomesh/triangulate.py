@@ -1,0 +1,147 @@
+"""Stage 7: constrained Delaunay triangulation of X and Xᶜ at once (article §2.8–2.9).
+
+One call to Shewchuk's Triangle meshes the whole image rectangle with every PSLG segment as a
+constraint, so the meshes of X and of Xᶜ share their boundary vertices and edges and together
+tile the image with no gap and no overlap (the article's Figure 17). Quality refinement (``q``)
+may split segments at points on them: the geometry of the boundary is unchanged. Each triangle's
+phase comes from the faces of the PSLG: triangles are grouped by crossing only unconstrained
+edges, and each group takes the side of its interface segments (X lies on their left).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import triangle as tr
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from ._validate import check_positive
+from .mesh import BORDER, INTERFACE, Mesh
+from .points import InteriorPoints
+from .pslg import PSLG
+
+__all__ = ["triangulate_pslg"]
+
+
+def _cross(u, v):
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def triangulate_pslg(
+    pslg: PSLG,
+    interior: InteriorPoints | None = None,
+    *,
+    min_angle: float = 30.0,
+    max_area: float | None = None,
+    boundary_steiner: bool = True,
+    default_phase: int = 0,
+) -> Mesh:
+    """Constrained Delaunay triangulation of the PSLG and the interior points.
+
+    Parameters
+    ----------
+    pslg : PSLG
+    interior : InteriorPoints, optional
+    min_angle : float
+        Triangle's quality bound ``q``: no angle under this (degrees, at most 34), except
+        where two input segments meet at a smaller angle. 0 turns refinement off.
+    max_area : float, optional
+        Largest triangle area in square pixels (Triangle's ``a``).
+    boundary_steiner : bool
+        Allow Triangle to split segments (``Y`` forbids it). Splitting keeps the boundary's
+        geometry exact and only adds vertices on it.
+    default_phase : int
+        Phase of the whole rectangle when there is no interface (an empty or full mask).
+
+    Returns
+    -------
+    Mesh
+    """
+    ma = float(min_angle)
+    if not np.isfinite(ma) or ma < 0 or ma > 34:
+        raise ValueError(f"min_angle must be between 0 and 34 degrees, got {min_angle}")
+    opts = "pnQ"
+    if ma > 0:
+        opts += f"q{ma:g}"
+    if max_area is not None:
+        opts += f"a{check_positive(max_area, 'max_area'):g}"
+    if not boundary_steiner:
+        opts += "Y"
+    V = pslg.vertices
+    if interior is not None and len(interior):
+        V = np.concatenate([V, interior.points])
+    S = pslg.segments
+    markers = (np.arange(len(S)) + 2).astype(np.int32)
+    out = tr.triangulate(
+        {"vertices": V, "segments": S, "segment_markers": markers[:, None]}, opts
+    )
+    pts = np.asarray(out["vertices"], dtype=np.float64)
+    tri = np.asarray(out["triangles"], dtype=np.int64)
+    nbr = np.asarray(out["neighbors"], dtype=np.int64)
+    osegs = np.asarray(out.get("segments", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
+    omark = np.asarray(out.get("segment_markers", np.zeros(0)), dtype=np.int64).ravel() - 2
+    T = len(tri)
+    N = len(pts)
+
+    # local edge k of a triangle is opposite vertex k: (t[k+1], t[k+2])
+    ea = tri[:, [1, 2, 0]]
+    eb = tri[:, [2, 0, 1]]
+    key_t = np.minimum(ea, eb) * N + np.maximum(ea, eb)  # (T, 3)
+    key_s = np.minimum(osegs[:, 0], osegs[:, 1]) * N + np.maximum(osegs[:, 0], osegs[:, 1])
+    order = np.argsort(key_s)
+    ks = key_s[order]
+    pos = np.clip(np.searchsorted(ks, key_t), 0, max(len(ks) - 1, 0))
+    constrained = (ks[pos] == key_t) if len(ks) else np.zeros_like(key_t, bool)
+    seg_of = np.where(constrained, omark[order[pos]] if len(ks) else -1, -1)  # PSLG segment
+
+    # faces: connect triangles across unconstrained edges
+    tk, lk = np.nonzero((nbr >= 0) & ~constrained)
+    graph = coo_matrix((np.ones(len(tk)), (tk, nbr[tk, lk])), shape=(T, T))
+    n_faces, face = connected_components(graph, directed=False)
+
+    # side of each interface segment: X lies on the left of a -> b (on screen)
+    is_if = constrained & (seg_of >= 0)
+    is_if[is_if] = pslg.kind[seg_of[is_if]] == INTERFACE
+    ti, li = np.nonzero(is_if)
+    s_idx = seg_of[ti, li]
+    a = pslg.vertices[pslg.segments[s_idx, 0]]
+    b = pslg.vertices[pslg.segments[s_idx, 1]]
+    c = pts[tri[ti, li]]
+    left = _cross(b - a, c - a) > 0
+    vote = np.where(left, 1, 0)
+    face_phase = np.full(n_faces, -1, np.int64)
+    if len(ti):
+        fx = face[ti]
+        lo = np.full(n_faces, 2, np.int64)
+        hi = np.full(n_faces, -1, np.int64)
+        np.minimum.at(lo, fx, vote)
+        np.maximum.at(hi, fx, vote)
+        seen = hi >= 0
+        if np.any(seen & (lo != hi)):
+            raise RuntimeError(
+                "triangulation stage: a face of the PSLG lies on both sides of the interface "
+                "(the PSLG is not a set of simple disjoint curves)"
+            )
+        face_phase[seen] = hi[seen]
+    face_phase[face_phase < 0] = int(default_phase)
+    phase = face_phase[face]
+
+    # constrained edges of the mesh with the phase on each side
+    kind = np.where(omark >= 0, pslg.kind[np.clip(omark, 0, None)], BORDER).astype(np.int8)
+    side = np.where(omark >= 0, pslg.side[np.clip(omark, 0, None)], -1).astype(np.int8)
+    edge_phase = np.full((len(osegs), 2), -1, np.int64)
+    tk, lk = np.nonzero(constrained)
+    sidx = order[pos[tk, lk]]
+    forward = ea[tk, lk] == osegs[sidx, 0]
+    edge_phase[sidx[forward], 0] = phase[tk[forward]]
+    edge_phase[sidx[~forward], 1] = phase[tk[~forward]]
+    info = {
+        "triangle_switches": opts,
+        "input_vertices": int(len(V)),
+        "steiner_points": int(N - len(V)),
+        "faces": int(n_faces),
+    }
+    return Mesh(
+        points=pts, triangles=tri, phase=phase, edges=osegs, edge_kind=kind, edge_side=side,
+        edge_phase=edge_phase, shape=tuple(pslg.shape), info=info,
+    )
