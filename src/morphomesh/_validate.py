@@ -36,9 +36,7 @@ def as_mask(image, *, name: str = "mask", threshold: float | None = None) -> np.
     """
     arr = np.asarray(image)
     if arr.dtype == object or arr.dtype.kind in "USVcmM":
-        raise TypeError(
-            f"{name} must be a numeric or boolean 2D array, got dtype {arr.dtype!s}"
-        )
+        raise TypeError(f"{name} must be a numeric or boolean 2D array, got dtype {arr.dtype!s}")
     if arr.ndim != 2:
         hint = ""
         if arr.ndim == 3:

@@ -33,12 +33,17 @@ def main(argv: list[str] | None = None) -> int:
         description="Mesh a segmented 2D image by morphological constrained Delaunay "
         "triangulation and print its fidelity report.",
     )
-    parser.add_argument("--sample", default="article", choices=sorted(SAMPLES),
-                        help="sample image that ships with the package (default: article)")
+    parser.add_argument(
+        "--sample",
+        default="article",
+        choices=sorted(SAMPLES),
+        help="sample image that ships with the package (default: article)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the point process")
     parser.add_argument("--spacing", type=float, default=None, help="contour spacing λ (px)")
-    parser.add_argument("--interior-spacing", type=float, default=None,
-                        help="interior spacing θ (px)")
+    parser.add_argument(
+        "--interior-spacing", type=float, default=None, help="interior spacing θ (px)"
+    )
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -60,8 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print(f"sample '{args.sample}': {mask.shape[0]} x {mask.shape[1]} px")
         print(rep.summary())
-        times = ", ".join(f"{k} {result.timings.get(k, 0):.2f}s" for k in STAGES
-                          if k in result.timings)
+        times = ", ".join(
+            f"{k} {result.timings.get(k, 0):.2f}s" for k in STAGES if k in result.timings
+        )
         print(f"time: {result.timings['total']:.2f} s ({times})")
     return 0 if rep.ok else 1
 

@@ -206,12 +206,21 @@ def geodesic_loops(mask, *, connectivity: int = 2) -> ContourLoops:
     if E == 0:
         z2 = np.zeros((0, 2))
         return ContourLoops(
-            shape=(H, W), connectivity=conn, start=z2, end=z2.copy(),
-            direction=np.zeros(0, np.int8), left=np.zeros((0, 2), np.int64),
-            right=np.zeros((0, 2), np.int64), border=np.zeros(0, bool),
-            saddle_end=np.zeros(0, bool), offsets=np.zeros(1, np.int64), area=np.zeros(0),
-            chain_edges=empty_i, chain_offsets=np.zeros(1, np.int64),
-            chain_closed=np.zeros(0, bool), chain_loop=empty_i,
+            shape=(H, W),
+            connectivity=conn,
+            start=z2,
+            end=z2.copy(),
+            direction=np.zeros(0, np.int8),
+            left=np.zeros((0, 2), np.int64),
+            right=np.zeros((0, 2), np.int64),
+            border=np.zeros(0, bool),
+            saddle_end=np.zeros(0, bool),
+            offsets=np.zeros(1, np.int64),
+            area=np.zeros(0),
+            chain_edges=empty_i,
+            chain_offsets=np.zeros(1, np.int64),
+            chain_closed=np.zeros(0, bool),
+            chain_loop=empty_i,
         )
     er = sr + DIRECTIONS[dirs, 0]
     ec = sc + DIRECTIONS[dirs, 1]
@@ -267,9 +276,20 @@ def geodesic_loops(mask, *, connectivity: int = 2) -> ContourLoops:
 
     chain_edges, chain_offsets, chain_closed, chain_loop = _chains(border, offsets)
     return ContourLoops(
-        shape=(H, W), connectivity=conn, start=start, end=end, direction=dirs, left=left,
-        right=right, border=border, saddle_end=saddle_end, offsets=offsets, area=area,
-        chain_edges=chain_edges, chain_offsets=chain_offsets, chain_closed=chain_closed,
+        shape=(H, W),
+        connectivity=conn,
+        start=start,
+        end=end,
+        direction=dirs,
+        left=left,
+        right=right,
+        border=border,
+        saddle_end=saddle_end,
+        offsets=offsets,
+        area=area,
+        chain_edges=chain_edges,
+        chain_offsets=chain_offsets,
+        chain_closed=chain_closed,
         chain_loop=chain_loop,
     )
 
@@ -302,7 +322,9 @@ def _chains(border: np.ndarray, offsets: np.ndarray):
     chain_edges = rot[keep].astype(np.int64)
     if len(chain_edges) == 0:
         return (
-            np.zeros(0, np.int64), np.zeros(1, np.int64), np.zeros(0, bool),
+            np.zeros(0, np.int64),
+            np.zeros(1, np.int64),
+            np.zeros(0, bool),
             np.zeros(0, np.int64),
         )
     starts = np.flatnonzero(np.r_[True, chain_id[1:] != chain_id[:-1]])

@@ -84,8 +84,12 @@ class FidelityReport:
             f"topology {'kept' if t['match'] else 'CHANGED'}: {ph}",
             f"conformity {'exact' if self.conformity['ok'] else 'BROKEN'}; pixels in the other "
             f"phase: {100 * self.pixel_disagreement:.3f} %",
-            "checks: " + ("all pass" if self.ok else
-                          "FAILED " + ", ".join(k for k, v in self.checks.items() if not v)),
+            "checks: "
+            + (
+                "all pass"
+                if self.ok
+                else "FAILED " + ", ".join(k for k, v in self.checks.items() if not v)
+            ),
         ]
         return "\n".join(lines)
 
@@ -171,6 +175,64 @@ def hausdorff(points_a: np.ndarray, points_b: np.ndarray, *, lipschitz: float = 
     da, _ = cKDTree(points_b).query(points_a)
     db, _ = cKDTree(points_a).query(points_b)
     return float(max(da.max(), db.max()) + lipschitz)
+
+
+def _sup_along(a: np.ndarray, b: np.ndarray, tree: cKDTree, h: float) -> float:
+    """Upper bound of the largest distance from segments a→b to the points of `tree`.
+
+    The distance to a point set is 1-Lipschitz along a segment, so sampling it every h and
+    adding h/2 bounds it from above. Segments are sampled every 4h first; only those that may
+    hold the maximum are sampled again every h.
+    """
+    if len(a) == 0:
+        return 0.0
+    coarse = 4.0 * h
+    pts, rep = _sample_rep(a, b, coarse)
+    d, _ = tree.query(pts)
+    per = np.zeros(len(a))
+    np.maximum.at(per, rep, d)
+    bound = per + 0.5 * coarse
+    lower = per.max()
+    cand = np.flatnonzero(bound > lower + 0.5 * h)
+    if len(cand):
+        pts, rep = _sample_rep(a[cand], b[cand], h)
+        d, _ = tree.query(pts)
+        fine = np.zeros(len(cand))
+        np.maximum.at(fine, rep, d)
+        bound[cand] = np.minimum(bound[cand], fine + 0.5 * h)
+    return float(bound.max())
+
+
+def _sample_rep(a, b, h):
+    L = np.hypot(*(b - a).T)
+    ns = np.ceil(L / h).astype(np.int64) + 1
+    rep = np.repeat(np.arange(len(a)), ns)
+    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
+    t = (k / np.repeat(np.maximum(ns - 1, 1), ns))[:, None]
+    return a[rep] + t * (b[rep] - a[rep]), rep
+
+
+def _hausdorff_to_curve(points, a, b, h) -> float:
+    """Hausdorff distance (upper bound) between a point set and the segments a→b."""
+    if len(points) == 0 and len(a) == 0:
+        return 0.0
+    if len(points) == 0 or len(a) == 0:
+        return float("inf")
+    # samples on the curve: the distance to them is never below the distance to the curve
+    d, _ = cKDTree(_sample(a, b, h)).query(points)
+    return float(max(d.max(), _sup_along(a, b, cKDTree(points), h)))
+
+
+def _hausdorff_curves(a1, b1, a2, b2, h) -> float:
+    """Hausdorff distance (upper bound) between two sets of segments."""
+    if len(a1) == 0 and len(a2) == 0:
+        return 0.0
+    if len(a1) == 0 or len(a2) == 0:
+        return float("inf")
+    # targets sampled every 2.5h: distances to them exceed those to the curves by <= 1.25h
+    t1 = cKDTree(_sample(a1, b1, 2.5 * h))
+    t2 = cKDTree(_sample(a2, b2, 2.5 * h))
+    return float(max(_sup_along(a1, b1, t2, h), _sup_along(a2, b2, t1, h)))
 
 
 def _crack_segments(mask: np.ndarray):
@@ -326,8 +388,9 @@ def fidelity_report(
     connectivity : {1, 2}
         The rule the mesh follows (X 8-connected by default).
     sample_step : float, optional
-        Sampling step h along curves for the Hausdorff distances (default 0.05 px, 0.1 px
-        above 4 million pixels). Reported distances are upper bounds, within h of the truth.
+        Sampling step h along curves for the Hausdorff distances (default 0.02 px; curves are
+        first sampled every 4h and only where the maximum may be sampled every h). Reported
+        distances are upper bounds, within 2h of the truth.
 
     Returns
     -------
@@ -345,7 +408,7 @@ def fidelity_report(
     H, W = x.shape
     if tuple(mesh.shape) != (H, W):
         raise ValueError(f"mesh shape {tuple(mesh.shape)} differs from mask shape {(H, W)}")
-    h = sample_step if sample_step is not None else (0.05 if H * W <= 4_000_000 else 0.1)
+    h = 0.02 if sample_step is None else float(sample_step)
     pts, tris = mesh.points, mesh.triangles
 
     # --- quality ---------------------------------------------------------------------------
@@ -376,8 +439,10 @@ def fidelity_report(
     boundary = count == 1
     bp = pts[edges[boundary]]
     on_rect = (
-        (np.all(np.isclose(bp[:, :, 0], -0.5), 1)) | (np.all(np.isclose(bp[:, :, 0], H - 0.5), 1))
-        | (np.all(np.isclose(bp[:, :, 1], -0.5), 1)) | (np.all(np.isclose(bp[:, :, 1], W - 0.5), 1))
+        (np.all(np.isclose(bp[:, :, 0], -0.5), 1))
+        | (np.all(np.isclose(bp[:, :, 0], H - 0.5), 1))
+        | (np.all(np.isclose(bp[:, :, 1], -0.5), 1))
+        | (np.all(np.isclose(bp[:, :, 1], W - 0.5), 1))
     )
     used = np.zeros(len(pts), bool)
     used[tris.ravel()] = True
@@ -399,16 +464,11 @@ def fidelity_report(
 
     # --- Hausdorff distances --------------------------------------------------------------
     lx = phase_boundary(mesh)
-    lpts = _sample(pts[lx[:, 0]], pts[lx[:, 1]], h) if len(lx) else np.zeros((0, 2))
+    la, lb = pts[lx[:, 0]], pts[lx[:, 1]]
     centres = np.argwhere(inner_gradient(x, footprint="cross")).astype(np.float64)
-    if x.all() or not x.any():
-        centres = np.zeros((0, 2))
-    hd_contour = hausdorff(centres, lpts, lipschitz=0.5 * h)
+    hd_contour = _hausdorff_to_curve(centres, la, lb, h)
     crack = _crack_segments(x)
-    cpts = _sample(crack[:, 0], crack[:, 1], h) if len(crack) else np.zeros((0, 2))
-    hd_interpixel = hausdorff(cpts, lpts, lipschitz=h)
-    if len(cpts) == 0 and len(lpts) == 0:
-        hd_contour = hd_interpixel = 0.0
+    hd_interpixel = _hausdorff_curves(crack[:, 0], crack[:, 1], la, lb, h)
 
     # --- topology and pixel agreement -----------------------------------------------------
     img_topo = topology(x, connectivity=conn)
@@ -449,9 +509,18 @@ def fidelity_report(
         "pixel_disagreement_at_most_0.5%": pixel_disagreement <= 0.005,
     }
     return FidelityReport(
-        shape=(H, W), n_points=int(len(pts)), n_triangles=int(len(tris)),
-        triangles_per_pixel=len(tris) / (H * W), min_angle=min_angle, radius_ratio=radius_ratio,
-        area=area, hausdorff_contour=hd_contour, hausdorff_interpixel=hd_interpixel,
-        topology=topo, conformity=conformity, pixel_disagreement=pixel_disagreement,
-        sample_step=float(h), checks=checks,
+        shape=(H, W),
+        n_points=int(len(pts)),
+        n_triangles=int(len(tris)),
+        triangles_per_pixel=len(tris) / (H * W),
+        min_angle=min_angle,
+        radius_ratio=radius_ratio,
+        area=area,
+        hausdorff_contour=hd_contour,
+        hausdorff_interpixel=hd_interpixel,
+        topology=topo,
+        conformity=conformity,
+        pixel_disagreement=pixel_disagreement,
+        sample_step=float(h),
+        checks=checks,
     )

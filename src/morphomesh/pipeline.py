@@ -78,8 +78,16 @@ class MeshParams:
     seed: int = 0
 
     def __post_init__(self):
-        for name in ("spacing", "interior_spacing", "thin_radius", "thin_factor", "tolerance",
-                     "k_max", "avoid_factor", "max_depth"):
+        for name in (
+            "spacing",
+            "interior_spacing",
+            "thin_radius",
+            "thin_factor",
+            "tolerance",
+            "k_max",
+            "avoid_factor",
+            "max_depth",
+        ):
             check_positive(getattr(self, name), name)
         check_positive(self.min_angle, "min_angle", allow_zero=True)
         if self.thin_factor < 1:
@@ -224,21 +232,45 @@ def mesh_image(
     skel_c = skeleton(~x)
     loops = run("loops", geodesic_loops, x, connectivity=conn)
     rem = run(
-        "remarkable points", remarkable_points, x, connectivity=conn, max_depth=p.max_depth,
-        loops=loops, skeletons=(skel_x, skel_c),
+        "remarkable points",
+        remarkable_points,
+        x,
+        connectivity=conn,
+        max_depth=p.max_depth,
+        loops=loops,
+        skeletons=(skel_x, skel_c),
     )
     graph = run(
-        "pslg", build_pslg, loops, remarkable=rem, thin_contour=thin_x.contour,
-        thin_contour_complement=thin_c.contour, spacing=p.spacing, thin_factor=p.thin_factor,
-        tolerance=p.tolerance, k_max=p.k_max,
+        "pslg",
+        build_pslg,
+        loops,
+        remarkable=rem,
+        thin_contour=thin_x.contour,
+        thin_contour_complement=thin_c.contour,
+        spacing=p.spacing,
+        thin_factor=p.thin_factor,
+        tolerance=p.tolerance,
+        k_max=p.k_max,
     )
     interior = run(
-        "interior points", interior_points, x, graph.vertices, graph.segments,
-        spacing=p.interior_spacing, thin=thin_x.region, thin_complement=thin_c.region,
-        thin_factor=p.thin_factor, avoid_factor=p.avoid_factor, seed=p.seed,
+        "interior points",
+        interior_points,
+        x,
+        graph.vertices,
+        graph.segments,
+        spacing=p.interior_spacing,
+        thin=thin_x.region,
+        thin_complement=thin_c.region,
+        thin_factor=p.thin_factor,
+        avoid_factor=p.avoid_factor,
+        seed=p.seed,
     )
     mesh = run(
-        "triangulation", triangulate_pslg, graph, interior, min_angle=p.min_angle,
+        "triangulation",
+        triangulate_pslg,
+        graph,
+        interior,
+        min_angle=p.min_angle,
         default_phase=1 if x.all() else 0,
     )
     rep = None
@@ -249,7 +281,19 @@ def mesh_image(
     if progress is not None:
         progress("done", 1.0)
     return MeshResult(
-        mask=x, params=p, contour=contour, contour_complement=contour_c, thin=thin_x,
-        thin_complement=thin_c, skeleton=skel_x, skeleton_complement=skel_c, loops=loops,
-        remarkable=rem, pslg=graph, interior=interior, mesh=mesh, report=rep, timings=timings,
+        mask=x,
+        params=p,
+        contour=contour,
+        contour_complement=contour_c,
+        thin=thin_x,
+        thin_complement=thin_c,
+        skeleton=skel_x,
+        skeleton_complement=skel_c,
+        loops=loops,
+        remarkable=rem,
+        pslg=graph,
+        interior=interior,
+        mesh=mesh,
+        report=rep,
+        timings=timings,
     )

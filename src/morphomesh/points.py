@@ -261,8 +261,11 @@ def interior_points(
     """
     X = as_mask(mask)
     theta = check_positive(spacing, "spacing")
-    theta_c = theta if spacing_complement is None else check_positive(
-        spacing_complement, "spacing_complement")
+    theta_c = (
+        theta
+        if spacing_complement is None
+        else check_positive(spacing_complement, "spacing_complement")
+    )
     beta = check_positive(avoid_factor, "avoid_factor")
     rng = np.random.default_rng(seed)
     seeds = rng.integers(0, 2**63 - 1, size=2)
@@ -274,14 +277,21 @@ def interior_points(
         (0, ~X, theta_c, thin_complement, seeds[1]),
     ):
         p, tf, st = hit_and_run(
-            region, spacing=th, seed=np.random.default_rng(s), thin=t_thin,
-            thin_factor=thin_factor, avoid=avoid, avoid_factor=beta,
+            region,
+            spacing=th,
+            seed=np.random.default_rng(s),
+            thin=t_thin,
+            thin_factor=thin_factor,
+            avoid=avoid,
+            avoid_factor=beta,
         )
         pts.append(p)
         phases.append(np.full(len(p), ph, np.int8))
         thins.append(tf)
         stats["X" if ph else "Xc"] = st
     return InteriorPoints(
-        points=np.concatenate(pts), phase=np.concatenate(phases), thin=np.concatenate(thins),
+        points=np.concatenate(pts),
+        phase=np.concatenate(phases),
+        thin=np.concatenate(thins),
         stats=stats,
     )

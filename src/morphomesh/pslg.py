@@ -34,7 +34,6 @@ from .skeleton import RemarkablePoints, _start_is_saddle
 __all__ = ["PSLG", "build_pslg", "segment_intersections"]
 
 
-
 @dataclass(frozen=True)
 class PSLG:
     """Planar straight-line graph of the phase boundary and of the image rectangle.
@@ -225,8 +224,15 @@ def _dense_points(
         ok = last_idx[cidx] - first_idx[cidx] >= 2
         mandatory[hp[ok]] = True
     return _Dense(
-        pos=pos, arc=arc, warc=warc, chk=chk, offsets=offsets, closed=closed.copy(),
-        mandatory=mandatory, remarkable=rk, chain_of=chain_of,
+        pos=pos,
+        arc=arc,
+        warc=warc,
+        chk=chk,
+        offsets=offsets,
+        closed=closed.copy(),
+        mandatory=mandatory,
+        remarkable=rk,
+        chain_of=chain_of,
         last=np.repeat(last_idx, per_chain),
     )
 
@@ -254,8 +260,9 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     nxt = np.minimum(nxt, d.last)  # default: the next point (or itself at a chain end)
     # next mandatory index after m
     mand_idx = np.flatnonzero(d.mandatory)
-    nm = mand_idx[np.minimum(np.searchsorted(mand_idx, np.arange(n), side="right"),
-                             len(mand_idx) - 1)]
+    nm = mand_idx[
+        np.minimum(np.searchsorted(mand_idx, np.arange(n), side="right"), len(mand_idx) - 1)
+    ]
     limit = np.minimum(nm, d.last)
     alive = np.flatnonzero(limit > np.arange(n) + 1)
     max_steps = int(np.ceil(2.0 * spacing)) + 2
@@ -278,8 +285,9 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
             v = d.chk[seg, c] - p0
             rho = np.hypot(v[:, 0], v[:, 1])
             phi = np.arctan2(_cross(ref, v), (ref * v).sum(1))
-            alpha = np.where(rho > tol, np.arcsin(np.minimum(tol / np.maximum(rho, 1e-12), 1)),
-                             np.pi)
+            alpha = np.where(
+                rho > tol, np.arcsin(np.minimum(tol / np.maximum(rho, 1e-12), 1)), np.pi
+            )
             if side > 0:
                 lo = np.maximum(lo, phi - alpha)
                 hi = np.minimum(hi, np.where(rho > 1e-12, phi, hi))
@@ -295,7 +303,10 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
         L = np.hypot(v[:, 0], v[:, 1])
         th = np.arctan2(_cross(ref, v), (ref * v).sum(1))
         ok = (
-            (th >= lo - 1e-9) & (th <= hi + 1e-9) & (L >= reach_far) & (L > 0)
+            (th >= lo - 1e-9)
+            & (th <= hi + 1e-9)
+            & (L >= reach_far)
+            & (L > 0)
             & (d.arc[j] - d.arc[m] <= k_max * L + 1e-9)
             & (d.warc[j] - d.warc[m] <= spacing + 1e-9)
             & (j <= lim)
@@ -439,7 +450,7 @@ def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarra
     ov = np.all((lo[sa] <= hi[sb]) & (lo[sb] <= hi[sa]), axis=1)
     sa, sb = sa[ov], sb[ov]
     ea, eb = segments[sa], segments[sb]
-    shared = (ea[:, :, None] == eb[:, None, :])
+    shared = ea[:, :, None] == eb[:, None, :]
     n_shared = shared.sum((1, 2))
     p1, q1, p2, q2 = P[sa], Q[sa], P[sb], Q[sb]
 
@@ -485,9 +496,11 @@ def _border_vertices(shape, ends: np.ndarray, spacing: float):
     def param(p):
         r, c = p[:, 0], p[:, 1]
         s = np.where(
-            r == r0, c - c0,
-            np.where(c == c1, W + (r - r0), np.where(r == r1, W + H + (c1 - c), 2 * W + H
-                                                     + (r1 - r))),
+            r == r0,
+            c - c0,
+            np.where(
+                c == c1, W + (r - r0), np.where(r == r1, W + H + (c1 - c), 2 * W + H + (r1 - r))
+            ),
         )
         return s
 
@@ -519,8 +532,12 @@ def _border_vertices(shape, ends: np.ndarray, spacing: float):
     fill = np.round(point(s_fill) * 2.0) / 2.0
     if len(fill):
         s_snap = param(fill)
-        clash = np.isin(s_snap, s_sorted) | np.r_[False, np.diff(np.sort(s_snap)) == 0][
-            np.argsort(np.argsort(s_snap, kind="stable"), kind="stable")]
+        clash = (
+            np.isin(s_snap, s_sorted)
+            | np.r_[False, np.diff(np.sort(s_snap)) == 0][
+                np.argsort(np.argsort(s_snap, kind="stable"), kind="stable")
+            ]
+        )
         fill = fill[~clash]
     return fixed, fill, param, per
 
@@ -609,6 +626,8 @@ def build_pslg(
     rounds = 0
     rejected = 0
     T = valid.shape[1]
+    verified = np.zeros_like(valid)
+    verified[:, 1] = True  # a single step along the contour is always faithful
     while True:
         keep = np.zeros(n, bool)
         if n:
@@ -619,10 +638,14 @@ def build_pslg(
         kept = np.flatnonzero(keep)
         i, j = _consecutive(kept, d)
         bad = np.zeros(len(i), bool)
-        if len(i):
-            worst, _ = _chord_badness(d, i, j, tol)
-            bad = worst > 0
-            bad |= _far_from_centres(d, i, j, centre_trees) & ~bad
+        todo = np.flatnonzero(~verified[i, j - i]) if len(i) else np.zeros(0, np.int64)
+        if len(todo):
+            ti, tj = i[todo], j[todo]
+            worst, _ = _chord_badness(d, ti, tj, tol)
+            tbad = worst > 0
+            tbad |= _far_from_centres(d, ti, tj, centre_trees) & ~tbad
+            bad[todo] = tbad
+            verified[ti[~tbad], (tj - ti)[~tbad]] = True
         verts, segs, kind, side, vid = _assemble(d, kept, i, j, fixed, fill, param, per, shape)
         hits = segment_intersections(verts, segs)
         if len(hits):
@@ -657,9 +680,16 @@ def build_pslg(
     is_rem = d.remarkable[kept] >= 0
     rem[vid[kept[is_rem]]] = d.remarkable[kept[is_rem]]
     return PSLG(
-        vertices=verts, segments=segs, kind=kind, side=side, chain_vertices=vid[kept],
-        chain_offsets=chain_offsets, chain_closed=d.closed.copy(), remarkable=rem,
-        shape=shape, stats=stats,
+        vertices=verts,
+        segments=segs,
+        kind=kind,
+        side=side,
+        chain_vertices=vid[kept],
+        chain_offsets=chain_offsets,
+        chain_closed=d.closed.copy(),
+        remarkable=rem,
+        shape=shape,
+        stats=stats,
     )
 
 

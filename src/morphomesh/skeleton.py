@@ -112,7 +112,7 @@ def remarkable_points(
     *,
     connectivity: int = 2,
     max_depth: float = 4.0,
-    cusp_angle: float = 90.0,
+    cusp_angle: float = 60.0,
     loops: ContourLoops | None = None,
     skeletons: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> RemarkablePoints:
@@ -129,7 +129,8 @@ def remarkable_points(
         the background) and points at no feature of the contour.
     cusp_angle : float
         An exoskeleton end point whose complement wedge opens by less than this angle (in
-        degrees, measured 4 px along the contour on each side) is a cusp, otherwise a concavity.
+        degrees, measured 2 × max_depth px along the contour on each side) is a cusp, otherwise
+        a concavity.
     loops : ContourLoops, optional
         The loops of X, if already traced.
     skeletons : tuple of two (M, N) ndarrays of bool, optional
@@ -151,8 +152,10 @@ def remarkable_points(
         skeletons = (skeleton(x), skeleton(~x))
     iface = np.flatnonzero(~loops.border & ~_start_is_saddle(loops))
     empty = RemarkablePoints(
-        position=np.zeros((0, 2)), origin=np.zeros((0, 2), np.int64),
-        kind=np.zeros(0, np.int8), edge=np.zeros(0, np.int64),
+        position=np.zeros((0, 2)),
+        origin=np.zeros((0, 2), np.int64),
+        kind=np.zeros(0, np.int8),
+        edge=np.zeros(0, np.int64),
     )
     if len(iface) == 0:
         return empty
@@ -162,8 +165,14 @@ def remarkable_points(
     if len(origin) == 0:
         return empty
     is_exo = np.r_[np.zeros(len(ends_x), bool), np.ones(len(ends_c), bool)]
+    tip = np.concatenate(
+        [
+            _branch_tip(skeletons[0], x, ends_x, depth),
+            _branch_tip(skeletons[1], ~x, ends_c, depth),
+        ]
+    )
     tree = cKDTree(loops.start[iface])
-    dist, nearest = tree.query(origin.astype(np.float64), distance_upper_bound=depth + 0.75)
+    dist, nearest = tree.query(tip, distance_upper_bound=depth + 0.75)
     ok = np.isfinite(dist)
     origin, is_exo, edge = origin[ok], is_exo[ok], iface[nearest[ok]]
     # one point per contour corner, convexities first
@@ -171,11 +180,45 @@ def remarkable_points(
     origin, is_exo, edge = origin[first], is_exo[first], edge[first]
     kind = np.where(is_exo, CONCAVITY, CONVEXITY).astype(np.int8)
     if is_exo.any():
-        angle = _opening_angle(loops, edge[is_exo], window=4)
+        angle = _opening_angle(loops, edge[is_exo], window=max(4, int(round(2 * depth))))
         kind[np.flatnonzero(is_exo)[angle < cusp]] = CUSP
     return RemarkablePoints(
         position=loops.start[edge].copy(), origin=origin, kind=kind, edge=edge.astype(np.int64)
     )
+
+
+def _branch_tip(skel: np.ndarray, region: np.ndarray, ends: np.ndarray, depth: float):
+    """Follow each skeleton branch past its end point to where it leaves `region`.
+
+    The branch direction is from the centroid of the skeleton pixels within 2 px of the end
+    point to the end point; the tip is the first point along that ray outside `region` (at
+    most `depth` + 1 px away), or the end point itself if the ray stays inside.
+    """
+    if len(ends) == 0:
+        return np.zeros((0, 2))
+    H, W = skel.shape
+    offs = np.array([(i, j) for i in range(-2, 3) for j in range(-2, 3)])
+    nb = ends[:, None, :] + offs[None, :, :]
+    ok = (nb[..., 0] >= 0) & (nb[..., 0] < H) & (nb[..., 1] >= 0) & (nb[..., 1] < W)
+    nbc = np.clip(nb, 0, [H - 1, W - 1])
+    on = ok & skel[nbc[..., 0], nbc[..., 1]]
+    cnt = on.sum(1)
+    centroid = (nb * on[..., None]).sum(1) / np.maximum(cnt, 1)[:, None]
+    u = ends - centroid
+    norm = np.hypot(u[:, 0], u[:, 1])
+    has_dir = norm > 1e-9
+    u = np.where(has_dir[:, None], u / np.where(has_dir, norm, 1.0)[:, None], 0.0)
+    steps = np.arange(0.5, depth + 1.0 + 1e-9, 0.5)
+    pts = ends[:, None, :] + steps[None, :, None] * u[:, None, :]
+    pi = np.rint(pts).astype(np.int64)
+    inside_img = (pi[..., 0] >= 0) & (pi[..., 0] < H) & (pi[..., 1] >= 0) & (pi[..., 1] < W)
+    pic = np.clip(pi, 0, [H - 1, W - 1])
+    out = ~region[pic[..., 0], pic[..., 1]] & inside_img
+    first = np.argmax(out, axis=1)
+    found = out.any(1) & has_dir
+    tip = ends.astype(np.float64).copy()
+    tip[found] = pts[found, first[found]]
+    return tip
 
 
 def _start_is_saddle(loops: ContourLoops) -> np.ndarray:

@@ -72,9 +72,7 @@ def triangulate_pslg(
         V = np.concatenate([V, interior.points])
     S = pslg.segments
     markers = (np.arange(len(S)) + 2).astype(np.int32)
-    out = tr.triangulate(
-        {"vertices": V, "segments": S, "segment_markers": markers[:, None]}, opts
-    )
+    out = tr.triangulate({"vertices": V, "segments": S, "segment_markers": markers[:, None]}, opts)
     pts = np.asarray(out["vertices"], dtype=np.float64)
     tri = np.asarray(out["triangles"], dtype=np.int64)
     nbr = np.asarray(out["neighbors"], dtype=np.int64)
@@ -142,6 +140,13 @@ def triangulate_pslg(
         "faces": int(n_faces),
     }
     return Mesh(
-        points=pts, triangles=tri, phase=phase, edges=osegs, edge_kind=kind, edge_side=side,
-        edge_phase=edge_phase, shape=tuple(pslg.shape), info=info,
+        points=pts,
+        triangles=tri,
+        phase=phase,
+        edges=osegs,
+        edge_kind=kind,
+        edge_side=side,
+        edge_phase=edge_phase,
+        shape=tuple(pslg.shape),
+        info=info,
     )

@@ -112,8 +112,13 @@ def synthetic_micrograph(
         e = np.hypot(u / a[k], v / b[k])
         field[r0:r1, c0:c1] = np.minimum(field[r0:r1, c0:c1], e)
         if rng.uniform() < porosity and b[k] > 5:
-            pores.append((cy[k] + rng.normal(0, 0.2 * b[k]), cx[k] + rng.normal(0, 0.2 * b[k]),
-                          rng.uniform(1.0, 0.35 * b[k])))
+            pores.append(
+                (
+                    cy[k] + rng.normal(0, 0.2 * b[k]),
+                    cx[k] + rng.normal(0, 0.2 * b[k]),
+                    rng.uniform(1.0, 0.35 * b[k]),
+                )
+            )
     noise = ndi.gaussian_filter(rng.standard_normal((H, W)), 2.0)
     noise /= noise.std() + 1e-12
     X = field + 0.06 * noise < 1.0

@@ -1,0 +1,90 @@
+"""The fidelity report must catch broken meshes, not only bless good ones."""
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+
+from morphomesh import fidelity_report, mesh_image, phase_boundary, topology
+from morphomesh.metrics import edge_table
+
+from .conftest import disc, ring
+
+
+def test_topology_of_known_shapes():
+    assert topology(disc()) == {1: {"components": 1, "holes": 0}, 0: {"components": 1, "holes": 1}}
+    t = topology(ring())
+    assert t[1] == {"components": 1, "holes": 1} and t[0] == {"components": 2, "holes": 1}
+    x = np.zeros((4, 4), bool)
+    x[1, 1] = x[2, 2] = True
+    assert topology(x, connectivity=2)[1]["components"] == 1
+    assert topology(x, connectivity=1)[1]["components"] == 2
+
+
+def test_good_mesh_report():
+    x = ring()
+    r = mesh_image(x)
+    rep = r.report
+    assert rep.ok
+    assert rep.n_triangles == r.mesh.n_triangles
+    assert rep.conformity["area_error"] < 1e-9
+    assert abs(rep.area[1]["relative_error"]) < 0.05
+    d = rep.to_dict()
+    assert d["ok"] is True and "hausdorff_contour" in d
+    assert "topology kept" in rep.summary()
+    assert len(phase_boundary(r.mesh)) > 0
+
+
+def test_flipped_phase_is_caught():
+    x = ring()
+    m = mesh_image(x, report=False).mesh
+    # flip the phase of the triangles of X near the centre-right: a chunk changes phase
+    cen = m.points[m.triangles].mean(1)
+    flip = (m.phase == 1) & (np.hypot(cen[:, 0] - 32, cen[:, 1] - 48) < 5)
+    assert flip.any()
+    bad = dataclasses.replace(m, phase=np.where(flip, 0, m.phase))
+    rep = fidelity_report(bad, x)
+    assert not rep.ok
+    assert rep.pixel_disagreement > 0
+    assert rep.hausdorff_interpixel > 1.0
+
+
+def test_missing_triangle_and_inverted_triangle_are_caught():
+    x = disc()
+    m = mesh_image(x, report=False).mesh
+    holey = dataclasses.replace(m, triangles=m.triangles[1:], phase=m.phase[1:])
+    rep = fidelity_report(holey, x)
+    assert not rep.conformity["ok"]
+    assert rep.conformity["area_error"] > 0
+    inv = m.triangles.copy()
+    inv[0] = inv[0, ::-1]
+    rep = fidelity_report(dataclasses.replace(m, triangles=inv), x)
+    assert rep.conformity["inverted_or_degenerate"] >= 1 and not rep.ok
+
+
+def test_hausdorff_sees_a_shifted_mask():
+    x = disc()
+    m = mesh_image(x, report=False).mesh
+    shifted = np.roll(x, 3, axis=1)
+    rep = fidelity_report(m, shifted)
+    assert rep.hausdorff_interpixel >= 2.5
+    assert rep.hausdorff_contour >= 2.5
+    assert not rep.ok
+
+
+def test_edge_table_counts():
+    tris = np.array([[0, 1, 2], [0, 2, 3]])
+    e, t, c = edge_table(tris, 4)
+    assert len(e) == 5 and c.tolist().count(2) == 1
+
+
+def test_import_needs_no_qt():
+    code = (
+        "import sys, morphomesh; "
+        "bad = [m for m in ('napari', 'qtpy', 'PyQt5', 'PyQt6', 'PySide2', 'PySide6', "
+        "'magicgui') if m in sys.modules]; "
+        "print(','.join(bad)); sys.exit(1 if bad else 0)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr

@@ -1,0 +1,76 @@
+import numpy as np
+import pytest
+from skimage import morphology
+
+from morphomesh import inner_gradient, opening_disk, outer_gradient, thin_zones
+from morphomesh.morphology import disk
+
+
+def test_inner_gradient_of_a_rectangle_is_its_one_pixel_rim():
+    x = np.zeros((10, 12), bool)
+    x[2:8, 3:10] = True
+    g = inner_gradient(x)
+    expected = x.copy()
+    expected[3:7, 4:9] = False
+    assert np.array_equal(g, expected)
+    assert not (g & ~x).any()
+
+
+def test_outer_gradient_is_the_complements_rim():
+    x = np.zeros((9, 9), bool)
+    x[4, 4] = True
+    og = outer_gradient(x)
+    assert og.sum() == 4 and not og[4, 4]
+    assert outer_gradient(x, footprint="square").sum() == 8
+
+
+def test_image_border_is_not_contour():
+    x = np.ones((6, 6), bool)
+    assert not inner_gradient(x).any()
+    x[:, 3:] = False
+    g = inner_gradient(x)
+    assert np.array_equal(np.flatnonzero(g.any(0)), [2])
+
+
+def test_square_footprint_adds_corner_touching_pixels():
+    x = np.ones((7, 7), bool)
+    x[3, 3] = False
+    assert inner_gradient(x).sum() == 4
+    assert inner_gradient(x, footprint="square").sum() == 8
+    with pytest.raises(ValueError, match="footprint"):
+        inner_gradient(x, footprint="hex")
+
+
+@pytest.mark.parametrize("r", [1, 2, 2.5, 4, 9, 12])
+def test_opening_matches_skimage_away_from_the_border(r):
+    rng = np.random.default_rng(3)
+    x = np.zeros((90, 90), bool)
+    from skimage.data import binary_blobs
+
+    x[15:75, 15:75] = binary_blobs(60, blob_size_fraction=0.2, rng=int(rng.integers(100)))
+    assert np.array_equal(opening_disk(x, r), morphology.opening(x, disk(r)))
+
+
+def test_thin_zones_find_a_neck_not_a_disc():
+    x = np.zeros((40, 80), bool)
+    r, c = np.mgrid[0:40, 0:80]
+    x |= np.hypot(r - 20, c - 15) < 10
+    x |= np.hypot(r - 20, c - 65) < 10
+    x[20, 25:56] = True  # a one-pixel neck
+    tz = thin_zones(x, 2)
+    assert tz.region[20, 30:50].all()
+    assert not tz.region[15:25, 10:20].any()
+    assert np.array_equal(tz.contour, tz.region & inner_gradient(x))
+    # narrow gaps of the complement
+    gap = np.ones((20, 20), bool)
+    gap[:, 10] = False
+    assert thin_zones(~gap, 2).region[:, 10].all()
+
+
+def test_thin_zones_ignore_the_image_border():
+    x = np.zeros((20, 20), bool)
+    x[:, :3] = True  # a 3-px band along the side, cut by the border: not thin there
+    x[:, 3:] = False
+    big = np.zeros((20, 20), bool)
+    big[:, :12] = True
+    assert not thin_zones(big, 2).region.any()

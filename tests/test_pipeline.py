@@ -1,0 +1,224 @@
+"""The whole pipeline on shapes with known answers and on images that ship with scikit-image.
+
+Every mesh must keep the topology of both phases, stay within a pixel of the contour (Hausdorff
+(i) < 1 px to the contour pixel centres, (ii) <= 1 px to the inter-pixel boundary), tile the
+image exactly, and leave at most 0.5 % of the pixel centres in the other phase.
+"""
+
+import numpy as np
+import pytest
+from skimage import data, filters
+from skimage.morphology import skeletonize
+
+import morphomesh
+from morphomesh import STAGES, MeshParams, mesh_image
+
+from .conftest import disc, ring
+
+
+def _lines_and_loops():
+    x = np.zeros((40, 60), bool)
+    x[5, 3:50] = True  # a straight 1-px line
+    x[10:30, 40] = True  # a vertical one
+    rr, cc = np.mgrid[0:40, 0:60]
+    d = np.hypot(rr - 22, cc - 18)
+    x |= np.abs(d - 9) < 0.5  # a 1-px loop
+    return x
+
+
+def _diagonal_chains():
+    x = np.zeros((40, 40), bool)
+    i = np.arange(30)
+    x[i + 2, i + 5] = True
+    x[i[:20] + 15, 30 - i[:20]] = True
+    return x
+
+
+def _checkerboard():
+    x = np.zeros((30, 30), bool)
+    x[5:20, 5:25] = (np.indices((15, 20)).sum(0) % 2) == 0
+    return x
+
+
+def _touching_every_side():
+    x = np.zeros((40, 50), bool)
+    x[0:6, 10:30] = True  # top
+    x[30:40, 40:50] = True  # bottom-right corner
+    x[15:25, 0:3] = True  # left
+    x[0, 0] = True  # top-left corner pixel
+    x[0:40, 46] = True  # a line from top to bottom near the right side
+    return x
+
+
+def _single_pixel():
+    x = np.zeros((9, 9), bool)
+    x[4, 4] = True
+    return x
+
+
+def _one_pixel_hole():
+    x = np.zeros((20, 20), bool)
+    x[3:17, 3:17] = True
+    x[9, 9] = False
+    x[5, 12] = False
+    return x
+
+
+def _noise():
+    return np.random.default_rng(5).random((48, 48)) < 0.45
+
+
+def _horse():
+    return ~data.horse().astype(bool)
+
+
+def _coins():
+    img = data.coins()
+    return img > filters.threshold_otsu(img)
+
+
+def _skeletonised_horse():
+    return skeletonize(_horse())
+
+
+SHAPES = {
+    "article": morphomesh.article_shape,
+    "disc": disc,
+    "ring": ring,
+    "lines_and_loops": _lines_and_loops,
+    "diagonal_chains": _diagonal_chains,
+    "checkerboard": _checkerboard,
+    "touching_sides": _touching_every_side,
+    "single_pixel": _single_pixel,
+    "one_pixel_hole": _one_pixel_hole,
+    "noise": _noise,
+    "horse": _horse,
+    "coins": _coins,
+    "skeleton_horse": _skeletonised_horse,
+    "micrograph": lambda: morphomesh.synthetic_micrograph((256, 256), n_particles=80, seed=2),
+}
+
+
+def _assert_faithful(result):
+    rep = result.report
+    assert rep.hausdorff_contour < 1.0, rep.summary()
+    assert rep.hausdorff_interpixel <= 1.0, rep.summary()
+    assert rep.topology["match"], rep.summary()
+    assert rep.conformity["ok"], rep.conformity
+    assert rep.conformity["inverted_or_degenerate"] == 0
+    assert rep.pixel_disagreement <= 0.005, rep.summary()
+    assert rep.ok
+
+
+@pytest.mark.parametrize("name", sorted(SHAPES))
+def test_shapes_are_meshed_faithfully(name):
+    x = SHAPES[name]()
+    result = mesh_image(x, seed=0)
+    _assert_faithful(result)
+    m = result.mesh
+    # both phases present and tagged where the image has them
+    assert set(np.unique(m.phase).tolist()) == set(np.unique(x).astype(int).tolist())
+
+
+@pytest.mark.parametrize("connectivity", [1, 2])
+def test_connectivity_rule_decides_saddles(connectivity):
+    x = _checkerboard()
+    result = mesh_image(x, connectivity=connectivity)
+    _assert_faithful(result)
+    topo = result.report.topology["mesh"]
+    if connectivity == 2:
+        assert topo[1]["components"] == 1
+    else:
+        assert topo[1]["components"] == x.sum()
+
+
+@pytest.mark.parametrize("value", [False, True])
+def test_empty_and_full_masks_mesh_the_rectangle(value):
+    x = np.full((20, 30), value)
+    result = mesh_image(x)
+    m = result.mesh
+    assert np.all(m.phase == int(value))
+    assert abs(m.areas().sum() - 600) < 1e-9
+    assert result.report.ok
+
+
+def test_api_contract():
+    x = disc()
+    result = morphomesh.mesh_image(x, seed=0)
+    m = result.mesh
+    assert m.points.dtype == np.float64 and m.points.shape[1] == 2
+    assert m.triangles.dtype == np.int64 and m.triangles.shape[1] == 3
+    assert m.phase.shape == (len(m.triangles),)
+    # (row, col) with pixel centres on integers: the mesh spans the pixel edges
+    assert m.points[:, 0].min() == -0.5 and m.points[:, 0].max() == x.shape[0] - 0.5
+    assert m.points[:, 1].min() == -0.5 and m.points[:, 1].max() == x.shape[1] - 0.5
+    assert (m.areas() > 0).all()
+    # area of each phase close to its pixel count
+    a1 = m.areas()[m.phase == 1].sum()
+    assert abs(a1 - x.sum()) < 0.05 * x.sum()
+    # every intermediate stage is kept
+    for attr in ("contour", "thin", "skeleton", "loops", "remarkable", "pslg", "interior"):
+        assert getattr(result, attr) is not None
+
+
+def test_economy_on_a_blob_image():
+    x = data.binary_blobs(256, blob_size_fraction=0.15, volume_fraction=0.4, rng=3)
+    result = mesh_image(x)
+    _assert_faithful(result)
+    rep = result.report
+    assert rep.triangles_per_pixel < 0.1
+    assert rep.min_angle["p5"] >= 28.0
+
+
+def test_same_seed_same_mesh_bit_for_bit():
+    x = morphomesh.article_shape()
+    a = mesh_image(x, seed=7, report=False).mesh
+    b = mesh_image(x, seed=7, report=False).mesh
+    c = mesh_image(x, seed=8, report=False).mesh
+    assert np.array_equal(a.points, b.points)
+    assert np.array_equal(a.triangles, b.triangles)
+    assert np.array_equal(a.phase, b.phase)
+    assert not (a.points.shape == c.points.shape and np.array_equal(a.points, c.points))
+
+
+@pytest.mark.parametrize("factor", [2, 5])
+def test_de_densified_interiors_stay_valid(factor):
+    """The article's Figure 21: densities θ/2 and θ/5 (spacings ×2 and ×5) still valid."""
+    x = morphomesh.article_shape()
+    base = mesh_image(x, report=False)
+    p = MeshParams()
+    result = mesh_image(x, interior_spacing=p.interior_spacing * factor, min_angle=0)
+    _assert_faithful(result)
+    assert len(result.interior) < len(base.interior)
+
+
+def test_density_parameters_change_the_mesh():
+    x = morphomesh.article_shape()
+    fine = mesh_image(x, spacing=5, interior_spacing=6, report=False).mesh
+    coarse = mesh_image(x, spacing=14, interior_spacing=20, report=False).mesh
+    assert fine.n_triangles > coarse.n_triangles
+
+
+def test_label_images_are_read_as_x():
+    lab = np.zeros((40, 40), np.uint16)
+    lab[5:15, 5:15] = 3
+    lab[20:35, 20:30] = 12
+    result = mesh_image(lab)
+    assert result.report.topology["image"][1]["components"] == 2
+    assert result.report.ok
+
+
+def test_grey_image_needs_a_threshold():
+    img = data.coins()[:64, :64]
+    with pytest.raises(ValueError, match="threshold"):
+        mesh_image(img.astype(float))
+    assert mesh_image(img.astype(float), threshold=100.0).report.ok
+
+
+def test_progress_reports_every_stage():
+    seen = []
+    mesh_image(disc(), progress=lambda s, f: seen.append((s, f)))
+    names = [s for s, _ in seen]
+    assert names == list(STAGES) + ["done"]
+    fr = [f for _, f in seen]
+    assert fr == sorted(fr) and fr[-1] == 1.0

@@ -1,0 +1,108 @@
+import numpy as np
+import pytest
+
+from morphomesh import build_pslg, geodesic_loops, remarkable_points, segment_intersections
+from morphomesh.metrics import _crack_segments, _sample, hausdorff
+
+from .conftest import disc, ring
+
+
+def test_segment_intersections_known_cases():
+    P = np.array([[0, 0], [2, 2], [0, 2], [2, 0], [3, 3], [4, 4], [1, 1], [5, 5]], float)
+    # crossing pair, disjoint pair, a touching T, shared endpoint (fine), collinear overlap
+    assert segment_intersections(P, [[0, 1], [2, 3]]).tolist() == [[0, 1]]
+    assert len(segment_intersections(P, [[0, 2], [4, 5]])) == 0
+    assert len(segment_intersections(P, [[2, 3], [6, 4]])) == 1  # (1,1) lies on 2-3
+    assert len(segment_intersections(P, [[0, 2], [2, 1]])) == 0
+    assert len(segment_intersections(P, [[0, 4], [6, 7]])) == 1
+    # folding back on a shared endpoint
+    assert len(segment_intersections(P, [[0, 4], [0, 6]])) == 1
+
+
+def _pslg(x, **kw):
+    loops = geodesic_loops(x)
+    return loops, build_pslg(loops, remarkable=remarkable_points(x, loops=loops), **kw)
+
+
+@pytest.mark.parametrize("make", [disc, ring])
+def test_pslg_is_simple_and_faithful(make):
+    x = make()
+    loops, g = _pslg(x, spacing=10)
+    assert len(segment_intersections(g.vertices, g.segments)) == 0
+    # every vertex has degree 2, except chain ends on the border (3)
+    deg = np.bincount(g.segments.ravel(), minlength=len(g.vertices))
+    assert set(deg.tolist()) <= {2, 3}
+    # the interface lies within the tolerance of the inter-pixel boundary
+    crack = _crack_segments(x)
+    s = g.interface_segments
+    lpts = _sample(g.vertices[s[:, 0]], g.vertices[s[:, 1]], 0.05)
+    cpts = _sample(crack[:, 0], crack[:, 1], 0.05)
+    assert hausdorff(cpts, lpts, lipschitz=0.05) <= 0.9 + 0.05
+    # far fewer vertices than boundary pixels
+    assert len(s) < 0.4 * len(loops.start)
+
+
+def test_remarkable_points_are_vertices():
+    r, c = np.mgrid[0:101, 0:101]
+    ang = np.arctan2(r - 50, c - 50)
+    x = np.hypot(r - 50, c - 50) < 22 + 18 * (0.5 + 0.5 * np.cos(5 * ang)) ** 4
+    loops, g = _pslg(x)
+    rp = remarkable_points(x, loops=loops)
+    vset = {tuple(v) for v in g.vertices}
+    assert all(tuple(p) in vset for p in rp.position)
+    assert (g.remarkable >= 0).sum() == len(rp)
+
+
+def test_segments_respect_k_and_spacing():
+    x = disc((80, 80), (40.2, 39.7), 30)
+    loops, g = _pslg(x, spacing=8, k_max=3)
+    v = g.vertices
+    s = g.interface_segments
+    L = np.hypot(*(v[s[:, 1]] - v[s[:, 0]]).T)
+    assert L.max() <= 8 + 1e-9  # Euclidean <= geodesic <= λ
+    # the geodesic length of each chord, from the dense loop: count boundary edges between
+    loop = loops.loop(0)
+    arc_pos = {tuple(p): k for k, p in enumerate(loop)}
+    mids = 0.5 * (loops.start + loops.end)
+    for k, p in enumerate(mids):
+        arc_pos.setdefault(tuple(p), k + 0.5)
+    a = np.array([arc_pos[tuple(v[i])] for i in s[:, 0]])
+    b = np.array([arc_pos[tuple(v[j])] for j in s[:, 1]])
+    geo = (b - a) % len(loop)
+    assert np.all(geo <= 3 * L + 1e-9)
+    assert np.all(geo <= 8 + 1e-9)
+
+
+def test_thin_contour_is_sampled_denser():
+    x = np.zeros((30, 90), bool)
+    x[10:13, 5:85] = True  # a 3-px strip: all thin at r = 2
+    loops = geodesic_loops(x)
+    from morphomesh import thin_zones
+
+    tz = thin_zones(x, 2)
+    plain = build_pslg(loops, spacing=20)
+    dense = build_pslg(loops, spacing=20, thin_contour=tz.contour, thin_factor=2)
+    assert len(dense.interface_segments) > 1.5 * len(plain.interface_segments)
+
+
+def test_border_is_closed_with_four_sides():
+    x = np.zeros((30, 40), bool)
+    x[:10, :10] = True
+    _, g = _pslg(x)
+    bs = g.segments[g.kind == 1]
+    assert set(g.side[g.kind == 1].tolist()) == {0, 1, 2, 3}
+    # the border ring is one closed cycle
+    deg = np.bincount(bs.ravel(), minlength=len(g.vertices))
+    assert set(deg[deg > 0].tolist()) == {2}
+    corners = {(-0.5, -0.5), (-0.5, 39.5), (29.5, 39.5), (29.5, -0.5)}
+    assert corners <= {tuple(v) for v in g.vertices}
+
+
+def test_bad_arguments():
+    loops = geodesic_loops(disc())
+    with pytest.raises(ValueError, match="tolerance"):
+        build_pslg(loops, tolerance=0.5)
+    with pytest.raises(ValueError, match="thin_factor"):
+        build_pslg(loops, thin_factor=0.5)
+    with pytest.raises(ValueError, match="spacing"):
+        build_pslg(loops, spacing=-1)

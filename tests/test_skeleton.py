@@ -1,0 +1,68 @@
+import numpy as np
+
+from morphomesh import KIND_NAMES, end_points, geodesic_loops, remarkable_points, skeleton
+from morphomesh.skeleton import CONCAVITY, CONVEXITY, CUSP
+
+
+def star(n_tips=5, shape=(101, 101), r0=22, r1=40):
+    r, c = np.mgrid[0 : shape[0], 0 : shape[1]].astype(float)
+    ang = np.arctan2(r - 50, c - 50)
+    rad = np.hypot(r - 50, c - 50)
+    return rad < r0 + (r1 - r0) * (0.5 + 0.5 * np.cos(n_tips * ang)) ** 4
+
+
+def test_end_points_of_a_segment_and_a_cross():
+    s = np.zeros((9, 9), bool)
+    s[4, 1:8] = True
+    assert np.argwhere(end_points(s)).tolist() == [[4, 1], [4, 7]]
+    s[1:8, 4] = True
+    assert end_points(s).sum() == 4
+    lone = np.zeros((5, 5), bool)
+    lone[2, 2] = True
+    assert end_points(lone).sum() == 1
+
+
+def test_skeleton_is_thin_and_homotopic():
+    x = star()
+    s = skeleton(x)
+    assert s.sum() < x.sum() / 10
+    from scipy import ndimage as ndi
+
+    assert ndi.label(s, np.ones((3, 3)))[1] == 1
+    assert not skeleton(np.zeros((5, 5), bool)).any()
+
+
+def test_star_tips_are_convexities_on_the_contour():
+    x = star(5)
+    rp = remarkable_points(x)
+    conv = rp.position[rp.kind == CONVEXITY]
+    # one convexity near each of the 5 tips
+    a = 2 * np.pi * np.arange(5) / 5
+    tips = np.stack([50 + 40 * np.sin(a), 50 + 40 * np.cos(a)], 1)
+    d = np.hypot(*(conv[None, :, :] - tips[:, None, :]).transpose(2, 0, 1))
+    assert (d.min(1) < 3.0).all()
+    # points lie on the inter-pixel boundary: half-integer corners of boundary edges
+    assert np.all(np.abs(rp.position * 2 % 2 - 1) < 1e-9)
+    loops = geodesic_loops(x)
+    assert np.array_equal(loops.start[rp.edge], rp.position)
+    assert set(rp.kind_names) <= set(KIND_NAMES)
+
+
+def test_notches_are_concavities_or_cusps():
+    x = np.zeros((60, 60), bool)
+    x[10:50, 10:50] = True
+    # a sharp wedge notch (cusp) and a wide round bay (concavity)
+    r, c = np.mgrid[0:60, 0:60]
+    x &= ~((c >= 10) & (c < 30) & (np.abs(r - 30) <= (c - 10) * 0.08))
+    x &= ~(np.hypot(r - 10, c - 40) < 8)
+    rp = remarkable_points(x)
+    kinds = rp.kind[rp.kind != CONVEXITY]
+    assert CUSP in kinds
+    pos = rp.position[rp.kind == CUSP]
+    assert np.any(np.hypot(pos[:, 0] - 30, pos[:, 1] - 30) < 4)
+    assert np.any(rp.kind == CONCAVITY) or np.any(rp.kind == CUSP)
+
+
+def test_no_points_for_empty_or_full_masks():
+    assert len(remarkable_points(np.zeros((10, 10), bool))) == 0
+    assert len(remarkable_points(np.ones((10, 10), bool))) == 0
