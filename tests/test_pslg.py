@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from morphomesh import build_pslg, geodesic_loops, remarkable_points, segment_intersections
-from morphomesh.metrics import _crack_segments, _sample, hausdorff
+from morphomesh._geometry import sample_segments
+from morphomesh.metrics import _crack_segments, hausdorff
 
 from .conftest import disc, ring
 
@@ -35,8 +36,8 @@ def test_pslg_is_simple_and_faithful(make):
     # the interface lies within the tolerance of the inter-pixel boundary
     crack = _crack_segments(x)
     s = g.interface_segments
-    lpts = _sample(g.vertices[s[:, 0]], g.vertices[s[:, 1]], 0.05)
-    cpts = _sample(crack[:, 0], crack[:, 1], 0.05)
+    lpts, _ = sample_segments(g.vertices[s[:, 0]], g.vertices[s[:, 1]], 0.05)
+    cpts, _ = sample_segments(crack[:, 0], crack[:, 1], 0.05)
     assert hausdorff(cpts, lpts, lipschitz=0.05) <= 0.9 + 0.05
     # far fewer vertices than boundary pixels
     assert len(s) < 0.4 * len(loops.start)

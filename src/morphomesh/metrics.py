@@ -18,6 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from ._geometry import cross, sample_segments
 from ._validate import as_mask, check_connectivity
 from .mesh import Mesh
 from .morphology import inner_gradient
@@ -157,15 +158,6 @@ def phase_boundary(mesh: Mesh) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
-def _sample(a: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
-    L = np.hypot(*(b - a).T)
-    ns = np.ceil(L / h).astype(np.int64) + 1
-    rep = np.repeat(np.arange(len(a)), ns)
-    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
-    t = (k / np.repeat(np.maximum(ns - 1, 1), ns))[:, None]
-    return a[rep] + t * (b[rep] - a[rep])
-
-
 def hausdorff(points_a: np.ndarray, points_b: np.ndarray, *, lipschitz: float = 0.0) -> float:
     """Hausdorff distance between two finite point sets (plus a sampling allowance)."""
     if len(points_a) == 0 and len(points_b) == 0:
@@ -187,7 +179,7 @@ def _sup_along(a: np.ndarray, b: np.ndarray, tree: cKDTree, h: float) -> float:
     if len(a) == 0:
         return 0.0
     coarse = 4.0 * h
-    pts, rep = _sample_rep(a, b, coarse)
+    pts, rep = sample_segments(a, b, coarse)
     d, _ = tree.query(pts)
     per = np.zeros(len(a))
     np.maximum.at(per, rep, d)
@@ -195,21 +187,12 @@ def _sup_along(a: np.ndarray, b: np.ndarray, tree: cKDTree, h: float) -> float:
     lower = per.max()
     cand = np.flatnonzero(bound > lower + 0.5 * h)
     if len(cand):
-        pts, rep = _sample_rep(a[cand], b[cand], h)
+        pts, rep = sample_segments(a[cand], b[cand], h)
         d, _ = tree.query(pts)
         fine = np.zeros(len(cand))
         np.maximum.at(fine, rep, d)
         bound[cand] = np.minimum(bound[cand], fine + 0.5 * h)
     return float(bound.max())
-
-
-def _sample_rep(a, b, h):
-    L = np.hypot(*(b - a).T)
-    ns = np.ceil(L / h).astype(np.int64) + 1
-    rep = np.repeat(np.arange(len(a)), ns)
-    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
-    t = (k / np.repeat(np.maximum(ns - 1, 1), ns))[:, None]
-    return a[rep] + t * (b[rep] - a[rep]), rep
 
 
 def _hausdorff_to_curve(points, a, b, h) -> float:
@@ -219,7 +202,7 @@ def _hausdorff_to_curve(points, a, b, h) -> float:
     if len(points) == 0 or len(a) == 0:
         return float("inf")
     # samples on the curve: the distance to them is never below the distance to the curve
-    d, _ = cKDTree(_sample(a, b, h)).query(points)
+    d, _ = cKDTree(sample_segments(a, b, h)[0]).query(points)
     return float(max(d.max(), _sup_along(a, b, cKDTree(points), h)))
 
 
@@ -230,8 +213,8 @@ def _hausdorff_curves(a1, b1, a2, b2, h) -> float:
     if len(a1) == 0 or len(a2) == 0:
         return float("inf")
     # targets sampled every 2.5h: distances to them exceed those to the curves by <= 1.25h
-    t1 = cKDTree(_sample(a1, b1, 2.5 * h))
-    t2 = cKDTree(_sample(a2, b2, 2.5 * h))
+    t1 = cKDTree(sample_segments(a1, b1, 2.5 * h)[0])
+    t2 = cKDTree(sample_segments(a2, b2, 2.5 * h)[0])
     return float(max(_sup_along(a1, b1, t2, h), _sup_along(a2, b2, t1, h)))
 
 
@@ -308,9 +291,7 @@ def pixel_phase(mesh: Mesh, *, chunk: int = 2_000_000):
 
 
 def _orient(a, b, c):
-    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
-        c[..., 0] - a[..., 0]
-    )
+    return cross(b - a, c - a)
 
 
 def _triangle_components(mesh: Mesh):

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._geometry import sample_segments as _sample
 from ._validate import as_mask, check_positive
 
 __all__ = ["InteriorPoints", "hit_and_run", "interior_points", "sample_segments"]
@@ -48,15 +49,8 @@ class InteriorPoints:
 
 
 def sample_segments(vertices: np.ndarray, segments: np.ndarray, step: float) -> np.ndarray:
-    """Points along every segment, no farther than `step` apart, endpoints included."""
-    a = vertices[segments[:, 0]]
-    b = vertices[segments[:, 1]]
-    L = np.hypot(*(b - a).T)
-    ns = np.maximum(np.ceil(L / step).astype(np.int64), 1)
-    rep = np.repeat(np.arange(len(segments)), ns)
-    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
-    t = (k / np.repeat(ns, ns))[:, None]
-    pts = a[rep] + t * (b[rep] - a[rep])
+    """Points along every segment of a graph, no farther than `step` apart, vertices included."""
+    pts, _ = _sample(vertices[segments[:, 0]], vertices[segments[:, 1]], step)
     return np.concatenate([pts, vertices])
 
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._geometry import cross, sample_segments
 from ._validate import check_positive
 from .contour import ContourLoops
 from .mesh import INTERFACE
@@ -242,10 +243,6 @@ def _dense_points(
 # ---------------------------------------------------------------------------------------------
 
 
-def _cross(u, v):
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
 def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     """For every candidate m, the farthest candidate j it may be joined to by one chord.
 
@@ -284,7 +281,7 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
         for c, side in ((0, 1.0), (1, -1.0), (2, 0.0)):
             v = d.chk[seg, c] - p0
             rho = np.hypot(v[:, 0], v[:, 1])
-            phi = np.arctan2(_cross(ref, v), (ref * v).sum(1))
+            phi = np.arctan2(cross(ref, v), (ref * v).sum(1))
             alpha = np.where(
                 rho > tol, np.arcsin(np.minimum(tol / np.maximum(rho, 1e-12), 1)), np.pi
             )
@@ -301,7 +298,7 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
         j = m + t
         v = d.pos[j] - p0
         L = np.hypot(v[:, 0], v[:, 1])
-        th = np.arctan2(_cross(ref, v), (ref * v).sum(1))
+        th = np.arctan2(cross(ref, v), (ref * v).sum(1))
         ok = (
             (th >= lo - 1e-9)
             & (th <= hi + 1e-9)
@@ -369,7 +366,7 @@ def _point_segment(q, a, b):
     t = np.where(ll > 0, (aq * ab).sum(-1) / np.where(ll > 0, ll, 1.0), 0.0)
     tc = np.clip(t, 0.0, 1.0)
     diff = aq - tc[..., None] * ab
-    return np.hypot(diff[..., 0], diff[..., 1]), t, _cross(ab, aq)
+    return np.hypot(diff[..., 0], diff[..., 1]), t, cross(ab, aq)
 
 
 def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
@@ -455,7 +452,7 @@ def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarra
     p1, q1, p2, q2 = P[sa], Q[sa], P[sb], Q[sb]
 
     def orient(a, b, c):
-        return _cross(b - a, c - a)
+        return cross(b - a, c - a)
 
     o1, o2 = orient(p1, q1, p2), orient(p1, q1, q2)
     o3, o4 = orient(p2, q2, p1), orient(p2, q2, q1)
@@ -465,7 +462,6 @@ def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarra
     # segments sharing one endpoint intersect only if they fold onto each other
     one = n_shared == 1
     if one.any():
-        ia, ib = np.nonzero(shared[one].reshape(-1, 4))[1] // 2, None
         flat = shared[one].reshape(-1, 4)
         pos = np.argmax(flat, axis=1)
         ia, ib = pos // 2, pos % 2
@@ -474,7 +470,7 @@ def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarra
         sv = points[A[np.arange(len(A)), ia]]
         oa = points[A[np.arange(len(A)), 1 - ia]]
         ob = points[B[np.arange(len(B)), 1 - ib]]
-        fold = (_cross(oa - sv, ob - sv) == 0) & (((oa - sv) * (ob - sv)).sum(1) > 0)
+        fold = (cross(oa - sv, ob - sv) == 0) & (((oa - sv) * (ob - sv)).sum(1) > 0)
         hit[np.flatnonzero(one)] = fold
     hit |= (n_shared == 0) & collinear & general
     hit |= n_shared >= 2  # duplicate segment
@@ -709,16 +705,6 @@ def _centre_trees(loops: ContourLoops):
     return cKDTree(xs), cKDTree(cs)
 
 
-def _sample_chords(a, b, h):
-    """Points every <= h along each chord a -> b, endpoints included, and their chord index."""
-    L = np.hypot(*(b - a).T)
-    ns = np.ceil(L / h).astype(np.int64) + 1
-    rep = np.repeat(np.arange(len(a)), ns)
-    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
-    t = k / np.repeat(np.maximum(ns - 1, 1), ns)
-    return a[rep] + t[:, None] * (b[rep] - a[rep]), rep
-
-
 def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
     """Chords with a point at `bound` or more from every contour pixel centre of a phase.
 
@@ -731,7 +717,7 @@ def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
     for h in (0.25, 0.05):
         if len(cand) == 0:
             break
-        pts, rep = _sample_chords(d.pos[i[cand]], d.pos[j[cand]], h)
+        pts, rep = sample_segments(d.pos[i[cand]], d.pos[j[cand]], h)
         worst = np.zeros(len(cand))
         for tree in trees:
             dist, _ = tree.query(pts, distance_upper_bound=bound + 1.0)

@@ -15,16 +15,13 @@ import triangle as tr
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ._geometry import cross
 from ._validate import check_positive
 from .mesh import BORDER, INTERFACE, Mesh
 from .points import InteriorPoints
 from .pslg import PSLG
 
 __all__ = ["triangulate_pslg"]
-
-
-def _cross(u, v):
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 def triangulate_pslg(
@@ -105,7 +102,7 @@ def triangulate_pslg(
     a = pslg.vertices[pslg.segments[s_idx, 0]]
     b = pslg.vertices[pslg.segments[s_idx, 1]]
     c = pts[tri[ti, li]]
-    left = _cross(b - a, c - a) > 0
+    left = cross(b - a, c - a) > 0
     vote = np.where(left, 1, 0)
     face_phase = np.full(n_faces, -1, np.int64)
     if len(ti):

@@ -1,0 +1,27 @@
+"""Small geometric helpers shared by the stages."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """2D cross product u × v over the last axis (positive: v turns left of u on screen)."""
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def sample_segments(a: np.ndarray, b: np.ndarray, h: float):
+    """Points every <= h along each segment a → b, both ends included.
+
+    Returns
+    -------
+    points : (P, 2) ndarray of float64
+    owner : (P,) ndarray of int64
+        The segment each point lies on.
+    """
+    L = np.hypot(*(b - a).T) if len(a) else np.zeros(0)
+    ns = np.ceil(L / h).astype(np.int64) + 1
+    rep = np.repeat(np.arange(len(a)), ns)
+    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
+    t = (k / np.repeat(np.maximum(ns - 1, 1), ns))[:, None]
+    return a[rep] + t * (b[rep] - a[rep]), rep
