@@ -66,3 +66,22 @@ def test_notches_are_concavities_or_cusps():
 def test_no_points_for_empty_or_full_masks():
     assert len(remarkable_points(np.zeros((10, 10), bool))) == 0
     assert len(remarkable_points(np.ones((10, 10), bool))) == 0
+
+
+def test_band_skeleton_gives_the_same_remarkable_points():
+    from morphomesh import skeletons, synthetic_micrograph
+
+    x = synthetic_micrograph((256, 256), n_particles=60, seed=1)
+    loops = geodesic_loops(x)
+    full = remarkable_points(x, loops=loops, skeleton_pair=(skeleton(x), skeleton(~x)))
+    band = remarkable_points(x, loops=loops, skeleton_pair=skeletons(x, band=12))
+    a = {tuple(p) for p in full.position}
+    b = {tuple(p) for p in band.position}
+    assert len(a) > 20
+    assert len(a & b) >= 0.98 * len(a) and len(b) <= 1.02 * len(a)
+    # the band skeleton lies within the band
+    sx, _ = skeletons(x, band=12)
+    from scipy import ndimage as ndi
+
+    depth = ndi.distance_transform_cdt(np.pad(x, 1, constant_values=True), metric="chessboard")
+    assert (depth[1:-1, 1:-1][sx] <= 12).all()

@@ -21,7 +21,14 @@ from .pipeline import STAGES, MeshParams, MeshResult, StageError, mesh_image
 from .points import InteriorPoints, hit_and_run, interior_points
 from .pslg import PSLG, build_pslg, segment_intersections
 from .samples import article_shape, load_sample, synthetic_micrograph
-from .skeleton import KIND_NAMES, RemarkablePoints, end_points, remarkable_points, skeleton
+from .skeleton import (
+    KIND_NAMES,
+    RemarkablePoints,
+    end_points,
+    remarkable_points,
+    skeleton,
+    skeletons,
+)
 from .triangulate import triangulate_pslg
 
 __version__ = "0.1.0"
@@ -55,6 +62,7 @@ __all__ = [
     "remarkable_points",
     "segment_intersections",
     "skeleton",
+    "skeletons",
     "synthetic_micrograph",
     "thin_zones",
     "topology",

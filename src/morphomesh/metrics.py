@@ -164,8 +164,8 @@ def hausdorff(points_a: np.ndarray, points_b: np.ndarray, *, lipschitz: float = 
         return 0.0
     if len(points_a) == 0 or len(points_b) == 0:
         return float("inf")
-    da, _ = cKDTree(points_b).query(points_a)
-    db, _ = cKDTree(points_a).query(points_b)
+    da, _ = cKDTree(points_b).query(points_a, workers=-1)
+    db, _ = cKDTree(points_a).query(points_b, workers=-1)
     return float(max(da.max(), db.max()) + lipschitz)
 
 
@@ -180,7 +180,7 @@ def _sup_along(a: np.ndarray, b: np.ndarray, tree: cKDTree, h: float) -> float:
         return 0.0
     coarse = 4.0 * h
     pts, rep = sample_segments(a, b, coarse)
-    d, _ = tree.query(pts)
+    d, _ = tree.query(pts, workers=-1)
     per = np.zeros(len(a))
     np.maximum.at(per, rep, d)
     bound = per + 0.5 * coarse
@@ -188,7 +188,7 @@ def _sup_along(a: np.ndarray, b: np.ndarray, tree: cKDTree, h: float) -> float:
     cand = np.flatnonzero(bound > lower + 0.5 * h)
     if len(cand):
         pts, rep = sample_segments(a[cand], b[cand], h)
-        d, _ = tree.query(pts)
+        d, _ = tree.query(pts, workers=-1)
         fine = np.zeros(len(cand))
         np.maximum.at(fine, rep, d)
         bound[cand] = np.minimum(bound[cand], fine + 0.5 * h)
@@ -202,7 +202,7 @@ def _hausdorff_to_curve(points, a, b, h) -> float:
     if len(points) == 0 or len(a) == 0:
         return float("inf")
     # samples on the curve: the distance to them is never below the distance to the curve
-    d, _ = cKDTree(sample_segments(a, b, h)[0]).query(points)
+    d, _ = cKDTree(sample_segments(a, b, h)[0]).query(points, workers=-1)
     return float(max(d.max(), _sup_along(a, b, cKDTree(points), h)))
 
 

@@ -15,7 +15,7 @@ from .metrics import FidelityReport, fidelity_report
 from .morphology import ThinZones, inner_gradient, thin_zones
 from .points import InteriorPoints, interior_points
 from .pslg import PSLG, build_pslg
-from .skeleton import RemarkablePoints, remarkable_points, skeleton
+from .skeleton import RemarkablePoints, remarkable_points, skeletons
 from .triangulate import triangulate_pslg
 
 __all__ = ["STAGES", "MeshParams", "MeshResult", "StageError", "mesh_image"]
@@ -119,7 +119,8 @@ class MeshResult:
     thin, thin_complement : ThinZones
         P(X), P_g and the same for Xᶜ.
     skeleton, skeleton_complement : (M, N) ndarray of bool
-        S(X) and S(Xᶜ).
+        S(X) and S(Xᶜ), thinned within 2 × max_depth + 4 px of the contour (see `skeletons`):
+        every end point that can be remarkable lies there.
     loops : ContourLoops
     remarkable : RemarkablePoints
     pslg : PSLG
@@ -228,8 +229,7 @@ def mesh_image(
     contour_c = inner_gradient(~x)
     thin_x = run("thin zones", thin_zones, x, p.thin_radius)
     thin_c = thin_zones(~x, p.thin_radius)
-    skel_x = run("skeletons", skeleton, x)
-    skel_c = skeleton(~x)
+    skel_x, skel_c = run("skeletons", skeletons, x, band=2 * p.max_depth + 4)
     loops = run("loops", geodesic_loops, x, connectivity=conn)
     rem = run(
         "remarkable points",
@@ -238,7 +238,7 @@ def mesh_image(
         connectivity=conn,
         max_depth=p.max_depth,
         loops=loops,
-        skeletons=(skel_x, skel_c),
+        skeleton_pair=(skel_x, skel_c),
     )
     graph = run(
         "pslg",

@@ -63,10 +63,11 @@ def hit_and_run(
     thin_factor: float = 2.0,
     avoid: np.ndarray | None = None,
     avoid_factor: float = 0.8,
-    walkers: int = 2048,
-    stop_fraction: float = 0.005,
+    walkers: int | None = None,
+    stop_fraction: float = 0.01,
     max_batches: int = 400,
-    max_tries: int = 24,
+    max_tries: int = 8,
+    margin: float = 0.0,
 ):
     """Repulsive points in `region` drawn by hit-and-run walks.
 
@@ -86,14 +87,19 @@ def hit_and_run(
         Points (the PSLG, sampled) to keep at least ``avoid_factor`` × the local spacing away.
     avoid_factor : float
         β, distance to `avoid` in units of the local spacing.
-    walkers : int
-        Walks run side by side (one batch = one step of each).
+    walkers : int, optional
+        Walks run side by side (one batch = one step of each); default: one per 8 pixels of
+        the region, between 256 and 8192.
     stop_fraction : float
-        Stop when a batch keeps fewer than this fraction of its candidates.
+        Stop after two batches in a row that keep fewer than this fraction of the walkers.
     max_batches : int
         Hard limit on the number of batches.
     max_tries : int
         Tries per step to land in `region` on the random line before the walk stays put.
+    margin : float
+        Walk only where the taxicab distance to the outside of `region` (the image border
+        included) is at least this, in pixels. Points closer to the boundary would be refused
+        by the repulsion from `avoid` anyway; leaving them out of the walk saves the draws.
 
     Returns
     -------
@@ -110,9 +116,16 @@ def hit_and_run(
     H, W = X.shape
     T = as_mask(thin, name="thin") & X if thin is not None else None
     stats = {"candidates": 0, "batches": 0}
+    if margin > 0:
+        from scipy import ndimage as ndi
+
+        depth = ndi.distance_transform_cdt(np.pad(X, 1), metric="taxicab")[1:-1, 1:-1]
+        X = X & (depth >= margin)
     flat = np.flatnonzero(X)
     if len(flat) == 0:
         return np.zeros((0, 2)), np.zeros(0, bool), stats
+    if walkers is None:
+        walkers = int(np.clip(len(flat) // 8, 256, 8192))
     r_min = theta / f if T is not None and T.any() else theta
     cell = r_min / math.sqrt(2.0)
     gh, gw = int(math.ceil(H / cell)) + 1, int(math.ceil(W / cell)) + 1
@@ -151,19 +164,15 @@ def hit_and_run(
         t_hi = np.where(flat_u, np.inf, np.maximum(ta, tb))
         tmin = t_lo.max(axis=1)
         tmax = t_hi.min(axis=1)
-        new = x.copy()
-        pending = np.arange(walkers)
-        for _try in range(max_tries):
-            t = rng.uniform(tmin[pending], tmax[pending])
-            y = x[pending] + t[:, None] * u[pending]
-            ok, _, _ = inside(y)
-            new[pending[ok]] = y[ok]
-            pending = pending[~ok]
-            if len(pending) == 0:
-                break
-        moved = np.ones(walkers, bool)
-        moved[pending] = False
-        x = new
+        # rejection on the line, all tries at once: the first try that lands in X wins
+        t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
+        y = x[:, None, :] + t[..., None] * u[:, None, :]
+        yi = np.clip(np.rint(y[..., 0]).astype(np.int64), 0, H - 1)
+        yj = np.clip(np.rint(y[..., 1]).astype(np.int64), 0, W - 1)
+        hit = X[yi, yj]
+        moved = hit.any(axis=1)
+        first = np.argmax(hit, axis=1)
+        x = np.where(moved[:, None], y[np.arange(walkers), first], x)
         cand = x[moved]
         stats["candidates"] += len(cand)
         if len(cand) == 0:
@@ -176,20 +185,25 @@ def hit_and_run(
         if tree is not None:
             dist, _ = tree.query(cand, distance_upper_bound=avoid_factor * theta)
             ok &= dist >= avoid_factor * r
-        # --- repulsion from kept points (grid) ------------------------------------------------
-        gi = np.floor((cand[:, 0] + 0.5) / cell).astype(np.int64)
-        gj = np.floor((cand[:, 1] + 0.5) / cell).astype(np.int64)
-        ni = gi[:, None] + dr[None, :]
-        nj = gj[:, None] + dc[None, :]
-        valid = (ni >= 0) & (ni < gh) & (nj >= 0) & (nj < gw)
-        nb = np.where(valid, grid[np.clip(ni, 0, gh - 1), np.clip(nj, 0, gw - 1)], -1)
-        has = nb >= 0
-        if has.any() and len(kept_pts):
-            q = kept_pts[np.maximum(nb, 0)]
-            dd = np.hypot(q[..., 0] - cand[:, None, 0], q[..., 1] - cand[:, None, 1])
-            rr = np.minimum(r[:, None], kept_r[np.maximum(nb, 0)])
-            ok &= ~np.any(has & (dd < rr), axis=1)
+        # --- repulsion from kept points (grid), for the candidates still in the running --------
         idx = np.flatnonzero(ok)
+        if len(idx) and len(kept_pts):
+            gi = np.floor((cand[idx, 0] + 0.5) / cell).astype(np.int64)
+            gj = np.floor((cand[idx, 1] + 0.5) / cell).astype(np.int64)
+            ni = np.clip(gi[:, None] + dr[None, :], 0, gh - 1)
+            nj = np.clip(gj[:, None] + dc[None, :], 0, gw - 1)
+            nb = grid[ni, nj]  # a clipped index only adds an exact distance test
+            rows, cols = np.nonzero(nb >= 0)
+            if len(rows):
+                p_idx = nb[rows, cols]
+                q = kept_pts[p_idx]
+                c = cand[idx[rows]]
+                close = np.hypot(q[:, 0] - c[:, 0], q[:, 1] - c[:, 1]) < np.minimum(
+                    r[idx[rows]], kept_r[p_idx]
+                )
+                taken = np.zeros(len(idx), bool)
+                taken[rows[close]] = True
+                idx = idx[~taken]
         # --- conflicts inside the batch: the earlier candidate wins ----------------------------
         if len(idx) > 1:
             pairs = cKDTree(cand[idx]).query_pairs(theta, output_type="ndarray")
@@ -204,10 +218,12 @@ def hit_and_run(
             kept_pts = np.concatenate([kept_pts, cand[idx]])
             kept_r = np.concatenate([kept_r, r[idx]])
             kept_thin = np.concatenate([kept_thin, is_thin[idx]])
-            grid[gi[idx], gj[idx]] = base + np.arange(len(idx))
+            gi = np.floor((cand[idx, 0] + 0.5) / cell).astype(np.int64)
+            gj = np.floor((cand[idx, 1] + 0.5) / cell).astype(np.int64)
+            grid[gi, gj] = base + np.arange(len(idx))
         if len(idx) < stop_fraction * walkers:
             quiet += 1
-            if quiet >= 3:
+            if quiet >= 2:
                 break
         else:
             quiet = 0
@@ -278,6 +294,7 @@ def interior_points(
             thin_factor=thin_factor,
             avoid=avoid,
             avoid_factor=beta,
+            margin=beta * th / thin_factor - 1.5,
         )
         pts.append(p)
         phases.append(np.full(len(p), ph, np.int8))

@@ -107,6 +107,7 @@ class _Dense:
     remarkable: np.ndarray  # (n,) int8, -1 where none
     chain_of: np.ndarray  # (n,) chain index
     last: np.ndarray  # (n,) index of the chain's last point
+    corner: np.ndarray  # (n, 2) the X / Xᶜ pixel of the step is a corner pixel (two edges)
 
 
 def _dense_points(
@@ -188,6 +189,18 @@ def _dense_points(
     chk[:, 2] = pos[nxt]
     chk[cut, 2] = loops.end[edge_of[cut]]
     chk[~valid] = pos[~valid, None, :]
+    # pixels bounded by two consecutive edges of their loop (corner pixels)
+    E_all = len(loops.start)
+    eidx = np.arange(E_all)
+    loop_first = np.repeat(loops.offsets[:-1], np.diff(loops.offsets))
+    loop_last = np.repeat(loops.offsets[1:] - 1, np.diff(loops.offsets))
+    e_next = np.where(eidx == loop_last, loop_first, eidx + 1)
+    e_prev = np.where(eidx == loop_first, loop_last, eidx - 1)
+    corner_e = np.zeros((E_all, 2), bool)
+    for c, side in ((0, loops.left), (1, loops.right)):
+        corner_e[:, c] = np.all(side == side[e_next], 1) | np.all(side == side[e_prev], 1)
+    corner = np.zeros((n, 2), bool)
+    corner[valid] = corner_e[ev]
 
     chain_of = np.repeat(np.arange(K), per_chain)
     # thin-weighted arc length
@@ -235,12 +248,16 @@ def _dense_points(
         remarkable=rk,
         chain_of=chain_of,
         last=np.repeat(last_idx, per_chain),
+        corner=corner,
     )
 
 
 # ---------------------------------------------------------------------------------------------
 # greedy reach by angular sleeves, for all candidate starts at once
 # ---------------------------------------------------------------------------------------------
+
+
+_CORNER_MARGIN = 0.04
 
 
 def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
@@ -285,11 +302,19 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
             alpha = np.where(
                 rho > tol, np.arcsin(np.minimum(tol / np.maximum(rho, 1e-12), 1)), np.pi
             )
+            if side != 0:
+                # a corner pixel's centre is passed with a margin: a chord through it would
+                # leave the chord more than a pixel from the other phase's centres
+                margin = np.where(
+                    d.corner[seg, c],
+                    np.arcsin(np.minimum(_CORNER_MARGIN / np.maximum(rho, 1e-12), 1.0)),
+                    0.0,
+                )
             if side > 0:
                 lo = np.maximum(lo, phi - alpha)
-                hi = np.minimum(hi, np.where(rho > 1e-12, phi, hi))
+                hi = np.minimum(hi, np.where(rho > 1e-12, phi - margin, hi))
             elif side < 0:
-                lo = np.maximum(lo, np.where(rho > 1e-12, phi, lo))
+                lo = np.maximum(lo, np.where(rho > 1e-12, phi + margin, lo))
                 hi = np.minimum(hi, phi + alpha)
             else:
                 lo = np.maximum(lo, phi - alpha)
@@ -323,20 +348,27 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     return nxt, valid
 
 
-def _lookahead(nxt: np.ndarray, valid: np.ndarray) -> np.ndarray:
+def _lookahead(nxt: np.ndarray, valid: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
     """Choose, among the valid chords from each point, the one whose end reaches farthest.
 
     Plain greedy (always the longest chord) often ends a chord where the next one can only be
-    short; looking one chord ahead removes most of those short segments.
+    short; looking one chord ahead removes most of those short segments. With `rows`, only
+    those rows are computed (the others are returned as -1).
     """
     n, T = valid.shape
-    idx = np.arange(n)
+    idx = np.arange(n) if rows is None else rows
     J = np.minimum(idx[:, None] + np.arange(T)[None, :], n - 1)
-    score = np.where(valid, nxt[J] * (T + 1) + np.arange(T)[None, :], -1)
-    best_t = np.argmax(score, axis=1)
-    out = idx + best_t
-    out[~valid.any(axis=1)] = nxt[~valid.any(axis=1)]
-    return np.minimum(np.maximum(out, np.minimum(idx + 1, nxt)), nxt)
+    v = valid[idx]
+    score = np.where(v, nxt[J] * (T + 1) + np.arange(T)[None, :], -1)
+    out = idx + np.argmax(score, axis=1)
+    none = ~v.any(axis=1)
+    out[none] = nxt[idx[none]]
+    out = np.minimum(np.maximum(out, np.minimum(idx + 1, nxt[idx])), nxt[idx])
+    if rows is None:
+        return out
+    full = np.full(n, -1, np.int64)
+    full[rows] = out
+    return full
 
 
 def _path(nxt: np.ndarray, starts: np.ndarray) -> np.ndarray:
@@ -624,12 +656,21 @@ def build_pslg(
     T = valid.shape[1]
     verified = np.zeros_like(valid)
     verified[:, 1] = True  # a single step along the contour is always faithful
+    choice = None
+    changed = None
+    per_round = stats.setdefault("rounds", [])  # (chords checked, failed, crossings)
     while True:
         keep = np.zeros(n, bool)
         if n:
             far_t = T - 1 - np.argmax(valid[:, ::-1], axis=1)
             nxt = np.minimum(np.arange(n) + far_t, d.last)
-            keep = _path(_lookahead(nxt, valid), d.offsets[:-1])
+            if choice is None:
+                choice = _lookahead(nxt, valid)
+            else:  # only rows whose window holds a changed row need choosing again
+                rows = np.unique((changed[:, None] - np.arange(T)[None, :]).ravel())
+                rows = rows[(rows >= 0) & (rows < n)]
+                choice[rows] = _lookahead(nxt, valid, rows)[rows]
+            keep = _path(choice, d.offsets[:-1])
         keep |= d.mandatory
         kept = np.flatnonzero(keep)
         i, j = _consecutive(kept, d)
@@ -654,6 +695,7 @@ def build_pslg(
                 )
             bad[hs] = True
         bad &= j - i >= 2
+        per_round.append((int(len(todo)), int(bad.sum()), int(len(hits))))
         if not bad.any():
             break
         rounds += 1
@@ -661,7 +703,11 @@ def build_pslg(
             raise RuntimeError(
                 f"PSLG stage: could not make the graph injective in {max_repairs} rounds"
             )
-        valid[i[bad], j[bad] - i[bad]] = False
+        # a chord that fails seldom has a longer valid sibling from the same start: drop them
+        # too, which keeps the number of rounds small
+        tb = j[bad] - i[bad]
+        valid[i[bad]] &= np.arange(T)[None, :] < tb[:, None]
+        changed = i[bad]
         rejected += int(bad.sum())
     stats["repair_rounds"] = rounds
     stats["rejected_chords"] = rejected
@@ -720,7 +766,7 @@ def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
         pts, rep = sample_segments(d.pos[i[cand]], d.pos[j[cand]], h)
         worst = np.zeros(len(cand))
         for tree in trees:
-            dist, _ = tree.query(pts, distance_upper_bound=bound + 1.0)
+            dist, _ = tree.query(pts, distance_upper_bound=bound + 1.0, workers=-1)
             np.maximum.at(worst, rep, np.minimum(dist, bound + 1.0))
         unsure = worst > bound - 0.5 * h
         if h == 0.05:
