@@ -222,3 +222,20 @@ def test_progress_reports_every_stage():
     assert names == list(STAGES) + ["done"]
     fr = [f for _, f in seen]
     assert fr == sorted(fr) and fr[-1] == 1.0
+
+
+def test_smoothing_raises_angles_and_keeps_fidelity():
+    x = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=4)
+    plain = mesh_image(x, seed=1)
+    smooth = mesh_image(x, seed=1, smoothing=6)
+    _assert_faithful(smooth)
+    assert smooth.report.min_angle["median"] > plain.report.min_angle["median"] + 1.0
+    assert smooth.report.min_angle["p5"] >= plain.report.min_angle["p5"] - 0.5
+
+    # the boundary does not move: the same interface vertices in both
+    def iface(m):
+        return {tuple(p) for p in m.points[np.unique(m.interface_edges)]}
+
+    assert iface(plain.mesh) == iface(smooth.mesh)
+    with pytest.raises(ValueError, match="smoothing"):
+        mesh_image(x, smoothing=-1)

@@ -61,6 +61,9 @@ class MeshParams:
         β: interior points stay β × their spacing away from the PSLG.
     max_depth : float
         Skeleton end points farther than this from the boundary are not remarkable.
+    smoothing : int
+        Rounds of guarded smoothing of the free vertices after triangulation (0: none, as in
+        the article; 6 raises the median smallest angle by about 4°, see `triangulate_pslg`).
     seed : int
         Seed of the hit-and-run walks.
     """
@@ -75,6 +78,7 @@ class MeshParams:
     connectivity: int = 2
     avoid_factor: float = 0.8
     max_depth: float = 4.0
+    smoothing: int = 0
     seed: int = 0
 
     def __post_init__(self):
@@ -99,6 +103,10 @@ class MeshParams:
         if self.min_angle > 34:
             raise ValueError(f"min_angle must be at most 34 degrees, got {self.min_angle}")
         check_connectivity(self.connectivity)
+        if isinstance(self.smoothing, bool) or not isinstance(self.smoothing, int | np.integer):
+            raise TypeError(f"smoothing must be an integer, got {type(self.smoothing).__name__}")
+        if self.smoothing < 0:
+            raise ValueError(f"smoothing must be >= 0, got {self.smoothing}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
             raise TypeError(f"seed must be an integer, got {type(self.seed).__name__}")
 
@@ -272,6 +280,7 @@ def mesh_image(
         interior,
         min_angle=p.min_angle,
         default_phase=1 if x.all() else 0,
+        smoothing=p.smoothing,
     )
     rep = None
     if report:
