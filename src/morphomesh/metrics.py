@@ -144,9 +144,9 @@ def edge_table(triangles: np.ndarray, n_points: int):
     return edges, tri, count
 
 
-def phase_boundary(mesh: Mesh) -> np.ndarray:
+def phase_boundary(mesh: Mesh, *, table=None) -> np.ndarray:
     """(F, 2) edges of L(X): the edges between triangles of different phases."""
-    edges, tri, _ = edge_table(mesh.triangles, mesh.n_points)
+    edges, tri, _ = table if table is not None else edge_table(mesh.triangles, mesh.n_points)
     both = tri[:, 1] >= 0
     differ = np.zeros(len(edges), bool)
     differ[both] = mesh.phase[tri[both, 0]] != mesh.phase[tri[both, 1]]
@@ -234,7 +234,7 @@ def _crack_segments(mask: np.ndarray):
 # ---------------------------------------------------------------------------------------------
 
 
-def pixel_phase(mesh: Mesh, *, chunk: int = 2_000_000):
+def pixel_phase(mesh: Mesh, *, chunk: int = 2_000_000, components=None):
     """Which phases cover each pixel centre, and the mesh component there.
 
     Returns
@@ -246,7 +246,7 @@ def pixel_phase(mesh: Mesh, *, chunk: int = 2_000_000):
     n_components : dict of phase -> int
     """
     H, W = mesh.shape
-    comp, ncomp = _triangle_components(mesh)
+    comp, _ = components if components is not None else _triangle_components(mesh)
     phases = [int(p) for p in np.unique(mesh.phase)]
     covered = {p: np.zeros((H, W), bool) for p in phases}
     component = {p: np.full((H, W), -1, np.int64) for p in phases}
@@ -294,9 +294,9 @@ def _orient(a, b, c):
     return cross(b - a, c - a)
 
 
-def _triangle_components(mesh: Mesh):
+def _triangle_components(mesh: Mesh, table=None):
     """Components of same-phase triangles joined by a shared edge."""
-    _, tri, _ = edge_table(mesh.triangles, mesh.n_points)
+    _, tri, _ = table if table is not None else edge_table(mesh.triangles, mesh.n_points)
     both = tri[:, 1] >= 0
     t0, t1 = tri[both, 0], tri[both, 1]
     same = mesh.phase[t0] == mesh.phase[t1]
@@ -327,9 +327,9 @@ def topology(mask, *, connectivity: int = 2) -> dict:
     return out
 
 
-def _mesh_topology(mesh: Mesh, comp: np.ndarray) -> dict:
+def _mesh_topology(mesh: Mesh, comp: np.ndarray, table) -> dict:
     """Components and holes of each phase in the mesh (triangles joined by shared edges)."""
-    edges, tri, count = edge_table(mesh.triangles, mesh.n_points)
+    edges, tri, count = table
     on_border = tri[:, 1] < 0
     border_tris = tri[on_border, 0]
     out = {}
@@ -416,7 +416,8 @@ def fidelity_report(
     for p, npx in ((1, int(x.sum())), (0, int((~x).sum()))):
         a = float(area_t[mesh.phase == p].sum())
         area[p] = {"mesh": a, "pixels": npx, "relative_error": (a - npx) / max(npx, 1)}
-    edges, etri, count = edge_table(tris, len(pts))
+    table = edge_table(tris, len(pts))
+    edges, etri, count = table
     boundary = count == 1
     bp = pts[edges[boundary]]
     on_rect = (
@@ -444,7 +445,7 @@ def fidelity_report(
     )
 
     # --- Hausdorff distances --------------------------------------------------------------
-    lx = phase_boundary(mesh)
+    lx = phase_boundary(mesh, table=table)
     la, lb = pts[lx[:, 0]], pts[lx[:, 1]]
     centres = np.argwhere(inner_gradient(x, footprint="cross")).astype(np.float64)
     hd_contour = _hausdorff_to_curve(centres, la, lb, h)
@@ -453,9 +454,9 @@ def fidelity_report(
 
     # --- topology and pixel agreement -----------------------------------------------------
     img_topo = topology(x, connectivity=conn)
-    covered, component, _ = pixel_phase(mesh)
-    comp, _ = _triangle_components(mesh)
-    mesh_topo = _mesh_topology(mesh, comp)
+    comp, n_comp = _triangle_components(mesh, table)
+    covered, component, _ = pixel_phase(mesh, components=(comp, n_comp))
+    mesh_topo = _mesh_topology(mesh, comp, table)
     match = img_topo == mesh_topo
     disagree = np.zeros((H, W), bool)
     for p, region in ((1, x), (0, ~x)):
@@ -471,7 +472,8 @@ def fidelity_report(
             match = False
             continue
         sel = (lab > 0) & (mc >= 0)
-        pairs = np.unique(np.stack([lab[sel], mc[sel]], 1), axis=0)
+        key = np.unique(lab[sel].astype(np.int64) * (int(mc.max()) + 1) + mc[sel])
+        pairs = np.stack([key // (int(mc.max()) + 1), key % (int(mc.max()) + 1)], 1)
         one_to_one = (
             len(pairs) == n
             and len(np.unique(pairs[:, 0])) == n
