@@ -239,3 +239,21 @@ def test_smoothing_raises_angles_and_keeps_fidelity():
     assert iface(plain.mesh) == iface(smooth.mesh)
     with pytest.raises(ValueError, match="smoothing"):
         mesh_image(x, smoothing=-1)
+
+
+def test_steps_generator_yields_progress_and_returns_the_result():
+    from morphomesh import mesh_image_steps
+
+    gen = mesh_image_steps(disc(), seed=3, report=False)
+    seen = []
+    while True:
+        try:
+            seen.append(next(gen))
+        except StopIteration as stop:
+            result = stop.value
+            break
+    assert [s for s, _ in seen] == [s for s in STAGES if s != "report"]
+    same = mesh_image(disc(), seed=3, report=False)
+    assert np.array_equal(result.mesh.triangles, same.mesh.triangles)
+    with pytest.raises(ValueError, match="2D image"):
+        next(mesh_image_steps(np.zeros((2, 3, 4))))

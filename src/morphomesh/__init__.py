@@ -17,7 +17,7 @@ from .contour import ContourLoops, geodesic_loops
 from .mesh import Mesh
 from .metrics import FidelityReport, fidelity_report, phase_boundary, topology
 from .morphology import ThinZones, inner_gradient, opening_disk, outer_gradient, thin_zones
-from .pipeline import STAGES, MeshParams, MeshResult, StageError, mesh_image
+from .pipeline import STAGES, MeshParams, MeshResult, StageError, mesh_image, mesh_image_steps
 from .points import InteriorPoints, hit_and_run, interior_points
 from .pslg import PSLG, build_pslg, segment_intersections
 from .samples import article_shape, load_sample, synthetic_micrograph
@@ -56,6 +56,7 @@ __all__ = [
     "interior_points",
     "load_sample",
     "mesh_image",
+    "mesh_image_steps",
     "opening_disk",
     "outer_gradient",
     "phase_boundary",

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -18,7 +18,7 @@ from .pslg import PSLG, build_pslg
 from .skeleton import RemarkablePoints, remarkable_points, skeletons
 from .triangulate import triangulate_pslg
 
-__all__ = ["STAGES", "MeshParams", "MeshResult", "StageError", "mesh_image"]
+__all__ = ["STAGES", "MeshParams", "MeshResult", "StageError", "mesh_image", "mesh_image_steps"]
 
 #: The stages in order, as reported to the progress callback.
 STAGES = (
@@ -160,6 +160,132 @@ class StageError(RuntimeError):
     """A stage of the pipeline failed; the message names it."""
 
 
+def _resolve_params(params: MeshParams | None, kwargs: dict) -> MeshParams:
+    p = params if params is not None else MeshParams()
+    if not isinstance(p, MeshParams):
+        raise TypeError(f"params must be a MeshParams, got {type(p).__name__}")
+    if kwargs:
+        unknown = sorted(set(kwargs) - set(MeshParams.__dataclass_fields__))
+        if unknown:
+            raise TypeError(f"unknown parameter(s) {unknown}; see MeshParams")
+        p = replace(p, **kwargs)
+    return p
+
+
+def mesh_image_steps(
+    mask,
+    *,
+    params: MeshParams | None = None,
+    report: bool = True,
+    threshold: float | None = None,
+    **kwargs,
+) -> Generator[tuple[str, float], None, MeshResult]:
+    """`mesh_image` as a generator: yields ``(stage, fraction)`` before each stage.
+
+    The generator's return value (``StopIteration.value``, or ``result = yield from ...``) is
+    the `MeshResult`. It is what a GUI worker thread runs to show progress; run synchronously
+    it is `mesh_image`. Bad input raises at the first ``next()``.
+    """
+    x = as_mask(mask, threshold=threshold)
+    p = _resolve_params(params, kwargs)
+    timings: dict = {}
+    names = [s for s in STAGES if report or s != "report"]
+    n_stages = len(names)
+    conn = p.connectivity
+    t_prev = [time.perf_counter(), None]
+
+    def run(k, fn, *a, **kw):
+        name = names[k]
+        try:
+            out = fn(*a, **kw)
+        except (ValueError, TypeError):
+            raise
+        except Exception as exc:  # name the stage that failed
+            raise StageError(f"stage '{name}' failed: {exc}") from exc
+        now = time.perf_counter()
+        timings[name] = now - t_prev[0]
+        t_prev[0] = now
+        return out
+
+    yield names[0], 0.0
+    contour, contour_c = run(0, lambda: (inner_gradient(x), inner_gradient(~x)))
+    yield names[1], 1 / n_stages
+    thin_x, thin_c = run(1, lambda: (thin_zones(x, p.thin_radius), thin_zones(~x, p.thin_radius)))
+    yield names[2], 2 / n_stages
+    skel_x, skel_c = run(2, skeletons, x, band=2 * p.max_depth + 4)
+    yield names[3], 3 / n_stages
+    loops = run(3, geodesic_loops, x, connectivity=conn)
+    yield names[4], 4 / n_stages
+    rem = run(
+        4,
+        remarkable_points,
+        x,
+        connectivity=conn,
+        max_depth=p.max_depth,
+        loops=loops,
+        skeleton_pair=(skel_x, skel_c),
+    )
+    yield names[5], 5 / n_stages
+    graph = run(
+        5,
+        build_pslg,
+        loops,
+        remarkable=rem,
+        thin_contour=thin_x.contour,
+        thin_contour_complement=thin_c.contour,
+        spacing=p.spacing,
+        thin_factor=p.thin_factor,
+        tolerance=p.tolerance,
+        k_max=p.k_max,
+    )
+    yield names[6], 6 / n_stages
+    interior = run(
+        6,
+        interior_points,
+        x,
+        graph.vertices,
+        graph.segments,
+        spacing=p.interior_spacing,
+        thin=thin_x.region,
+        thin_complement=thin_c.region,
+        thin_factor=p.thin_factor,
+        avoid_factor=p.avoid_factor,
+        seed=p.seed,
+    )
+    yield names[7], 7 / n_stages
+    mesh = run(
+        7,
+        triangulate_pslg,
+        graph,
+        interior,
+        min_angle=p.min_angle,
+        default_phase=1 if x.all() else 0,
+        smoothing=p.smoothing,
+    )
+    rep = None
+    if report:
+        yield names[8], 8 / n_stages
+        rep = run(8, fidelity_report, mesh, x, connectivity=conn)
+    timings["total"] = sum(timings.values())
+    return MeshResult(
+        mask=x,
+        params=p,
+        contour=contour,
+        contour_complement=contour_c,
+        thin=thin_x,
+        thin_complement=thin_c,
+        skeleton=skel_x,
+        skeleton_complement=skel_c,
+        loops=loops,
+        remarkable=rem,
+        pslg=graph,
+        interior=interior,
+        mesh=mesh,
+        report=rep,
+        timings=timings,
+    )
+
+
 def mesh_image(
     mask,
     *,
@@ -201,108 +327,15 @@ def mesh_image(
     >>> result.report.topology["match"], result.report.hausdorff_interpixel <= 1
     (True, True)
     """
-    x = as_mask(mask, threshold=threshold)
-    p = params if params is not None else MeshParams()
-    if not isinstance(p, MeshParams):
-        raise TypeError(f"params must be a MeshParams, got {type(p).__name__}")
-    if kwargs:
-        unknown = sorted(set(kwargs) - set(MeshParams.__dataclass_fields__))
-        if unknown:
-            raise TypeError(f"unknown parameter(s) {unknown}; see MeshParams")
-        p = replace(p, **kwargs)
-    timings: dict = {}
-    n_stages = len(STAGES) - (0 if report else 1)
-    state = {"k": 0, "t": time.perf_counter(), "name": None}
-
-    def stage(name):
-        now = time.perf_counter()
-        if state["name"] is not None:
-            timings[state["name"]] = now - state["t"]
-        state.update(name=name, t=now)
-        if progress is not None and name is not None:
-            progress(name, state["k"] / n_stages)
-        state["k"] += 1
-
-    def run(name, fn, *a, **kw):
-        stage(name)
+    steps = mesh_image_steps(mask, params=params, report=report, threshold=threshold, **kwargs)
+    while True:
         try:
-            return fn(*a, **kw)
-        except (ValueError, TypeError):
-            raise
-        except Exception as exc:  # name the stage that failed
-            raise StageError(f"stage '{name}' failed: {exc}") from exc
-
-    conn = p.connectivity
-    contour = run("contour", inner_gradient, x)
-    contour_c = inner_gradient(~x)
-    thin_x = run("thin zones", thin_zones, x, p.thin_radius)
-    thin_c = thin_zones(~x, p.thin_radius)
-    skel_x, skel_c = run("skeletons", skeletons, x, band=2 * p.max_depth + 4)
-    loops = run("loops", geodesic_loops, x, connectivity=conn)
-    rem = run(
-        "remarkable points",
-        remarkable_points,
-        x,
-        connectivity=conn,
-        max_depth=p.max_depth,
-        loops=loops,
-        skeleton_pair=(skel_x, skel_c),
-    )
-    graph = run(
-        "pslg",
-        build_pslg,
-        loops,
-        remarkable=rem,
-        thin_contour=thin_x.contour,
-        thin_contour_complement=thin_c.contour,
-        spacing=p.spacing,
-        thin_factor=p.thin_factor,
-        tolerance=p.tolerance,
-        k_max=p.k_max,
-    )
-    interior = run(
-        "interior points",
-        interior_points,
-        x,
-        graph.vertices,
-        graph.segments,
-        spacing=p.interior_spacing,
-        thin=thin_x.region,
-        thin_complement=thin_c.region,
-        thin_factor=p.thin_factor,
-        avoid_factor=p.avoid_factor,
-        seed=p.seed,
-    )
-    mesh = run(
-        "triangulation",
-        triangulate_pslg,
-        graph,
-        interior,
-        min_angle=p.min_angle,
-        default_phase=1 if x.all() else 0,
-        smoothing=p.smoothing,
-    )
-    rep = None
-    if report:
-        rep = run("report", fidelity_report, mesh, x, connectivity=conn)
-    stage(None)
-    timings["total"] = sum(timings.values())
+            stage, fraction = next(steps)
+        except StopIteration as stop:
+            result = stop.value
+            break
+        if progress is not None:
+            progress(stage, fraction)
     if progress is not None:
         progress("done", 1.0)
-    return MeshResult(
-        mask=x,
-        params=p,
-        contour=contour,
-        contour_complement=contour_c,
-        thin=thin_x,
-        thin_complement=thin_c,
-        skeleton=skel_x,
-        skeleton_complement=skel_c,
-        loops=loops,
-        remarkable=rem,
-        pslg=graph,
-        interior=interior,
-        mesh=mesh,
-        report=rep,
-        timings=timings,
-    )
+    return result
