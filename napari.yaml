@@ -4,12 +4,71 @@ visibility: public
 categories: ["Segmentation", "Utilities"]
 contributions:
   commands:
+    - id: morphomesh.mesh_widget
+      python_name: morphomesh._napari._widgets:MeshWidget
+      title: Mesh segmentation (whole pipeline)
+    - id: morphomesh.contour_widget
+      python_name: morphomesh._napari._widgets:contour_widget
+      title: "Stage 1: contour (inner gradient)"
+    - id: morphomesh.thin_zones_widget
+      python_name: morphomesh._napari._widgets:thin_zones_widget
+      title: "Stage 2: thin zones"
+    - id: morphomesh.skeletons_widget
+      python_name: morphomesh._napari._widgets:skeletons_widget
+      title: "Stage 3: skeletons"
+    - id: morphomesh.remarkable_points_widget
+      python_name: morphomesh._napari._widgets:remarkable_points_widget
+      title: "Stage 3: remarkable points"
+    - id: morphomesh.pslg_widget
+      python_name: morphomesh._napari._widgets:pslg_widget
+      title: "Stage 4-5: PSLG"
+    - id: morphomesh.interior_points_widget
+      python_name: morphomesh._napari._widgets:interior_points_widget
+      title: "Stage 6: interior points"
+    - id: morphomesh.triangulation_widget
+      python_name: morphomesh._napari._widgets:triangulation_widget
+      title: "Stage 7: triangulation"
     - id: morphomesh.sample_article
       python_name: morphomesh._napari._sample_data:article_sample
       title: Article-like shape (binary)
     - id: morphomesh.sample_micrograph
       python_name: morphomesh._napari._sample_data:micrograph_sample
       title: Micrograph-like segmentation (binary)
+    - id: morphomesh.sample_coins
+      python_name: morphomesh._napari._sample_data:coins_sample
+      title: Coins (scikit-image) and their segmentation
+  widgets:
+    - command: morphomesh.mesh_widget
+      display_name: Mesh segmentation
+    - command: morphomesh.contour_widget
+      display_name: Contour
+    - command: morphomesh.thin_zones_widget
+      display_name: Thin zones
+    - command: morphomesh.skeletons_widget
+      display_name: Skeletons
+    - command: morphomesh.remarkable_points_widget
+      display_name: Remarkable points
+    - command: morphomesh.pslg_widget
+      display_name: PSLG
+    - command: morphomesh.interior_points_widget
+      display_name: Interior points
+    - command: morphomesh.triangulation_widget
+      display_name: Triangulation
+  menus:
+    napari/layers/segment:
+      - submenu: morphomesh_stages
+      - command: morphomesh.mesh_widget
+    morphomesh_stages:
+      - command: morphomesh.contour_widget
+      - command: morphomesh.thin_zones_widget
+      - command: morphomesh.skeletons_widget
+      - command: morphomesh.remarkable_points_widget
+      - command: morphomesh.pslg_widget
+      - command: morphomesh.interior_points_widget
+      - command: morphomesh.triangulation_widget
+  submenus:
+    - id: morphomesh_stages
+      label: Mesh by stages (morphomesh)
   sample_data:
     - command: morphomesh.sample_article
       key: article
@@ -17,3 +76,6 @@ contributions:
     - command: morphomesh.sample_micrograph
       key: micrograph
       display_name: Micrograph-like segmentation (morphomesh)
+    - command: morphomesh.sample_coins
+      key: coins
+      display_name: Coins and segmentation (morphomesh)

@@ -156,8 +156,12 @@ class MeshResult:
     timings: dict = field(default_factory=dict)
 
 
-class StageError(RuntimeError):
-    """A stage of the pipeline failed; the message names it."""
+class StageError(Exception):
+    """A stage of the pipeline failed; the message names it.
+
+    Not a RuntimeError on purpose: Qt worker threads (superqt) take a RuntimeError for a
+    deleted widget and drop it silently, and this error must reach the user.
+    """
 
 
 def _resolve_params(params: MeshParams | None, kwargs: dict) -> MeshParams:
@@ -178,6 +182,7 @@ def mesh_image_steps(
     params: MeshParams | None = None,
     report: bool = True,
     threshold: float | None = None,
+    until: str | None = None,
     **kwargs,
 ) -> Generator[tuple[str, float], None, MeshResult]:
     """`mesh_image` as a generator: yields ``(stage, fraction)`` before each stage.
@@ -185,17 +190,27 @@ def mesh_image_steps(
     The generator's return value (``StopIteration.value``, or ``result = yield from ...``) is
     the `MeshResult`. It is what a GUI worker thread runs to show progress; run synchronously
     it is `mesh_image`. Bad input raises at the first ``next()``.
+
+    With `until` set to a name in `STAGES`, it stops after that stage: the later fields of the
+    result are None. The napari stage widgets use it to show one stage at a time.
     """
     x = as_mask(mask, threshold=threshold)
     p = _resolve_params(params, kwargs)
-    timings: dict = {}
-    names = [s for s in STAGES if report or s != "report"]
+    if until is not None and until not in STAGES:
+        raise ValueError(f"until must be one of {STAGES}, got {until!r}")
+    last = STAGES.index(until) if until is not None else len(STAGES) - (0 if report else 1)
+    names = (
+        STAGES[: last + 1]
+        if until is not None
+        else tuple(s for s in STAGES if report or s != "report")
+    )
     n_stages = len(names)
     conn = p.connectivity
-    t_prev = [time.perf_counter(), None]
+    timings: dict = {}
+    done: dict = {}
+    clock = [time.perf_counter()]
 
-    def run(k, fn, *a, **kw):
-        name = names[k]
+    def run(name, fn, *a, **kw):
         try:
             out = fn(*a, **kw)
         except (ValueError, TypeError):
@@ -203,87 +218,104 @@ def mesh_image_steps(
         except Exception as exc:  # name the stage that failed
             raise StageError(f"stage '{name}' failed: {exc}") from exc
         now = time.perf_counter()
-        timings[name] = now - t_prev[0]
-        t_prev[0] = now
+        timings[name] = now - clock[0]
+        clock[0] = now
         return out
 
-    yield names[0], 0.0
-    contour, contour_c = run(0, lambda: (inner_gradient(x), inner_gradient(~x)))
-    yield names[1], 1 / n_stages
-    thin_x, thin_c = run(1, lambda: (thin_zones(x, p.thin_radius), thin_zones(~x, p.thin_radius)))
-    yield names[2], 2 / n_stages
-    skel_x, skel_c = run(2, skeletons, x, band=2 * p.max_depth + 4)
-    yield names[3], 3 / n_stages
-    loops = run(3, geodesic_loops, x, connectivity=conn)
-    yield names[4], 4 / n_stages
-    rem = run(
-        4,
-        remarkable_points,
-        x,
-        connectivity=conn,
-        max_depth=p.max_depth,
-        loops=loops,
-        skeleton_pair=(skel_x, skel_c),
-    )
-    yield names[5], 5 / n_stages
-    graph = run(
-        5,
-        build_pslg,
-        loops,
-        remarkable=rem,
-        thin_contour=thin_x.contour,
-        thin_contour_complement=thin_c.contour,
-        spacing=p.spacing,
-        thin_factor=p.thin_factor,
-        tolerance=p.tolerance,
-        k_max=p.k_max,
-    )
-    yield names[6], 6 / n_stages
-    interior = run(
-        6,
-        interior_points,
-        x,
-        graph.vertices,
-        graph.segments,
-        spacing=p.interior_spacing,
-        thin=thin_x.region,
-        thin_complement=thin_c.region,
-        thin_factor=p.thin_factor,
-        avoid_factor=p.avoid_factor,
-        seed=p.seed,
-    )
-    yield names[7], 7 / n_stages
-    mesh = run(
-        7,
-        triangulate_pslg,
-        graph,
-        interior,
-        min_angle=p.min_angle,
-        default_phase=1 if x.all() else 0,
-        smoothing=p.smoothing,
-    )
-    rep = None
-    if report:
-        yield names[8], 8 / n_stages
-        rep = run(8, fidelity_report, mesh, x, connectivity=conn)
+    def stages():
+        yield (
+            "contour",
+            lambda: dict(
+                zip(
+                    ("contour", "contour_complement"),
+                    (inner_gradient(x), inner_gradient(~x)),
+                    strict=True,
+                )
+            ),
+        )
+        yield (
+            "thin zones",
+            lambda: dict(
+                thin=thin_zones(x, p.thin_radius), thin_complement=thin_zones(~x, p.thin_radius)
+            ),
+        )
+        yield (
+            "skeletons",
+            lambda: dict(
+                zip(
+                    ("skeleton", "skeleton_complement"),
+                    skeletons(x, band=2 * p.max_depth + 4),
+                    strict=True,
+                )
+            ),
+        )
+        yield "loops", lambda: dict(loops=geodesic_loops(x, connectivity=conn))
+        yield (
+            "remarkable points",
+            lambda: dict(
+                remarkable=remarkable_points(
+                    x,
+                    connectivity=conn,
+                    max_depth=p.max_depth,
+                    loops=done["loops"],
+                    skeleton_pair=(done["skeleton"], done["skeleton_complement"]),
+                )
+            ),
+        )
+        yield (
+            "pslg",
+            lambda: dict(
+                pslg=build_pslg(
+                    done["loops"],
+                    remarkable=done["remarkable"],
+                    thin_contour=done["thin"].contour,
+                    thin_contour_complement=done["thin_complement"].contour,
+                    spacing=p.spacing,
+                    thin_factor=p.thin_factor,
+                    tolerance=p.tolerance,
+                    k_max=p.k_max,
+                )
+            ),
+        )
+        yield (
+            "interior points",
+            lambda: dict(
+                interior=interior_points(
+                    x,
+                    done["pslg"].vertices,
+                    done["pslg"].segments,
+                    spacing=p.interior_spacing,
+                    thin=done["thin"].region,
+                    thin_complement=done["thin_complement"].region,
+                    thin_factor=p.thin_factor,
+                    avoid_factor=p.avoid_factor,
+                    seed=p.seed,
+                )
+            ),
+        )
+        yield (
+            "triangulation",
+            lambda: dict(
+                mesh=triangulate_pslg(
+                    done["pslg"],
+                    done["interior"],
+                    min_angle=p.min_angle,
+                    default_phase=1 if x.all() else 0,
+                    smoothing=p.smoothing,
+                )
+            ),
+        )
+        yield "report", lambda: dict(report=fidelity_report(done["mesh"], x, connectivity=conn))
+
+    for k, (name, work) in enumerate(stages()):
+        if name not in names:
+            continue
+        yield name, k / n_stages
+        done.update(run(name, work))
     timings["total"] = sum(timings.values())
-    return MeshResult(
-        mask=x,
-        params=p,
-        contour=contour,
-        contour_complement=contour_c,
-        thin=thin_x,
-        thin_complement=thin_c,
-        skeleton=skel_x,
-        skeleton_complement=skel_c,
-        loops=loops,
-        remarkable=rem,
-        pslg=graph,
-        interior=interior,
-        mesh=mesh,
-        report=rep,
-        timings=timings,
-    )
+    fields = {f: None for f in MeshResult.__dataclass_fields__}
+    fields.update(done, mask=x, params=p, timings=timings)
+    return MeshResult(**fields)
 
 
 def mesh_image(

@@ -1,0 +1,222 @@
+"""Converters between napari layers and the core's arrays, and layer-data tuples of each stage.
+
+Nothing here imports napari or Qt: layers are read through their attributes (``data``,
+``scale``, ``translate``, ``name``) and results are returned as plain ``(data, meta, type)``
+tuples, so these functions are tested without a viewer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validate import as_mask
+from ..skeleton import KIND_NAMES
+
+#: Colours of the remarkable point kinds, as in the article's Figure 4.
+KIND_COLOURS = {"convexity": "red", "concavity": "green", "cusp": "blue"}
+#: Colours of the phases in the mesh layer (RGBA): Xᶜ grey-blue, X orange.
+PHASE_COLOURS = np.array([[0.70, 0.76, 0.85, 1.0], [0.96, 0.60, 0.35, 1.0]])
+#: Above this many triangles the mesh is not offered as a Shapes layer (too slow to draw).
+MAX_SHAPES_TRIANGLES = 5000
+
+
+def layer_meta(layer) -> dict:
+    """Scale and translate of the layer's last two axes, for layers drawn over it."""
+    scale = tuple(float(v) for v in np.asarray(layer.scale)[-2:])
+    translate = tuple(float(v) for v in np.asarray(layer.translate)[-2:])
+    return {"scale": scale, "translate": translate}
+
+
+def mask_from_layer(layer, *, threshold: float | None = None) -> np.ndarray:
+    """X from a Labels layer (label > 0) or an Image layer (binary, or grey with a threshold).
+
+    Parameters
+    ----------
+    layer : napari.layers.Labels or napari.layers.Image
+    threshold : float, optional
+        For a grey Image layer: X = data > threshold. ``None`` uses Otsu's threshold.
+
+    Raises
+    ------
+    ValueError
+        The layer is not 2D, or is neither a Labels nor an Image layer.
+    """
+    kind = type(layer).__name__
+    if kind not in ("Labels", "Image"):
+        raise ValueError(
+            f"layer '{layer.name}' is a {kind} layer: choose a Labels layer (a segmentation) "
+            "or an Image layer with a threshold"
+        )
+    data = np.asarray(layer.data)
+    if data.ndim != 2:
+        raise ValueError(
+            f"layer '{layer.name}' has {data.ndim} dimensions (shape {data.shape}); morphomesh "
+            "meshes 2D images: pick one plane first"
+        )
+    if getattr(layer, "rgb", False):
+        raise ValueError(f"layer '{layer.name}' is an RGB image: convert it to grey first")
+    if kind == "Labels" or data.dtype == bool:
+        return as_mask(data, name=f"layer '{layer.name}'")
+    values = np.unique(data)
+    if values.size <= 2 and np.all(np.isin(values, (0, 1))):
+        return data > 0
+    if threshold is None:
+        from skimage.filters import threshold_otsu
+
+        threshold = float(threshold_otsu(data))
+    return as_mask(data, name=f"layer '{layer.name}'", threshold=threshold)
+
+
+def _meta(base: str, suffix: str, meta: dict, **extra) -> dict:
+    return {"name": f"{base} {suffix}", **meta, **extra}
+
+
+def contour_tuple(contour, contour_complement, base: str, meta: dict):
+    """Labels: ∂⁻X = 1, ∂⁻(Xᶜ) = 2."""
+    data = contour.astype(np.uint8) + 2 * contour_complement.astype(np.uint8)
+    return (data, _meta(base, "contour", meta), "labels")
+
+
+def thin_tuple(thin, thin_complement, base: str, meta: dict):
+    """Labels: P(X) = 1, P(Xᶜ) (narrow gaps) = 2, their contour parts 3 and 4."""
+    data = np.zeros(thin.region.shape, np.uint8)
+    data[thin.region] = 1
+    data[thin_complement.region] = 2
+    data[thin.contour] = 3
+    data[thin_complement.contour] = 4
+    return (data, _meta(base, "thin zones", meta), "labels")
+
+
+def skeleton_tuple(skel, skel_complement, base: str, meta: dict):
+    """Labels: S(X) = 1, S(Xᶜ) = 2."""
+    data = skel.astype(np.uint8) + 2 * skel_complement.astype(np.uint8)
+    return (data, _meta(base, "skeletons", meta), "labels")
+
+
+def remarkable_tuple(remarkable, base: str, meta: dict):
+    """Points coloured by kind (convexity red, concavity green, cusp blue), kind as a feature."""
+    names = np.asarray(KIND_NAMES, dtype=object)[remarkable.kind]
+    colours = [KIND_COLOURS[k] for k in names] if len(names) else "red"
+    return (
+        remarkable.position.copy(),
+        _meta(
+            base,
+            "remarkable points",
+            meta,
+            features={"kind": names.astype(str)},
+            face_color=colours,
+            size=3.0,
+            border_width=0.0,
+        ),
+        "points",
+    )
+
+
+def pslg_tuples(pslg, base: str, meta: dict):
+    """Shapes (one path per chain, closed chains closed) and the vertices as Points."""
+    paths = [c for c in pslg.chains() if len(c) >= 2]
+    border = pslg.vertices[pslg.segments[pslg.kind == 1]]
+    shapes = paths + [seg for seg in border]
+    types = ["path"] * len(shapes)
+    colours = ["orange"] * len(paths) + ["gray"] * len(border)
+    shapes_t = (
+        shapes,
+        _meta(
+            base,
+            "PSLG",
+            meta,
+            shape_type=types,
+            edge_color=colours,
+            edge_width=0.3,
+            face_color="transparent",
+        ),
+        "shapes",
+    )
+    points_t = (
+        pslg.vertices.copy(),
+        _meta(base, "PSLG vertices", meta, face_color="orange", size=1.5, border_width=0.0),
+        "points",
+    )
+    return [shapes_t, points_t]
+
+
+def interior_tuple(interior, base: str, meta: dict):
+    """Points: the hit-and-run points, X and Xᶜ, with the phase and thin flag as features."""
+    return (
+        interior.points.copy(),
+        _meta(
+            base,
+            "interior points",
+            meta,
+            features={"phase": interior.phase.astype(int), "thin": interior.thin},
+            face_color="black",
+            size=1.5,
+            border_width=0.0,
+        ),
+        "points",
+    )
+
+
+def mesh_surface_tuple(mesh, base: str, meta: dict):
+    """Surface: vertices repeated per triangle so each triangle takes its phase's colour.
+
+    A Surface layer draws 100 000 triangles in a fraction of a second, where a Shapes layer of
+    polygons takes seconds for a few thousand; the wireframe shows the edges.
+    """
+    T = mesh.n_triangles
+    verts = mesh.points[mesh.triangles].reshape(-1, 2)
+    faces = np.arange(3 * T, dtype=np.int64).reshape(T, 3)
+    colours = np.repeat(PHASE_COLOURS[np.clip(mesh.phase, 0, 1)], 3, axis=0)
+    return (
+        (verts, faces),
+        _meta(
+            base,
+            "mesh",
+            meta,
+            vertex_colors=colours,
+            wireframe={"visible": True, "color": "black", "width": 0.5},
+            opacity=0.8,
+        ),
+        "surface",
+    )
+
+
+def mesh_shapes_tuple(mesh, base: str, meta: dict):
+    """Shapes: one polygon per triangle (selectable, editable); for small meshes only."""
+    if mesh.n_triangles > MAX_SHAPES_TRIANGLES:
+        raise ValueError(
+            f"{mesh.n_triangles} triangles are too many for a Shapes layer (at most "
+            f"{MAX_SHAPES_TRIANGLES}); use the Surface layer"
+        )
+    polys = list(mesh.points[mesh.triangles])
+    colours = PHASE_COLOURS[np.clip(mesh.phase, 0, 1)]
+    return (
+        polys,
+        _meta(
+            base,
+            "mesh triangles",
+            meta,
+            shape_type="polygon",
+            face_color=colours,
+            edge_color="black",
+            edge_width=0.1,
+            features={"phase": mesh.phase.astype(int)},
+        ),
+        "shapes",
+    )
+
+
+def result_tuples(result, base: str, meta: dict, *, with_shapes: bool = False):
+    """Every stage of a `MeshResult` as layer-data tuples, in drawing order."""
+    out = [
+        contour_tuple(result.contour, result.contour_complement, base, meta),
+        thin_tuple(result.thin, result.thin_complement, base, meta),
+        skeleton_tuple(result.skeleton, result.skeleton_complement, base, meta),
+        mesh_surface_tuple(result.mesh, base, meta),
+        *pslg_tuples(result.pslg, base, meta),
+        interior_tuple(result.interior, base, meta),
+        remarkable_tuple(result.remarkable, base, meta),
+    ]
+    if with_shapes and result.mesh.n_triangles <= MAX_SHAPES_TRIANGLES:
+        out.append(mesh_shapes_tuple(result.mesh, base, meta))
+    return out

@@ -1,0 +1,188 @@
+import numpy as np
+import pytest
+
+import morphomesh
+from morphomesh._napari import _convert as cv
+from morphomesh._napari import _widgets as w
+
+WIDGETS = [
+    "Mesh segmentation",
+    "Contour",
+    "Thin zones",
+    "Skeletons",
+    "Remarkable points",
+    "PSLG",
+    "Interior points",
+    "Triangulation",
+]
+
+
+@pytest.fixture
+def viewer_with_sample(make_napari_viewer):
+    viewer = make_napari_viewer()
+    mask = morphomesh.article_shape()
+    layer = viewer.add_labels(
+        mask.astype(np.uint8), name="seg", scale=(0.5, 0.5), translate=(3.0, -2.0)
+    )
+    return viewer, layer, mask
+
+
+@pytest.mark.parametrize("name", WIDGETS)
+def test_every_widget_opens_from_the_manifest(make_napari_viewer, name):
+    viewer = make_napari_viewer()
+    dw, widget = viewer.window.add_plugin_dock_widget("morphomesh", name)
+    assert widget is not None
+
+
+def test_samples_open(make_napari_viewer):
+    viewer = make_napari_viewer()
+    viewer.open_sample("morphomesh", "article")
+    viewer.open_sample("morphomesh", "coins")
+    names = [layer.name for layer in viewer.layers]
+    assert "article shape" in names and "coins segmentation" in names
+
+
+def _check_meta(new, layer):
+    assert np.allclose(new.scale[-2:], layer.scale[-2:])
+    assert np.allclose(new.translate[-2:], layer.translate[-2:])
+
+
+def test_contour_widget_matches_the_core(viewer_with_sample):
+    viewer, layer, mask = viewer_with_sample
+    widget = w.contour_widget()
+    widget(layer)
+    out = viewer.layers["seg contour"]
+    assert type(out).__name__ == "Labels"
+    assert np.array_equal(out.data == 1, morphomesh.inner_gradient(mask))
+    assert np.array_equal(out.data == 2, morphomesh.outer_gradient(mask))
+    _check_meta(out, layer)
+    widget(layer)  # a re-run updates the same layer
+    assert [lyr.name for lyr in viewer.layers].count("seg contour") == 1
+
+
+def test_thin_and_skeleton_widgets(viewer_with_sample):
+    viewer, layer, mask = viewer_with_sample
+    w.thin_zones_widget()(layer, radius=2.0)
+    tz = morphomesh.thin_zones(mask, 2.0)
+    data = viewer.layers["seg thin zones"].data
+    assert np.array_equal(np.isin(data, (1, 3)), tz.region)
+    w.skeletons_widget()(layer)
+    sk = viewer.layers["seg skeletons"].data
+    assert np.array_equal(sk == 1, morphomesh.skeleton(mask))
+
+
+def test_remarkable_points_are_coloured_by_kind(viewer_with_sample):
+    viewer, layer, mask = viewer_with_sample
+    w.remarkable_points_widget()(layer)
+    pts = viewer.layers["seg remarkable points"]
+    assert type(pts).__name__ == "Points"
+    rp = morphomesh.remarkable_points(mask)
+    assert np.allclose(pts.data, rp.position)
+    kinds = np.asarray(pts.features["kind"])
+    red = np.array([1.0, 0.0, 0.0, 1.0])
+    for k, colour in zip(kinds, pts.face_color, strict=True):
+        assert (k == "convexity") == np.allclose(colour, red)
+    _check_meta(pts, layer)
+
+
+def test_pslg_interior_and_triangulation_widgets(viewer_with_sample):
+    viewer, layer, mask = viewer_with_sample
+    w.pslg_widget()(layer)
+    shapes = viewer.layers["seg PSLG"]
+    ref = morphomesh.mesh_image(mask, report=False)
+    assert type(shapes).__name__ == "Shapes"
+    assert len(shapes.data) == ref.pslg.n_chains + int((ref.pslg.kind == 1).sum())
+    assert np.allclose(viewer.layers["seg PSLG vertices"].data, ref.pslg.vertices)
+    w.interior_points_widget()(layer)
+    assert np.allclose(viewer.layers["seg interior points"].data, ref.interior.points)
+    w.triangulation_widget()(layer, as_shapes=True)
+    surf = viewer.layers["seg mesh"]
+    assert type(surf).__name__ == "Surface"
+    verts, faces = surf.data[0], surf.data[1]
+    assert len(faces) == ref.mesh.n_triangles
+    assert np.allclose(verts, ref.mesh.points[ref.mesh.triangles].reshape(-1, 2))
+    assert surf.wireframe.visible
+    tri_shapes = viewer.layers["seg mesh triangles"]
+    assert len(tri_shapes.data) == ref.mesh.n_triangles
+    _check_meta(surf, layer)
+
+
+def test_image_layer_needs_2d_and_is_thresholded(make_napari_viewer):
+    viewer = make_napari_viewer()
+    img = viewer.add_image(np.random.default_rng(0).random((3, 20, 20)), name="stack")
+    with pytest.raises(ValueError, match="2D images"):
+        w.contour_widget()(img)
+    grey = viewer.add_image(np.linspace(0, 1, 400).reshape(20, 20), name="grey")
+    w.contour_widget()(grey, otsu=False, threshold=0.5)
+    assert "grey contour" in viewer.layers
+
+
+def test_mesh_widget_runs_off_the_gui_thread(viewer_with_sample, qtbot):
+    viewer, layer, mask = viewer_with_sample
+    widget = w.MeshWidget(viewer)
+    widget._layer.value = layer
+    stages = []
+    worker = widget.run()
+    worker.yielded.connect(lambda s: stages.append(s[0]))
+    qtbot.waitUntil(lambda: not widget.running, timeout=120_000)
+    res = widget.result
+    assert res is not None and res.report.ok
+    for suffix, kind in [
+        ("contour", "Labels"),
+        ("thin zones", "Labels"),
+        ("skeletons", "Labels"),
+        ("mesh", "Surface"),
+        ("PSLG", "Shapes"),
+        ("PSLG vertices", "Points"),
+        ("interior points", "Points"),
+        ("remarkable points", "Points"),
+    ]:
+        lyr = viewer.layers[f"seg {suffix}"]
+        assert type(lyr).__name__ == kind
+        _check_meta(lyr, layer)
+    assert "Hausdorff" in widget._report.value and "topology kept" in widget._report.value
+    assert widget._progress.value == 100
+    assert set(stages) <= set(morphomesh.STAGES) and len(stages) >= 1
+    n_layers = len(viewer.layers)
+    assert widget.run() is not None  # a re-run replaces the layers
+    qtbot.waitUntil(lambda: not widget.running, timeout=120_000)
+    assert len(viewer.layers) == n_layers
+
+
+def test_errors_reach_the_user(viewer_with_sample, qtbot, monkeypatch):
+    viewer, layer, mask = viewer_with_sample
+    shown = []
+    monkeypatch.setattr(w, "show_error", lambda msg: shown.append(msg))
+    widget = w.MeshWidget(viewer)
+    pts = viewer.add_points(np.zeros((2, 2)), name="pts")
+    widget._layer.value = pts
+    assert widget.run() is None
+    assert shown and "Points layer" in shown[-1]
+
+    def broken(*a, **k):
+        yield "contour", 0.0
+        raise morphomesh.StageError("stage 'pslg' failed: boom")
+
+    monkeypatch.setattr(w, "mesh_image_steps", broken)
+    widget._layer.value = layer
+    assert widget.run() is not None
+    qtbot.waitUntil(lambda: not widget.running, timeout=60_000)
+    assert "boom" in shown[-1] and "pslg" in shown[-1]
+    assert widget._stage.value == "failed"
+
+
+def test_screenshot_shows_the_mesh_over_the_image(make_napari_viewer):
+    viewer = make_napari_viewer(show=True)
+    mask = morphomesh.article_shape()
+    viewer.add_labels(mask.astype(np.uint8), name="seg")
+    res = morphomesh.mesh_image(mask, report=False)
+    w.replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {})])
+    viewer.reset_view()
+    shot = viewer.screenshot(canvas_only=True, flash=False)
+    assert shot.ndim == 3 and shot.shape[2] == 4
+    rgb = shot[..., :3].astype(int)
+    orange = (np.abs(rgb - (cv.PHASE_COLOURS[1, :3] * 255).astype(int)).sum(-1) < 90).mean()
+    # the complement's colour at the layer's opacity over the black canvas
+    over_black = (cv.PHASE_COLOURS[0, :3] * 255 * 0.8).astype(int)
+    blue = (np.abs(rgb - over_black).sum(-1) < 60).mean()
+    assert orange > 0.02 and blue > 0.05
