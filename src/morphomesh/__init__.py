@@ -14,6 +14,7 @@ This package imports neither napari nor Qt; the plugin lives in ``morphomesh._na
 """
 
 from .contour import ContourLoops, geodesic_loops
+from .io import read_mesh, to_meshio, write_mesh
 from .mesh import Mesh
 from .metrics import FidelityReport, fidelity_report, phase_boundary, topology
 from .morphology import ThinZones, inner_gradient, opening_disk, outer_gradient, thin_zones
@@ -60,12 +61,15 @@ __all__ = [
     "opening_disk",
     "outer_gradient",
     "phase_boundary",
+    "read_mesh",
     "remarkable_points",
     "segment_intersections",
     "skeleton",
     "skeletons",
     "synthetic_micrograph",
     "thin_zones",
+    "to_meshio",
     "topology",
     "triangulate_pslg",
+    "write_mesh",
 ]

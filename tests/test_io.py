@@ -1,0 +1,144 @@
+import os
+
+import numpy as np
+import pytest
+
+import morphomesh
+from morphomesh.io import read_mesh, to_meshio, write_mesh
+
+FORMATS = [
+    (".msh", {}),
+    (".msh", {"gmsh_version": "4.1"}),
+    (".vtu", {}),
+    (".inp", {}),
+    (".mesh", {}),
+]
+try:
+    import h5py  # noqa: F401
+
+    FORMATS.append((".xdmf", {}))
+except ImportError:
+    pass
+
+
+@pytest.fixture(scope="module")
+def mesh():
+    return morphomesh.mesh_image(morphomesh.article_shape(), report=False).mesh
+
+
+def _by_centroid(m):
+    c = np.round(m.points[m.triangles].mean(1), 6)
+    o = np.lexsort(c.T)
+    return c[o], m.phase[o]
+
+
+def _edges_by_side(m):
+    mid = np.round(m.points[m.edges].mean(1), 6)
+    o = np.lexsort(mid.T)
+    return mid[o], m.edge_side[o]
+
+
+@pytest.mark.parametrize("suffix, kw", FORMATS)
+def test_round_trip(tmp_path, mesh, suffix, kw):
+    path = tmp_path / f"out{suffix}"
+    write_mesh(path, mesh, pixel_size=0.25, **kw)
+    back = read_mesh(path, pixel_size=0.25)
+    assert back.shape == mesh.shape
+    ca, pa = _by_centroid(mesh)
+    cb, pb = _by_centroid(back)
+    assert np.allclose(ca, cb) and np.array_equal(pa, pb)
+    ea, sa = _edges_by_side(mesh)
+    eb, sb = _edges_by_side(back)
+    assert np.allclose(ea, eb) and np.array_equal(sa, sb)
+    assert sorted(os.listdir(tmp_path)) == sorted(
+        [path.name] + ([path.with_suffix(".h5").name] if suffix == ".xdmf" else [])
+    )
+
+
+def test_physical_coordinates_groups_and_areas(mesh):
+    s = 0.5
+    m = to_meshio(mesh, pixel_size=s, phase_names={0: "matrix", 1: "particles"}, file_format="gmsh")
+    H, W = mesh.shape
+    assert np.isclose(m.points[:, 0].min(), 0) and np.isclose(m.points[:, 0].max(), W * s)
+    assert np.isclose(m.points[:, 1].min(), 0) and np.isclose(m.points[:, 1].max(), H * s)
+    names = set(m.field_data)
+    assert {"matrix", "particles", "interface", "left", "right", "bottom", "top"} <= names
+    assert m.field_data["particles"].tolist() == [2, 2] and m.field_data["left"][1] == 1
+    # triangles counter-clockwise in (x, y); each phase's area = its pixel count x s²
+    mask = morphomesh.article_shape()
+    for block, tag in zip(m.cells, m.cell_data["gmsh:physical"], strict=True):
+        if block.type != "triangle":
+            continue
+        P = m.points[block.data][:, :, :2]
+        a = 0.5 * np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
+        assert (a > 0).all()
+        npx = mask.sum() if tag[0] == 2 else (~mask).sum()
+        assert abs(a.sum() - npx * s * s) < 0.05 * npx * s * s
+    # the left side's edges are at x = 0
+    left = [
+        b
+        for b, t in zip(m.cells, m.cell_data["gmsh:physical"], strict=True)
+        if b.type == "line" and t[0] == 103
+    ][0]
+    assert np.allclose(m.points[left.data][:, :, 0], 0)
+
+
+def test_abaqus_sets(tmp_path, mesh):
+    path = write_mesh(
+        tmp_path / "a.inp", mesh, phase_names={0: "matrix", 1: "particles"}, abaqus_element="CPE3"
+    )
+    text = path.read_text()
+    assert "*ELEMENT, TYPE=CPE3" in text
+    for name in ("matrix", "particles", "interface", "left", "right", "bottom", "top"):
+        assert f"*ELSET, ELSET={name}" in text
+    assert "*NSET, NSET=left" in text
+    back = read_mesh(path, phase_names={0: "matrix", 1: "particles"})
+    assert set(np.unique(back.phase)) == {0, 1}
+
+
+@pytest.mark.parametrize(
+    "kw, exc, words",
+    [
+        ({"pixel_size": 0}, ValueError, "pixel_size must be a finite number > 0"),
+        ({"pixel_size": float("inf")}, ValueError, "pixel_size"),
+        ({"pixel_size": "a"}, TypeError, "pixel_size must be a number"),
+        ({"gmsh_version": "3"}, ValueError, "gmsh_version"),
+        ({"abaqus_element": "C3D4"}, ValueError, "abaqus_element"),
+        ({"phase_names": {1: "my particles"}}, ValueError, "no spaces"),
+    ],
+)
+def test_bad_arguments(tmp_path, mesh, kw, exc, words):
+    with pytest.raises(exc, match=words):
+        write_mesh(tmp_path / "a.msh", mesh, **kw)
+    assert not list(tmp_path.iterdir())
+
+
+def test_unknown_suffix_and_unwritable_folder(tmp_path, mesh):
+    with pytest.raises(ValueError, match="unknown mesh format '.stl'"):
+        write_mesh(tmp_path / "a.stl", mesh)
+    with pytest.raises(OSError, match="does not exist"):
+        write_mesh(tmp_path / "missing" / "a.msh", mesh)
+    import morphomesh.io as mio
+
+    orig = mio.os.access
+    try:  # root ignores permission bits, so the check is exercised through os.access
+        mio.os.access = lambda p, mode: False
+        with pytest.raises(OSError, match="not writable"):
+            write_mesh(tmp_path / "a.msh", mesh)
+    finally:
+        mio.os.access = orig
+    assert not list(tmp_path.iterdir())
+
+
+def test_failed_write_leaves_no_file(tmp_path, mesh, monkeypatch):
+    import meshio
+
+    def boom(self, *a, **k):
+        with open(a[0], "w") as f:
+            f.write("half")
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(meshio.Mesh, "write", boom)
+    with pytest.raises(RuntimeError, match="disk full"):
+        write_mesh(tmp_path / "a.vtu", mesh)
+    assert not list(tmp_path.iterdir())
