@@ -31,3 +31,85 @@ def test_bad_argument_exits_2_without_traceback():
     )
     assert out.returncode == 2
     assert "Traceback" not in out.stderr and "spacing must be > 0" in out.stderr
+
+
+def _run(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "morphomesh", "--quiet", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd,
+    )
+
+
+def _write_png(path, arr):
+    from skimage import io as skio
+
+    skio.imsave(str(path), arr, check_contrast=False)
+
+
+def test_mesh_a_png_with_report_and_overlay(tmp_path):
+    import numpy as np
+
+    import morphomesh
+
+    seg = (morphomesh.article_shape() * 255).astype(np.uint8)
+    _write_png(tmp_path / "seg.png", seg)
+    out = _run(
+        str(tmp_path / "seg.png"),
+        "-o",
+        str(tmp_path / "m.msh"),
+        "--pixel-size",
+        "0.5",
+        "--report",
+        str(tmp_path / "r.json"),
+        "--overlay",
+        str(tmp_path / "o.png"),
+        "--phase-names",
+        "matrix,particles",
+    )
+    assert out.returncode == 0, out.stderr
+    assert "wrote" in out.stdout
+    rep = json.loads((tmp_path / "r.json").read_text())
+    assert rep["ok"] and rep["topology"]["match"]
+    m = morphomesh.read_mesh(tmp_path / "m.msh", pixel_size=0.5)
+    assert m.shape == seg.shape
+    assert (tmp_path / "o.png").stat().st_size > 1000
+    text = (tmp_path / "m.msh").read_text()
+    assert '"particles"' in text and '"left"' in text
+
+
+def test_grey_images_need_a_threshold(tmp_path):
+    import numpy as np
+
+    grey = (np.random.default_rng(0).random((40, 50)) * 255).astype(np.uint8)
+    _write_png(tmp_path / "grey.png", grey)
+    out = _run(str(tmp_path / "grey.png"))
+    assert out.returncode == 2 and "--threshold" in out.stderr and "Traceback" not in out.stderr
+    out = _run(str(tmp_path / "grey.png"), "--threshold", "otsu", "-o", str(tmp_path / "g.vtu"))
+    assert out.returncode in (0, 1), out.stderr
+    assert (tmp_path / "g.vtu").exists()
+
+
+def test_bad_inputs_exit_2_with_one_line(tmp_path):
+    import numpy as np
+    import tifffile
+
+    tifffile.imwrite(tmp_path / "stack.tif", np.zeros((3, 20, 20), np.uint8))
+    cases = [
+        ((str(tmp_path / "stack.tif"),), "2D image is needed"),
+        ((str(tmp_path / "missing.png"),), "no such image"),
+        (("--sample", "article", "-o", str(tmp_path / "a.stl")), "unknown mesh format"),
+        (("--sample", "article", "-o", str(tmp_path / "no" / "a.msh")), "does not exist"),
+        (
+            ("--sample", "article", "--pixel-size", "nan", "-o", str(tmp_path / "a.msh")),
+            "pixel_size",
+        ),
+    ]
+    for args, words in cases:
+        out = _run(*args)
+        assert out.returncode == 2, (args, out.stderr)
+        assert words in out.stderr and "Traceback" not in out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["stack.tif"]

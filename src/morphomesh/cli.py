@@ -1,16 +1,28 @@
-"""The ``morphomesh`` command: mesh a sample that ships with the package and report fidelity.
+"""The ``morphomesh`` command: mesh a segmented image (or a packaged sample) and export it.
 
-Reading images from files, exports and batch runs are the command line's own work (see the
-project's issues); this first version meshes a packaged sample and prints its fidelity report.
+    morphomesh IMAGE -o OUT.msh [--pixel-size S] [--threshold VALUE|otsu] [--seed N]
+               [--report report.json] [--overlay overlay.png]
+    morphomesh --sample article -o OUT.vtu
+
+Exit status: 0 on success, 1 if the mesh was written but a fidelity check failed, 2 on bad input
+(with a one-line message, never a traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
+from pathlib import Path
 
 from . import STAGES, mesh_image
+from .io import FORMATS, write_mesh
 from .samples import SAMPLES, load_sample
+
+
+class UserError(Exception):
+    """Bad input from the command line: reported in one line, exit status 2."""
 
 
 def _progress_bar(stream):
@@ -27,48 +39,193 @@ def _progress_bar(stream):
     return show
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+def read_image(path: str, threshold: str | None):
+    """A 2D mask from a PNG or TIFF file: labels > 0, or a grey image thresholded."""
+    import numpy as np
+
+    p = Path(path)
+    if not p.exists():
+        raise UserError(f"no such image: {path}")
+    try:
+        from skimage import io as skio
+
+        img = np.asarray(skio.imread(str(p)))
+    except Exception as exc:  # unreadable or unknown format
+        raise UserError(f"cannot read {path} as an image ({exc})") from None
+    if img.ndim == 3 and img.shape[-1] in (3, 4) and p.suffix.lower() not in (".tif", ".tiff"):
+        from skimage.color import rgb2gray
+
+        img = rgb2gray(img[..., :3])
+    if img.ndim != 2:
+        raise UserError(
+            f"{path} has shape {img.shape}: a 2D image is needed (a 3D stack: mesh one plane)"
+        )
+    binary = img.dtype == bool or set(np.unique(img).tolist()) <= {0, 1}
+    if threshold is None:
+        if binary or img.dtype.kind in "iu" and img.max() < 256 and len(np.unique(img)) <= 16:
+            return img > 0
+        raise UserError(f"{path} is a grey image: give --threshold VALUE or --threshold otsu")
+    if threshold == "otsu":
+        from skimage.filters import threshold_otsu
+
+        return img > threshold_otsu(img)
+    try:
+        t = float(threshold)
+    except ValueError:
+        raise UserError(f"--threshold must be a number or 'otsu', got {threshold!r}") from None
+    return img > t
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UserError(f"cannot write {path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_overlay(path: Path, mask, mesh) -> None:
+    """A PNG of the mesh over the image, phases coloured."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise UserError("--overlay needs matplotlib: pip install matplotlib") from None
+    H, W = mask.shape
+    fig, ax = plt.subplots(figsize=(8, 8 * H / W), dpi=120)
+    ax.imshow(mask, cmap="gray", extent=(-0.5, W - 0.5, H - 0.5, -0.5), interpolation="nearest")
+    cmap = matplotlib.colors.ListedColormap(["#b3c2d9", "#f59a59"])
+    ax.tripcolor(
+        mesh.points[:, 1],
+        mesh.points[:, 0],
+        mesh.triangles,
+        facecolors=(mesh.phase > 0).astype(float),
+        cmap=cmap,
+        alpha=0.55,
+        edgecolors="k",
+        linewidth=0.2,
+    )
+    ax.set_xlim(-0.5, W - 0.5)
+    ax.set_ylim(H - 0.5, -0.5)
+    ax.set_axis_off()
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UserError(f"cannot write {path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=folder)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, bbox_inches="tight")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    finally:
+        plt.close(fig)
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
         prog="morphomesh",
         description="Mesh a segmented 2D image by morphological constrained Delaunay "
-        "triangulation and print its fidelity report.",
+        "triangulation, export it for a finite-element solver and report its fidelity.",
     )
-    parser.add_argument(
+    ap.add_argument("image", nargs="?", help="PNG or TIFF segmentation (labels > 0 are X)")
+    ap.add_argument("-o", "--output", help=f"mesh file to write ({', '.join(FORMATS)})")
+    ap.add_argument(
         "--sample",
-        default="article",
         choices=sorted(SAMPLES),
-        help="sample image that ships with the package (default: article)",
+        help="mesh a sample that ships with the package (default without IMAGE: article)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the point process")
-    parser.add_argument("--spacing", type=float, default=None, help="contour spacing λ (px)")
-    parser.add_argument(
-        "--interior-spacing", type=float, default=None, help="interior spacing θ (px)"
+    ap.add_argument("--threshold", help="for a grey image: a value, or 'otsu'")
+    ap.add_argument("--pixel-size", type=float, default=1.0, help="pixel size s (default 1)")
+    ap.add_argument(
+        "--phase-names",
+        default="complement,object",
+        help="names of phases 0 and 1 in the file (default complement,object)",
     )
-    parser.add_argument("--json", action="store_true", help="print the report as JSON")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    args = parser.parse_args(argv)
-    kw = {"seed": args.seed}
-    if args.spacing is not None:
-        kw["spacing"] = args.spacing
-    if args.interior_spacing is not None:
-        kw["interior_spacing"] = args.interior_spacing
-    mask = load_sample(args.sample)
-    progress = None if args.quiet else _progress_bar(sys.stderr)
+    ap.add_argument("--gmsh-version", default="2.2", choices=["2.2", "4.1"])
+    ap.add_argument("--spacing", type=float, help="contour spacing λ (px)")
+    ap.add_argument("--interior-spacing", type=float, help="interior spacing θ (px)")
+    ap.add_argument("--connectivity", type=int, choices=[1, 2], help="2: X 8-connected")
+    ap.add_argument("--smoothing", type=int, help="rounds of guarded smoothing")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the point process")
+    ap.add_argument("--report", help="write the fidelity report as JSON to this file")
+    ap.add_argument("--overlay", help="write a PNG of the mesh over the image")
+    ap.add_argument("--json", action="store_true", help="print the report as JSON")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
     try:
-        result = mesh_image(mask, progress=progress, **kw)
-    except (ValueError, TypeError) as exc:
+        return _run(args)
+    except UserError as exc:
         print(f"morphomesh: error: {exc}", file=sys.stderr)
         return 2
+    except (ValueError, TypeError, OSError) as exc:
+        print(f"morphomesh: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _run(args) -> int:
+    if args.image and args.sample:
+        raise UserError("give an IMAGE or --sample, not both")
+    if args.output and Path(args.output).suffix.lower() not in FORMATS:
+        raise UserError(
+            f"unknown mesh format '{Path(args.output).suffix}' for {args.output}; "
+            f"use one of {', '.join(FORMATS)}"
+        )
+    names = [n.strip() for n in args.phase_names.split(",")]
+    if len(names) != 2:
+        raise UserError(f"--phase-names takes two names, got {args.phase_names!r}")
+    if args.image:
+        mask = read_image(args.image, args.threshold)
+        label = args.image
+    else:
+        name = args.sample or "article"
+        mask = load_sample(name)
+        label = f"sample '{name}'"
+    kw = {"seed": args.seed}
+    for opt in ("spacing", "interior_spacing", "connectivity", "smoothing"):
+        if getattr(args, opt) is not None:
+            kw[opt] = getattr(args, opt)
+    progress = None if args.quiet else _progress_bar(sys.stderr)
+    result = mesh_image(mask, progress=progress, **kw)
     rep = result.report
+    if args.output:
+        write_mesh(
+            args.output,
+            result.mesh,
+            pixel_size=args.pixel_size,
+            phase_names={0: names[0], 1: names[1]},
+            gmsh_version=args.gmsh_version,
+        )
+    if args.report:
+        _atomic_write_text(Path(args.report), rep.to_json(indent=2))
+    if args.overlay:
+        write_overlay(Path(args.overlay), mask, result.mesh)
     if args.json:
         print(rep.to_json(indent=2))
     else:
-        print(f"sample '{args.sample}': {mask.shape[0]} x {mask.shape[1]} px")
+        print(f"{label}: {mask.shape[0]} x {mask.shape[1]} px")
         print(rep.summary())
         times = ", ".join(
             f"{k} {result.timings.get(k, 0):.2f}s" for k in STAGES if k in result.timings
         )
         print(f"time: {result.timings['total']:.2f} s ({times})")
+        if args.output:
+            print(f"wrote {args.output}")
     return 0 if rep.ok else 1
 
 
