@@ -745,10 +745,14 @@ def _consecutive(kept: np.ndarray, d: _Dense):
 
 
 def _centre_trees(loops: ContourLoops):
+    """KD-trees of the contour pixel centres of X and of Xᶜ (pixels sharing an edge)."""
     iface = ~loops.border
-    xs = np.unique(loops.left[iface], axis=0).astype(np.float64)
-    cs = np.unique(loops.right[iface], axis=0).astype(np.float64)
-    return cKDTree(xs), cKDTree(cs)
+    W = loops.shape[1]
+    out = []
+    for side in (loops.left, loops.right):
+        key = np.unique(side[iface, 0] * W + side[iface, 1])
+        out.append(cKDTree(np.stack([key // W, key % W], 1).astype(np.float64)))
+    return tuple(out)
 
 
 def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
@@ -766,8 +770,8 @@ def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
         pts, rep = sample_segments(d.pos[i[cand]], d.pos[j[cand]], h)
         worst = np.zeros(len(cand))
         for tree in trees:
-            dist, _ = tree.query(pts, distance_upper_bound=bound + 1.0, workers=-1)
-            np.maximum.at(worst, rep, np.minimum(dist, bound + 1.0))
+            dist, _ = tree.query(pts, distance_upper_bound=bound, workers=-1)
+            np.maximum.at(worst, rep, np.minimum(dist, bound + 1.0))  # inf: none within bound
         unsure = worst > bound - 0.5 * h
         if h == 0.05:
             far[cand[unsure]] = True
