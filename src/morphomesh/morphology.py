@@ -122,7 +122,7 @@ class ThinZones:
     radius: float
 
 
-def thin_zones(mask, radius: float = 2.0) -> ThinZones:
+def thin_zones(mask, radius: float = 2.0, *, contour=None) -> ThinZones:
     """Thin zones P(X) = X \\ (X ∘ B(r)) and their contour part P_g = P(X) ∩ ∂⁻X.
 
     Call it on ``~mask`` for the narrow gaps of the complement.
@@ -132,6 +132,8 @@ def thin_zones(mask, radius: float = 2.0) -> ThinZones:
     mask : (M, N) array_like of bool
     radius : float
         r > 0: parts of X narrower than about 2r are thin.
+    contour : (M, N) ndarray of bool, optional
+        ∂⁻X, if already computed.
 
     Returns
     -------
@@ -140,4 +142,5 @@ def thin_zones(mask, radius: float = 2.0) -> ThinZones:
     x = as_mask(mask)
     r = check_positive(radius, "radius")
     region = x & ~opening_disk(x, r)
-    return ThinZones(region=region, contour=region & inner_gradient(x), radius=r)
+    g = inner_gradient(x) if contour is None else np.asarray(contour, bool)
+    return ThinZones(region=region, contour=region & g, radius=r)

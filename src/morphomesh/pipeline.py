@@ -236,7 +236,8 @@ def mesh_image_steps(
         yield (
             "thin zones",
             lambda: dict(
-                thin=thin_zones(x, p.thin_radius), thin_complement=thin_zones(~x, p.thin_radius)
+                thin=thin_zones(x, p.thin_radius, contour=done["contour"]),
+                thin_complement=thin_zones(~x, p.thin_radius, contour=done["contour_complement"]),
             ),
         )
         yield (

@@ -66,7 +66,7 @@ def hit_and_run(
     walkers: int | None = None,
     stop_fraction: float = 0.01,
     max_batches: int = 400,
-    max_tries: int = 8,
+    max_tries: int = 4,
     margin: float = 0.0,
 ):
     """Repulsive points in `region` drawn by hit-and-run walks.
