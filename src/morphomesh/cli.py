@@ -58,13 +58,26 @@ def read_image(path: str, threshold: str | None):
         img = rgb2gray(img[..., :3])
     if img.ndim != 2:
         raise UserError(
-            f"{path} has shape {img.shape}: a 2D image is needed (a 3D stack: mesh one plane)"
+            f"{path} has shape {img.shape}: a 2D image is needed (a 3D stack: mesh its planes "
+            "with 'morphomesh batch')"
         )
-    binary = img.dtype == bool or set(np.unique(img).tolist()) <= {0, 1}
+    return image_to_mask(img, threshold, path)
+
+
+def image_to_mask(img, threshold: str | None, label: str):
+    """X from a 2D array: labels > 0 (or 0/255 binary), or grey values thresholded."""
+    import numpy as np
+
+    img = np.asarray(img)
+    if img.ndim != 2:
+        raise UserError(f"{label} has shape {img.shape}: a 2D image is needed")
+    values = np.unique(img)
     if threshold is None:
-        if binary or img.dtype.kind in "iu" and img.max() < 256 and len(np.unique(img)) <= 16:
+        if img.dtype == bool or img.dtype.kind in "iu" and len(values) <= 16:
             return img > 0
-        raise UserError(f"{path} is a grey image: give --threshold VALUE or --threshold otsu")
+        if set(values.tolist()) <= {0, 1}:
+            return img > 0
+        raise UserError(f"{label} is a grey image: give --threshold VALUE or --threshold otsu")
     if threshold == "otsu":
         from skimage.filters import threshold_otsu
 
@@ -166,7 +179,77 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _batch_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="morphomesh batch",
+        description="Mesh many images in parallel with dask: files, folders, globs, or every "
+        "plane of a 3D TIFF stack. One mesh and one JSON report per image, and summary.csv.",
+    )
+    ap.add_argument("inputs", nargs="+", help="images, folders or glob patterns")
+    ap.add_argument("-o", "--outdir", required=True, help="output folder (created if missing)")
+    ap.add_argument("--format", default=".msh", choices=sorted(FORMATS), help="mesh format")
+    ap.add_argument("--scheduler", help="address of a dask.distributed scheduler")
+    ap.add_argument("--workers", type=int, help="local processes (default: the cores)")
+    ap.add_argument("--threshold", help="for grey images: a value, or 'otsu'")
+    ap.add_argument("--pixel-size", type=float, default=1.0)
+    ap.add_argument("--phase-names", default="complement,object")
+    ap.add_argument("--spacing", type=float)
+    ap.add_argument("--interior-spacing", type=float)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--quiet", action="store_true")
+    return ap
+
+
+def _run_batch(argv) -> int:
+    from .batch import batch_mesh
+
+    args = _batch_parser().parse_args(argv)
+    names = [n.strip() for n in args.phase_names.split(",")]
+    if len(names) != 2:
+        raise UserError(f"--phase-names takes two names, got {args.phase_names!r}")
+    params = {"seed": args.seed}
+    if args.spacing is not None:
+        params["spacing"] = args.spacing
+    if args.interior_spacing is not None:
+        params["interior_spacing"] = args.interior_spacing
+
+    def show(done, total):
+        if not args.quiet:
+            sys.stderr.write(f"\r{done}/{total} images")
+            if done == total:
+                sys.stderr.write("\n")
+            sys.stderr.flush()
+
+    rows = batch_mesh(
+        args.inputs,
+        args.outdir,
+        suffix=args.format,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        threshold=args.threshold,
+        pixel_size=args.pixel_size,
+        phase_names={0: names[0], 1: names[1]},
+        progress=show,
+        **params,
+    )
+    bad = [r for r in rows if not r["ok"]]
+    print(
+        f"{len(rows) - len(bad)} of {len(rows)} images meshed; summary in "
+        f"{Path(args.outdir) / 'summary.csv'}"
+    )
+    for r in bad:
+        print(f"  {r['name']}: {r['error']}")
+    return 0 if not bad else 1
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] == "batch":
+        try:
+            return _run_batch(argv[1:])
+        except (UserError, ValueError, TypeError, OSError) as exc:
+            print(f"morphomesh batch: error: {exc}", file=sys.stderr)
+            return 2
     args = _parser().parse_args(argv)
     try:
         return _run(args)

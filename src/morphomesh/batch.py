@@ -1,0 +1,248 @@
+"""Mesh many images at once with dask: a folder, a glob, or every plane of a 3D TIFF stack.
+
+Each image (or plane) is one task: read, mesh, write the mesh and its report. Tasks run in local
+processes by default, or on an existing dask.distributed cluster given its scheduler address. A
+failed image is reported in the summary and the others go on.
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import io
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .io import FORMATS, write_mesh
+
+__all__ = ["BatchItem", "batch_mesh", "expand_inputs"]
+
+IMAGE_SUFFIXES = (".png", ".tif", ".tiff")
+SUMMARY_FIELDS = (
+    "name",
+    "source",
+    "plane",
+    "ok",
+    "error",
+    "mesh",
+    "report",
+    "triangles",
+    "triangles_per_pixel",
+    "hausdorff_contour",
+    "hausdorff_interpixel",
+    "topology_kept",
+    "min_angle_p5",
+    "seconds",
+)
+
+
+@dataclass(frozen=True)
+class BatchItem:
+    """One image to mesh: a file, or one plane of a 3D TIFF stack."""
+
+    path: str
+    plane: int | None
+    name: str
+
+
+def expand_inputs(inputs) -> list[BatchItem]:
+    """Files, folders (their PNG and TIFF files) and glob patterns, with stacks split in planes.
+
+    Raises
+    ------
+    ValueError
+        An input matches no image.
+    """
+    files: list[Path] = []
+    for item in inputs:
+        p = Path(item)
+        if p.is_dir():
+            found = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES)
+        elif p.exists():
+            found = [p]
+        else:
+            found = sorted(Path(f) for f in glob.glob(str(item)))
+            found = [f for f in found if f.suffix.lower() in IMAGE_SUFFIXES]
+        if not found:
+            raise ValueError(f"no PNG or TIFF image matches {item!r}")
+        files.extend(found)
+    items: list[BatchItem] = []
+    seen: set[str] = set()
+    for f in files:
+        n_planes = _n_planes(f)
+        for k in range(n_planes) if n_planes > 1 else [None]:
+            name = f.stem if k is None else f"{f.stem}_z{k:03d}"
+            while name in seen:
+                name += "_"
+            seen.add(name)
+            items.append(BatchItem(str(f), k, name))
+    return items
+
+
+def _n_planes(path: Path) -> int:
+    if path.suffix.lower() not in (".tif", ".tiff"):
+        return 1
+    import tifffile
+
+    with tifffile.TiffFile(path) as tf:
+        shape = tf.series[0].shape
+    if len(shape) == 3 and shape[-1] not in (3, 4):
+        return int(shape[0])
+    return 1
+
+
+def _read(item: BatchItem, threshold):
+    from .cli import image_to_mask, read_image
+
+    if item.plane is None:
+        return read_image(item.path, threshold)
+    import tifffile
+
+    plane = tifffile.imread(item.path)[item.plane]
+    return image_to_mask(plane, threshold, f"{item.path} plane {item.plane}")
+
+
+def _mesh_one(
+    item: BatchItem, outdir: str, suffix: str, threshold, pixel_size, phase_names, params
+) -> dict:
+    """One task: never raises, returns a summary row."""
+    from . import mesh_image
+
+    t0 = time.perf_counter()
+    row = {
+        "name": item.name,
+        "source": item.path,
+        "plane": "" if item.plane is None else item.plane,
+        "ok": False,
+        "error": "",
+    }
+    try:
+        mask = _read(item, threshold)
+        res = mesh_image(mask, **params)
+        out = Path(outdir) / f"{item.name}{suffix}"
+        write_mesh(out, res.mesh, pixel_size=pixel_size, phase_names=phase_names)
+        rep_path = Path(outdir) / f"{item.name}.json"
+        _atomic_text(rep_path, res.report.to_json(indent=2))
+        rep = res.report
+        row.update(
+            ok=bool(rep.ok),
+            mesh=str(out),
+            report=str(rep_path),
+            triangles=rep.n_triangles,
+            triangles_per_pixel=round(rep.triangles_per_pixel, 6),
+            hausdorff_contour=round(rep.hausdorff_contour, 4),
+            hausdorff_interpixel=round(rep.hausdorff_interpixel, 4),
+            topology_kept=bool(rep.topology["match"]),
+            min_angle_p5=round(rep.min_angle["p5"], 2),
+        )
+        if not rep.ok:
+            row["error"] = "fidelity checks failed: " + ", ".join(
+                k for k, v in rep.checks.items() if not v
+            )
+    except Exception as exc:  # a failed image is reported, the others go on
+        row["error"] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+    row["seconds"] = round(time.perf_counter() - t0, 3)
+    return row
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def batch_mesh(
+    inputs,
+    outdir,
+    *,
+    suffix: str = ".msh",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    threshold: str | None = None,
+    pixel_size: float = 1.0,
+    phase_names: dict | None = None,
+    progress=None,
+    **params,
+) -> list[dict]:
+    """Mesh every image of `inputs` into `outdir`, in parallel with dask.
+
+    Parameters
+    ----------
+    inputs : list of str
+        Files, folders or glob patterns; 3D TIFF stacks are split into their planes.
+    outdir : str or Path
+        Created if missing. Receives ``NAME.<suffix>``, ``NAME.json`` and ``summary.csv``.
+    suffix : str
+        Mesh format (see `morphomesh.io.FORMATS`).
+    scheduler : str, optional
+        Address of a running dask.distributed scheduler (``tcp://host:8786``); by default the
+        tasks run in local processes.
+    workers : int, optional
+        Local processes (default: the number of cores).
+    threshold : str, optional
+        For grey images: a value or ``"otsu"``.
+    pixel_size : float
+    phase_names : dict, optional
+    progress : callable, optional
+        Called as ``progress(done, total)`` as tasks finish.
+    **params
+        `MeshParams` fields.
+
+    Returns
+    -------
+    list of dict
+        One summary row per image, in input order (also written to ``summary.csv``).
+    """
+    import dask
+
+    if suffix not in FORMATS:
+        raise ValueError(f"unknown mesh format {suffix!r}; use one of {', '.join(FORMATS)}")
+    from .pipeline import MeshParams, _resolve_params
+
+    _resolve_params(MeshParams(), params)  # bad parameters fail now, not in every task
+    items = expand_inputs(inputs)
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    if not os.access(out, os.W_OK):
+        raise OSError(f"cannot write to {out}")
+    args = (str(out), suffix, threshold, pixel_size, phase_names, params)
+    if scheduler:
+        from distributed import Client, as_completed
+
+        with Client(scheduler) as client:
+            futures = [client.submit(_mesh_one, it, *args, pure=False) for it in items]
+            done = 0
+            for _ in as_completed(futures):
+                done += 1
+                if progress:
+                    progress(done, len(items))
+            rows = client.gather(futures)
+    else:
+        tasks = [dask.delayed(_mesh_one)(it, *args) for it in items]
+        n = workers or os.cpu_count() or 1
+        if len(items) == 1 or n == 1:
+            rows = []
+            for k, t in enumerate(tasks):
+                rows.append(t.compute(scheduler="synchronous"))
+                if progress:
+                    progress(k + 1, len(items))
+        else:
+            rows = list(dask.compute(*tasks, scheduler="processes", num_workers=n))
+            if progress:
+                progress(len(items), len(items))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=SUMMARY_FIELDS, extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
+    _atomic_text(out / "summary.csv", buf.getvalue())
+    return rows
