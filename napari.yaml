@@ -37,6 +37,21 @@ contributions:
     - id: morphomesh.sample_coins
       python_name: morphomesh._napari._sample_data:coins_sample
       title: Coins (scikit-image) and their segmentation
+    - id: morphomesh.get_reader
+      python_name: morphomesh._napari._io:get_reader
+      title: Open a mesh file (Gmsh, VTK, XDMF, Abaqus, Medit)
+    - id: morphomesh.write_mesh
+      python_name: morphomesh._napari._io:write_mesh_layer
+      title: Save a mesh layer (Gmsh, VTK, XDMF, Abaqus, Medit)
+  readers:
+    - command: morphomesh.get_reader
+      filename_patterns: ["*.msh", "*.vtu", "*.xdmf", "*.inp", "*.mesh"]
+      accepts_directories: false
+  writers:
+    - command: morphomesh.write_mesh
+      layer_types: ["surface"]
+      filename_extensions: [".msh", ".vtu", ".xdmf", ".inp", ".mesh"]
+      display_name: morphomesh mesh
   widgets:
     - command: morphomesh.mesh_widget
       display_name: Mesh segmentation

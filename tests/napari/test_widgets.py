@@ -186,3 +186,26 @@ def test_screenshot_shows_the_mesh_over_the_image(make_napari_viewer):
     over_black = (cv.PHASE_COLOURS[0, :3] * 255 * 0.8).astype(int)
     blue = (np.abs(rgb - over_black).sum(-1) < 60).mean()
     assert orange > 0.02 and blue > 0.05
+
+
+def test_mesh_layer_writer_and_reader(make_napari_viewer, tmp_path):
+    viewer = make_napari_viewer()
+    mask = morphomesh.article_shape()
+    res = morphomesh.mesh_image(mask, report=False)
+    w.replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {"scale": (0.5, 0.5)})])
+    layer = viewer.layers["seg mesh"]
+    out = tmp_path / "m.msh"
+    written = layer.save(str(out), plugin="morphomesh")
+    assert out.exists() and written
+    back = morphomesh.read_mesh(out, pixel_size=0.5)
+    assert back.n_triangles == res.mesh.n_triangles
+    layers = viewer.open(str(out), plugin="morphomesh")
+    assert type(layers[0]).__name__ == "Surface"
+    assert len(layers[0].data[1]) == res.mesh.n_triangles
+    # a surface that is not a morphomesh mesh gets a clear error, and no file
+    from morphomesh._napari._io import write_mesh_layer
+
+    other = viewer.add_surface((np.zeros((3, 2)), np.array([[0, 1, 2]])), name="other")
+    with pytest.raises(ValueError, match="not a morphomesh mesh layer"):
+        write_mesh_layer(str(tmp_path / "x.msh"), other.data, other._get_state())
+    assert not (tmp_path / "x.msh").exists()

@@ -176,9 +176,24 @@ def mesh_surface_tuple(mesh, base: str, meta: dict):
             vertex_colors=colours,
             wireframe={"visible": True, "color": "black", "width": 0.5},
             opacity=0.8,
+            metadata={"morphomesh_mesh": mesh},
         ),
         "surface",
     )
+
+
+def mesh_from_layer_data(data, meta: dict):
+    """The `Mesh` behind a mesh layer (kept in its metadata) and the pixel size (its scale)."""
+    mesh = (meta.get("metadata") or {}).get("morphomesh_mesh")
+    if mesh is None:
+        raise ValueError(
+            f"layer '{meta.get('name', '')}' is not a morphomesh mesh layer (it holds no phases "
+            "or edge sets); mesh a segmentation first"
+        )
+    scale = np.asarray(meta.get("scale", (1.0, 1.0)), dtype=float)[-2:]
+    if not np.isclose(scale[0], scale[1]):
+        raise ValueError(f"the layer's pixels are not square (scale {tuple(scale)})")
+    return mesh, float(scale[0])
 
 
 def mesh_shapes_tuple(mesh, base: str, meta: dict):
