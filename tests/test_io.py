@@ -142,3 +142,26 @@ def test_failed_write_leaves_no_file(tmp_path, mesh, monkeypatch):
     with pytest.raises(RuntimeError, match="disk full"):
         write_mesh(tmp_path / "a.vtu", mesh)
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("version", ["2.2", "4.1"])
+def test_msh_opens_in_gmsh_with_physical_groups(tmp_path, mesh, version):
+    try:
+        import gmsh
+    except (ImportError, OSError) as exc:  # the wheel loads a shared library
+        pytest.skip(f"gmsh not usable here: {exc}")
+    path = write_mesh(
+        tmp_path / "a.msh", mesh, gmsh_version=version, phase_names={0: "matrix", 1: "particles"}
+    )
+    gmsh.initialize(["-noenv"], readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(str(path))
+        groups = {gmsh.model.getPhysicalName(d, t): d for d, t in gmsh.model.getPhysicalGroups()}
+        assert groups["matrix"] == 2 and groups["particles"] == 2
+        for side in ("left", "right", "bottom", "top", "interface"):
+            assert groups[side] == 1
+        types, tags, _ = gmsh.model.mesh.getElements(2)
+        assert sum(len(t) for t in tags) == mesh.n_triangles
+    finally:
+        gmsh.finalize()
