@@ -1,6 +1,6 @@
-"""Make docs/images/napari_stages.png: napari with every stage's layer over the sample.
+"""Make docs/pages/images/napari_stages.png: napari with every stage's layer over the sample.
 
-    xvfb-run -a python docs/figures/make_napari_screenshot.py   (or with a display)
+xvfb-run -a python docs/figures/make_napari_screenshot.py   (or with a display)
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 
 os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
 
-OUT = Path(__file__).resolve().parents[1] / "images" / "napari_stages.png"
+OUT = Path(__file__).resolve().parents[1] / "pages" / "images" / "napari_stages.png"
 
 
 def main() -> None:

@@ -1,6 +1,6 @@
-"""Make docs/images/article_mesh.png: the sample meshed, the stages drawn over the image.
+"""Make docs/pages/images/article_mesh.png: the sample meshed, the stages drawn over the image.
 
-    python docs/figures/make_readme_figure.py
+python docs/figures/make_readme_figure.py
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from matplotlib.collections import LineCollection  # noqa: E402
 
 import morphomesh  # noqa: E402
 
-OUT = Path(__file__).resolve().parents[1] / "images" / "article_mesh.png"
+OUT = Path(__file__).resolve().parents[1] / "pages" / "images" / "article_mesh.png"
 
 
 def main() -> None:
@@ -36,18 +36,30 @@ def main() -> None:
     ax.scatter(rp.position[:, 1], rp.position[:, 0], s=14, c=colours[rp.kind], zorder=3)
     ip = res.interior.points
     ax.scatter(ip[:, 1], ip[:, 0], s=3, c="k")
-    ax.set_title("PSLG (orange), remarkable points (convexity red, concavity green, "
-                 "cusp blue),\ninterior points from hit-and-run (black)", fontsize=9)
+    ax.set_title(
+        "PSLG (orange), remarkable points (convexity red, concavity green, "
+        "cusp blue),\ninterior points from hit-and-run (black)",
+        fontsize=9,
+    )
 
     ax = axes[1]
     cmap = matplotlib.colors.ListedColormap(["#cfd8e3", "#f4b183"])
-    ax.tripcolor(m.points[:, 1], m.points[:, 0], m.triangles, facecolors=m.phase, cmap=cmap,
-                 edgecolors="k", linewidth=0.25)
+    ax.tripcolor(
+        m.points[:, 1],
+        m.points[:, 0],
+        m.triangles,
+        facecolors=m.phase,
+        cmap=cmap,
+        edgecolors="k",
+        linewidth=0.25,
+    )
     rep = res.report
     ax.set_title(
         f"{m.n_triangles} triangles for {H * W} pixels; Hausdorff {rep.hausdorff_contour:.2f} / "
         f"{rep.hausdorff_interpixel:.2f} px;\nmin angle p5 {rep.min_angle['p5']:.0f} deg, "
-        f"topology kept: {rep.topology['match']}", fontsize=9)
+        f"topology kept: {rep.topology['match']}",
+        fontsize=9,
+    )
     for a in axes:
         a.set_xlim(-0.5, W - 0.5)
         a.set_ylim(H - 0.5, -0.5)

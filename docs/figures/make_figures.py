@@ -1,0 +1,339 @@
+"""Make every figure of the documentation (docs/pages/images/*.png) from the packaged samples.
+
+    python docs/figures/make_figures.py            # all figures (about a minute)
+    python docs/figures/make_figures.py method     # one of: method density parameters
+                                                   #         benchmark staircase
+
+Each figure is computed here, from the library, so it can be rebuilt after a change.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+
+import morphomesh  # noqa: E402
+
+OUT = Path(
+    os.environ.get(
+        "MORPHOMESH_FIGURES_OUT", Path(__file__).resolve().parents[1] / "pages" / "images"
+    )
+)
+PHASES = matplotlib.colors.ListedColormap(["#cfd8e3", "#f4b183"])
+KINDS = np.array(["red", "green", "blue"])
+
+
+def _frame(ax, shape):
+    H, W = shape
+    ax.set_xlim(-0.5, W - 0.5)
+    ax.set_ylim(H - 0.5, -0.5)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _mesh(ax, mesh, lw=0.25):
+    ax.tripcolor(
+        mesh.points[:, 1],
+        mesh.points[:, 0],
+        mesh.triangles,
+        facecolors=(mesh.phase > 0).astype(float),
+        cmap=PHASES,
+        edgecolors="k",
+        linewidth=lw,
+    )
+
+
+def _save(fig, name):
+    OUT.mkdir(parents=True, exist_ok=True)
+    fig.savefig(OUT / name, dpi=100)
+    plt.close(fig)
+    print(f"wrote {OUT / name}")
+
+
+def method():
+    """Figure 1 of the article, stage by stage on the sample."""
+    x = morphomesh.load_sample("article")
+    r = morphomesh.mesh_image(x, seed=0)
+    ext = (-0.5, x.shape[1] - 0.5, x.shape[0] - 0.5, -0.5)
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.8), constrained_layout=True)
+    ax = axes[0, 0]
+    ax.imshow(x, cmap="gray", extent=ext, interpolation="nearest")
+    ax.set_title("(a) the binary image X")
+    ax = axes[0, 1]
+    lab = r.contour.astype(int) + 2 * r.contour_complement
+    ax.imshow(
+        np.ma.masked_equal(lab, 0),
+        cmap=matplotlib.colors.ListedColormap(["#d62728", "#1f77b4"]),
+        extent=ext,
+        interpolation="nearest",
+    )
+    tz = np.ma.masked_equal(r.thin.region.astype(int) + 2 * r.thin_complement.region, 0)
+    ax.imshow(
+        tz,
+        cmap=matplotlib.colors.ListedColormap(["#2ca02c", "#ff7f0e"]),
+        alpha=0.5,
+        extent=ext,
+        interpolation="nearest",
+    )
+    ax.set_title("(b) contours ∂⁻X (red), ∂⁻Xᶜ (blue); thin zones P(X), P(Xᶜ)")
+    ax = axes[0, 2]
+    sk = np.ma.masked_equal(morphomesh.skeleton(x).astype(int) + 2 * morphomesh.skeleton(~x), 0)
+    ax.imshow(x, cmap="gray", alpha=0.25, extent=ext, interpolation="nearest")
+    ax.imshow(
+        sk,
+        cmap=matplotlib.colors.ListedColormap(["#d62728", "#2ca02c"]),
+        extent=ext,
+        interpolation="nearest",
+    )
+    rp = r.remarkable
+    ax.scatter(rp.position[:, 1], rp.position[:, 0], s=16, c=KINDS[rp.kind], zorder=3)
+    ax.set_title("(c) skeletons S(X), S(Xᶜ); remarkable points")
+    ax = axes[1, 0]
+    ax.imshow(x, cmap="gray", alpha=0.3, extent=ext, interpolation="nearest")
+    segs = r.pslg.vertices[r.pslg.interface_segments][:, :, ::-1]
+    ax.add_collection(LineCollection(segs, colors="tab:orange", lw=1.2))
+    v = r.pslg.vertices
+    ax.plot(v[:, 1], v[:, 0], ".", color="k", ms=2)
+    ax.set_title(f"(d) PSLG: {len(segs)} segments, {len(v)} vertices")
+    ax = axes[1, 1]
+    ax.imshow(x, cmap="gray", alpha=0.3, extent=ext, interpolation="nearest")
+    ip = r.interior
+    ax.plot(ip.points[ip.phase == 1, 1], ip.points[ip.phase == 1, 0], ".", color="tab:red", ms=3)
+    ax.plot(ip.points[ip.phase == 0, 1], ip.points[ip.phase == 0, 0], ".", color="tab:blue", ms=3)
+    ax.set_title(f"(e) hit-and-run points with repulsion: {len(ip)}")
+    ax = axes[1, 2]
+    _mesh(ax, r.mesh)
+    rep = r.report
+    ax.set_title(
+        f"(f) meshes of X and Xᶜ: {r.mesh.n_triangles} triangles, "
+        f"Hausdorff {rep.hausdorff_contour:.2f} px"
+    )
+    for a in axes.ravel():
+        _frame(a, x.shape)
+    _save(fig, "method_stages.png")
+
+
+def density():
+    """Figure 21 of the article: the interior density θ, θ/2, θ/5 (spacings ×1, ×2, ×5)."""
+    x = morphomesh.load_sample("article")
+    base = morphomesh.MeshParams().interior_spacing
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
+    for ax, f in zip(axes, (1, 2, 5), strict=True):
+        r = morphomesh.mesh_image(x, interior_spacing=base * f, min_angle=0)
+        _mesh(ax, r.mesh)
+        _frame(ax, x.shape)
+        rep = r.report
+        ax.set_title(
+            f"density θ/{f}: {r.mesh.n_triangles} triangles, Hausdorff "
+            f"{rep.hausdorff_contour:.2f} px, topology kept: {rep.topology['match']}"
+        )
+    _save(fig, "density_series.png")
+
+
+def parameters():
+    """Element count and angle quality against λ (contour) and θ (interior)."""
+    x = morphomesh.synthetic_micrograph((384, 384), n_particles=120, mean_radius=9, seed=3)
+    lams = [4, 6, 8, 10, 14, 20]
+    thetas = [6, 8, 12, 16, 24, 32]
+    res = {"λ": [], "θ": []}
+    for lam in lams:
+        rep = morphomesh.mesh_image(x, spacing=lam).report
+        res["λ"].append(rep)
+    for th in thetas:
+        rep = morphomesh.mesh_image(x, interior_spacing=th).report
+        res["θ"].append(rep)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
+    for ax, (key, xs) in zip(axes, (("λ", lams), ("θ", thetas)), strict=True):
+        reps = res[key]
+        ax.plot(xs, [r.triangles_per_pixel for r in reps], "o-", color="k")
+        ax.set_xlabel(f"{key} (px)")
+        ax.set_ylabel("triangles per pixel")
+        ax2 = ax.twinx()
+        ax2.plot(xs, [r.min_angle["p5"] for r in reps], "s--", color="tab:blue", label="p5")
+        ax2.plot(
+            xs, [r.min_angle["median"] for r in reps], "^--", color="tab:orange", label="median"
+        )
+        ax2.set_ylabel("smallest angle (deg)")
+        ax2.legend(loc="lower right")
+        ok = all(r.ok for r in reps)
+        ax.set_title(f"varying {key} (others at default); all fidelity checks pass: {ok}")
+    _save(fig, "parameters.png")
+
+
+def _marching_squares(x):
+    import triangle
+    from skimage.measure import find_contours
+
+    H, W = x.shape
+    cs = find_contours(np.pad(x, 1).astype(float), 0.5)
+    V, S, n = [], [], 0
+    for c in cs:
+        closed = np.allclose(c[0], c[-1])
+        c = (c[:-1] if closed else c) - 1.0
+        idx = np.arange(len(c)) + n
+        S.append(
+            np.stack([idx, np.roll(idx, -1)], 1) if closed else np.stack([idx[:-1], idx[1:]], 1)
+        )
+        V.append(np.clip(c, -0.5, [H - 0.5, W - 0.5]))
+        n += len(c)
+    box = np.array([[-0.5, -0.5], [-0.5, W - 0.5], [H - 0.5, W - 0.5], [H - 0.5, -0.5]])
+    V = np.concatenate([*V, box])
+    S = np.concatenate([*S, np.array([[0, 1], [1, 2], [2, 3], [3, 0]]) + n])
+    t0 = time.perf_counter()
+    out = triangle.triangulate({"vertices": V, "segments": S}, "pq30Q")
+    return out, time.perf_counter() - t0
+
+
+def benchmark():
+    """Against marching squares + Triangle pq30: elements, Hausdorff, angle, time."""
+    from morphomesh.mesh import Mesh
+    from morphomesh.metrics import _crack_segments, _hausdorff_curves
+
+    sizes = [256, 512, 1024]
+    rows = []
+    for s in sizes:
+        x = morphomesh.synthetic_micrograph((s, s), n_particles=300, mean_radius=9 * s / 512)
+        t0 = time.perf_counter()
+        r = morphomesh.mesh_image(x, report=False)
+        t_ours = time.perf_counter() - t0
+        rep = morphomesh.fidelity_report(r.mesh, x)
+        t0 = time.perf_counter()
+        out, _ = _marching_squares(x)
+        t_ms = time.perf_counter() - t0
+        pts, tri = out["vertices"], out["triangles"]
+        ms = Mesh(
+            points=pts,
+            triangles=tri,
+            phase=np.zeros(len(tri), np.int64),
+            edges=np.zeros((0, 2), np.int64),
+            edge_kind=np.zeros(0, np.int8),
+            edge_side=np.zeros(0, np.int8),
+            edge_phase=np.zeros((0, 2), np.int64),
+            shape=x.shape,
+        )
+        ang = ms.angles().min(1)
+        crack = _crack_segments(x)
+        seg = out["segments"]
+        H, W = x.shape
+        ends = pts[seg]  # drop the image border: only the interface is compared
+        on_border = np.all(
+            (
+                np.isclose(ends[..., 0], -0.5)
+                | np.isclose(ends[..., 0], H - 0.5)
+                | np.isclose(ends[..., 1], -0.5)
+                | np.isclose(ends[..., 1], W - 0.5)
+            ),
+            axis=1,
+        )
+        seg = seg[~on_border]
+        hd_ms = _hausdorff_curves(crack[:, 0], crack[:, 1], pts[seg[:, 0]], pts[seg[:, 1]], 0.05)
+        rows.append(
+            dict(
+                size=s,
+                ours=r.mesh.n_triangles,
+                ms=len(tri),
+                t_ours=t_ours,
+                t_ms=t_ms,
+                hd_ours=rep.hausdorff_interpixel,
+                hd_ms=hd_ms,
+                p5_ours=rep.min_angle["p5"],
+                p5_ms=float(np.percentile(ang, 5)),
+            )
+        )
+    fig, axes = plt.subplots(1, 4, figsize=(17, 3.8), constrained_layout=True)
+    labels = [f"{r['size']}²" for r in rows]
+    xs = np.arange(len(rows))
+    for ax, (k_o, k_m, title) in zip(
+        axes,
+        [
+            ("ours", "ms", "triangles"),
+            ("hd_ours", "hd_ms", "Hausdorff to inter-pixel boundary (px)"),
+            ("p5_ours", "p5_ms", "smallest angle, 5th percentile (deg)"),
+            ("t_ours", "t_ms", "time (s)"),
+        ],
+        strict=True,
+    ):
+        ax.bar(xs - 0.2, [r[k_o] for r in rows], 0.4, label="morphomesh")
+        ax.bar(xs + 0.2, [r[k_m] for r in rows], 0.4, label="marching squares + pq30")
+        ax.set_xticks(xs, labels)
+        ax.set_title(title)
+    axes[0].set_yscale("log")
+    axes[0].legend()
+    _save(fig, "benchmark.png")
+    lines = [
+        "| size | triangles (MS) | Hausdorff ii (MS) | p5 angle (MS) | time s (MS) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['size']}² | {r['ours']} ({r['ms']}) | {r['hd_ours']:.2f} "
+            f"({r['hd_ms']:.2f}) | {r['p5_ours']:.1f} ({r['p5_ms']:.1f}) | "
+            f"{r['t_ours']:.2f} ({r['t_ms']:.2f}) |"
+        )
+    (
+        OUT.parent.parent / "figures" / "benchmark_table.md"
+        if "MORPHOMESH_FIGURES_OUT" not in os.environ
+        else OUT / "benchmark_table.md"
+    ).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def staircase():
+    """Figure 23 of the article: marching squares follows the pixels; morphomesh does not."""
+    x = morphomesh.load_sample("article")
+    r0, r1, c0, c1 = 40, 110, 140, 210
+    out, _ = _marching_squares(x)
+    r = morphomesh.mesh_image(x, report=False)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 6), constrained_layout=True)
+    ext = (-0.5, x.shape[1] - 0.5, x.shape[0] - 0.5, -0.5)
+    for ax, (pts, tri, title) in zip(
+        axes,
+        [
+            (
+                out["vertices"],
+                out["triangles"],
+                f"marching squares + Triangle pq30: {len(out['triangles'])} triangles",
+            ),
+            (r.mesh.points, r.mesh.triangles, f"morphomesh: {r.mesh.n_triangles} triangles"),
+        ],
+        strict=True,
+    ):
+        ax.imshow(x, cmap="gray", alpha=0.35, extent=ext, interpolation="nearest")
+        ax.triplot(pts[:, 1], pts[:, 0], tri, lw=0.4, color="tab:blue")
+        ax.set_xlim(c0, c1)
+        ax.set_ylim(r1, r0)
+        ax.set_aspect("equal")
+        ax.set_title(title)
+    _save(fig, "staircase.png")
+
+
+FIGURES = {
+    "method": method,
+    "density": density,
+    "parameters": parameters,
+    "benchmark": benchmark,
+    "staircase": staircase,
+}
+
+
+def main(argv):
+    names = argv or list(FIGURES)
+    for name in names:
+        if name not in FIGURES:
+            raise SystemExit(f"unknown figure {name!r}; choose from {sorted(FIGURES)}")
+        FIGURES[name]()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))

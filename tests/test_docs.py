@@ -1,0 +1,34 @@
+"""The documentation's scripts run: the worked example and the figure scripts."""
+
+import os
+import runpy
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+
+
+def test_heat_conduction_example_gives_a_bounded_conductivity(capsys):
+    pytest.importorskip("skfem")
+    ns = runpy.run_path(str(DOCS / "examples" / "heat_conduction.py"))
+    k = ns["main"]()
+    assert 1.0 < k < 10.0
+    assert "effective conductivity" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("figure", ["method", "density", "staircase"])
+def test_figure_scripts_run(tmp_path, figure):
+    pytest.importorskip("matplotlib")
+    env = dict(os.environ, MORPHOMESH_FIGURES_OUT=str(tmp_path))
+    out = subprocess.run(
+        [sys.executable, str(DOCS / "figures" / "make_figures.py"), figure],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    assert len(list(tmp_path.glob("*.png"))) == 1
