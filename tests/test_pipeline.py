@@ -226,8 +226,8 @@ def test_progress_reports_every_stage():
 
 def test_smoothing_raises_angles_and_keeps_fidelity():
     x = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=4)
-    plain = mesh_image(x, seed=1)
-    smooth = mesh_image(x, seed=1, smoothing=6)
+    plain = mesh_image(x, seed=1, smoothing=0)
+    smooth = mesh_image(x, seed=1)  # default: 3 rounds
     _assert_faithful(smooth)
     assert smooth.report.min_angle["median"] > plain.report.min_angle["median"] + 1.0
     assert smooth.report.min_angle["p5"] >= plain.report.min_angle["p5"] - 0.5
@@ -257,3 +257,17 @@ def test_steps_generator_yields_progress_and_returns_the_result():
     assert np.array_equal(result.mesh.triangles, same.mesh.triangles)
     with pytest.raises(ValueError, match="2D image"):
         next(mesh_image_steps(np.zeros((2, 3, 4))))
+
+
+def test_economy_and_quality_on_a_2048_micrograph():
+    """Hundreds of particles and pores, 2048², default settings: at most 0.03 triangles per
+    pixel, smallest angles p5 >= 28° and median >= 45°, every fidelity check passing."""
+    x = morphomesh.synthetic_micrograph(
+        (2048, 2048), n_particles=300, mean_radius=36, roughness=0.02, seed=0
+    )
+    rep = mesh_image(x).report
+    assert rep.topology["image"][1]["components"] >= 100
+    assert rep.topology["image"][0]["holes"] >= 100
+    assert rep.ok, rep.summary()
+    assert rep.triangles_per_pixel <= 0.03, rep.summary()
+    assert rep.min_angle["p5"] >= 28.0 and rep.min_angle["median"] >= 45.0, rep.summary()

@@ -62,8 +62,9 @@ class MeshParams:
     max_depth : float
         Skeleton end points farther than this from the boundary are not remarkable.
     smoothing : int
-        Rounds of guarded smoothing of the free vertices after triangulation (0: none, as in
-        the article; 6 raises the median smallest angle by about 4°, see `triangulate_pslg`).
+        Rounds of guarded smoothing of the free vertices after triangulation (see
+        `triangulate_pslg`). The default 3 raises the median smallest angle by about 4°, past
+        45°; 0 keeps the article's point process alone.
     seed : int
         Seed of the hit-and-run walks.
     """
@@ -78,7 +79,7 @@ class MeshParams:
     connectivity: int = 2
     avoid_factor: float = 0.8
     max_depth: float = 4.0
-    smoothing: int = 0
+    smoothing: int = 3
     seed: int = 0
 
     def __post_init__(self):

@@ -164,54 +164,66 @@ def triangulate_pslg(
     )
 
 
-def _min_angles(P: np.ndarray) -> np.ndarray:
-    """(T,) smallest angle of each triangle, in degrees (0 for an inverted one)."""
-    e = [P[:, 2] - P[:, 1], P[:, 0] - P[:, 2], P[:, 1] - P[:, 0]]
-    ll = [np.einsum("ij,ij->i", v, v) for v in e]
-    out = np.full(len(P), 180.0)
-    for k in range(3):
-        u, v = -e[(k + 2) % 3], e[(k + 1) % 3]  # the two edges leaving vertex k
-        cos = np.einsum("ij,ij->i", u, v) / np.sqrt(
-            np.maximum(ll[(k + 2) % 3] * ll[(k + 1) % 3], 1e-300)
-        )
-        out = np.minimum(out, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
-    area = cross(e[2], -e[1])
-    return np.where(area > 0, out, 0.0)
+def _max_cos(P: np.ndarray) -> np.ndarray:
+    """(T,) cosine of the smallest angle of each triangle (2 for an inverted or flat one)."""
+    e0, e1, e2 = P[:, 2] - P[:, 1], P[:, 0] - P[:, 2], P[:, 1] - P[:, 0]
+    l0, l1, l2 = (np.einsum("ij,ij->i", v, v) for v in (e0, e1, e2))
+    c0 = -np.einsum("ij,ij->i", e1, e2) / np.sqrt(np.maximum(l1 * l2, 1e-300))
+    c1 = -np.einsum("ij,ij->i", e2, e0) / np.sqrt(np.maximum(l2 * l0, 1e-300))
+    c2 = -np.einsum("ij,ij->i", e0, e1) / np.sqrt(np.maximum(l0 * l1, 1e-300))
+    out = np.maximum(np.maximum(c0, c1), c2)
+    return np.where(cross(e2, -e1) > 0, out, 2.0)
 
 
 def _smooth(pts, tri, segs, marks, rounds, min_angle):
-    """Guarded Laplacian smoothing of the free vertices, re-triangulated each round."""
-    from .metrics import edge_table
+    """Guarded Laplacian smoothing of the free vertices, then one constrained Delaunay pass.
 
+    The connectivity stays fixed during the rounds: a vertex moves to the mean of its
+    neighbours only if the smallest angle around it stays at least min(its value before,
+    `min_angle`), so no triangle inverts; the final triangulation of the moved points restores
+    the Delaunay property.
+    """
     fixed = np.zeros(len(pts), bool)
     fixed[segs.ravel()] = True
-    nbr = None
+    n = len(pts)
+    a, b = tri.ravel(), tri[:, [1, 2, 0]].ravel()
+    deg = np.maximum(np.bincount(a, minlength=n) + np.bincount(b, minlength=n), 1)
+    order = np.argsort(a, kind="stable")
+    va = a[order]
+    starts = np.flatnonzero(np.r_[True, va[1:] != va[:-1]])
+    owner = va[starts]
+    tri_of = order // 3
+    cos_q = np.cos(np.radians(min_angle))
+
+    def vertex_worst(P):  # the largest "smallest-angle cosine" around each vertex
+        out = np.full(n, -1.0)
+        out[owner] = np.maximum.reduceat(_max_cos(P)[tri_of], starts)
+        return out
+
     for _ in range(rounds):
-        edges, _, _ = edge_table(tri, len(pts))
-        deg = np.bincount(edges.ravel(), minlength=len(pts))
-        acc = np.zeros_like(pts)
-        np.add.at(acc, edges[:, 0], pts[edges[:, 1]])
-        np.add.at(acc, edges[:, 1], pts[edges[:, 0]])
-        target = np.where(fixed[:, None], pts, acc / np.maximum(deg, 1)[:, None])
-        before = np.full(len(pts), 180.0)
-        np.minimum.at(before, tri.ravel(), np.repeat(_min_angles(pts[tri]), 3))
-        after = np.full(len(pts), 180.0)
-        np.minimum.at(after, tri.ravel(), np.repeat(_min_angles(target[tri]), 3))
-        move = ~fixed & (after >= np.minimum(before, min_angle))
+        # each interior edge appears in two triangles: the doubled sums average the same
+        acc = np.stack(
+            [
+                np.bincount(a, weights=pts[b, k], minlength=n)
+                + np.bincount(b, weights=pts[a, k], minlength=n)
+                for k in (0, 1)
+            ],
+            1,
+        )
+        target = np.where(fixed[:, None], pts, acc / deg[:, None])
+        before = vertex_worst(pts[tri])
+        after = vertex_worst(target[tri])
+        move = ~fixed & (after <= np.maximum(before, cos_q))
         pts = np.where(move[:, None], target, pts)
-        out = tr.triangulate(
-            {"vertices": pts, "segments": segs, "segment_markers": (marks + 2)[:, None]}, "pnQ"
-        )
-        if len(out["vertices"]) != len(pts):  # Triangle added points: keep the last mesh
-            break
-        tri = np.asarray(out["triangles"], dtype=np.int64)
-        nbr = np.asarray(out["neighbors"], dtype=np.int64)
-        segs = np.asarray(out["segments"], dtype=np.int64).reshape(-1, 2)
-        marks = np.asarray(out["segment_markers"], dtype=np.int64).ravel() - 2
-    if nbr is None:
-        out = tr.triangulate(
-            {"vertices": pts, "segments": segs, "segment_markers": (marks + 2)[:, None]}, "pnQ"
-        )
-        nbr = np.asarray(out["neighbors"], dtype=np.int64)
-        tri = np.asarray(out["triangles"], dtype=np.int64)
-    return pts, tri, nbr, segs, marks
+    out = tr.triangulate(
+        {"vertices": pts, "segments": segs, "segment_markers": (marks + 2)[:, None]}, "pnQ"
+    )
+    if len(out["vertices"]) != len(pts):
+        raise RuntimeError("triangulation stage: smoothing moved a vertex onto a segment")
+    return (
+        pts,
+        np.asarray(out["triangles"], dtype=np.int64),
+        np.asarray(out["neighbors"], dtype=np.int64),
+        np.asarray(out["segments"], dtype=np.int64).reshape(-1, 2),
+        np.asarray(out["segment_markers"], dtype=np.int64).ravel() - 2,
+    )

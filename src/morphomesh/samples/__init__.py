@@ -64,6 +64,7 @@ def synthetic_micrograph(
     n_particles: int = 300,
     mean_radius: float = 9.0,
     porosity: float = 0.15,
+    roughness: float = 0.06,
     seed: int = 0,
 ) -> np.ndarray:
     """A micrograph-like segmentation: hundreds of particles, some agglomerated, with pores.
@@ -80,6 +81,9 @@ def synthetic_micrograph(
         Mean particle radius, in pixels.
     porosity : float
         Fraction of particles with a pore.
+    roughness : float
+        Amplitude of the boundary perturbation, relative to the particle radius (0: smooth
+        ellipses, digitised).
     seed : int
 
     Returns
@@ -121,7 +125,7 @@ def synthetic_micrograph(
             )
     noise = ndi.gaussian_filter(rng.standard_normal((H, W)), 2.0)
     noise /= noise.std() + 1e-12
-    X = field + 0.06 * noise < 1.0
+    X = field + roughness * noise < 1.0
     rr, cc = np.mgrid[0:H, 0:W]
     for py, px, pr in pores:
         X &= np.hypot(rr - py, cc - px) >= pr
