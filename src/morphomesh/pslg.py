@@ -760,20 +760,22 @@ def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
 
     Distance to a point set is 1-Lipschitz along the chord, so a chord sampled every h with all
     samples closer than ``bound - h/2`` is closer than `bound` everywhere. A coarse pass
-    (h = 1/4) clears most chords; the rest are decided at h = 1/20.
+    (h = 1/4) clears half the chords, h = 1/10 nearly all the rest, h = 1/25 decides.
     """
     far = np.zeros(len(i), bool)
     cand = np.flatnonzero(j - i > 1)  # a single step stays within 0.8 px of its own pixels
-    for h in (0.25, 0.05):
+    steps = (0.25, 0.1, 0.04)
+    for h in steps:
         if len(cand) == 0:
             break
         pts, rep = sample_segments(d.pos[i[cand]], d.pos[j[cand]], h)
+        starts = np.flatnonzero(np.r_[True, rep[1:] != rep[:-1]])  # samples come per chord
         worst = np.zeros(len(cand))
         for tree in trees:
             dist, _ = tree.query(pts, distance_upper_bound=bound, workers=-1)
-            np.maximum.at(worst, rep, np.minimum(dist, bound + 1.0))  # inf: none within bound
-        unsure = worst > bound - 0.5 * h
-        if h == 0.05:
+            worst = np.maximum(worst, np.maximum.reduceat(np.minimum(dist, bound + 1.0), starts))
+        unsure = worst > bound - 0.5 * h  # inf (nothing within bound) is unsure too
+        if h == steps[-1]:
             far[cand[unsure]] = True
         cand = cand[unsure]
     return far
