@@ -355,7 +355,11 @@ class MeshWidget(Container):
             )
             self._params[name] = w
         self._params["smoothing"] = SpinBox(
-            value=0, min=0, max=50, label="smoothing", tooltip=_tooltip("smoothing")
+            value=_DEFAULTS.smoothing,
+            min=0,
+            max=50,
+            label="smoothing",
+            tooltip=_tooltip("smoothing"),
         )
         self._params["seed"] = SpinBox(
             value=0, min=0, max=2**31 - 1, label="seed", tooltip=_tooltip("seed")
