@@ -40,8 +40,9 @@ def main() -> None:
 
     viewer = napari.Viewer(show=True)
     viewer.window.resize(1400, 900)
-    layer = viewer.add_labels(morphomesh.load_sample("micrograph").astype(np.uint8),
-                              name="micrograph")
+    layer = viewer.add_labels(
+        morphomesh.load_sample("micrograph").astype(np.uint8), name="micrograph"
+    )
     _, widget = viewer.window.add_plugin_dock_widget("morphomesh", "Mesh segmentation")
     widget._layer.value = layer
     widget.run()
@@ -49,8 +50,13 @@ def main() -> None:
     while widget.running:
         app.processEvents()
         time.sleep(0.02)
-    for name in ("micrograph contour", "micrograph thin zones", "micrograph skeletons",
-                 "micrograph interior points", "micrograph PSLG vertices"):
+    for name in (
+        "micrograph contour",
+        "micrograph thin zones",
+        "micrograph skeletons",
+        "micrograph interior points",
+        "micrograph PSLG vertices",
+    ):
         viewer.layers[name].visible = False
     viewer.reset_view()
     app.processEvents()
