@@ -261,7 +261,7 @@ _CORNER_MARGIN = 0.04
 
 
 def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
-    """For every candidate m, the farthest candidate j it may be joined to by one chord.
+    """(n, T) bool: ``valid[m, t]`` when candidate m may be joined to m + t by one chord.
 
     Each check point q at distance ρ and angle φ from m (relative to the first step) allows
     chord directions within asin(tol/ρ) of φ; a pixel centre must also stay on its own side,
@@ -270,8 +270,6 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     exactly afterwards; the sleeve only proposes them.
     """
     n = len(d.pos)
-    nxt = np.arange(1, n + 1)
-    nxt = np.minimum(nxt, d.last)  # default: the next point (or itself at a chain end)
     # next mandatory index after m
     mand_idx = np.flatnonzero(d.mandatory)
     nm = mand_idx[
@@ -283,14 +281,13 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     valid = np.zeros((n, max_steps + 1), bool)
     valid[:, 1] = True
     if len(alive) == 0:
-        return nxt, valid
+        return valid
     p0 = d.pos[alive]
     ref = d.pos[alive + 1] - p0
     ref /= np.linalg.norm(ref, axis=1, keepdims=True)
     lo = np.full(len(alive), -np.pi)
     hi = np.full(len(alive), np.pi)
     reach_far = np.zeros(len(alive))
-    best = alive + 1
     m = alive.copy()
     lim = limit[alive]
     for t in range(1, max_steps + 1):
@@ -333,19 +330,15 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
             & (d.warc[j] - d.warc[m] <= spacing + 1e-9)
             & (j <= lim)
         )
-        best = np.where(ok, j, best)
         valid[m[ok], t] = True
         keep = (lo <= hi + 1e-9) & (j < lim) & (d.warc[j] - d.warc[m] < spacing)
         if not keep.all():
-            nxt[m] = np.maximum(nxt[m], best)
             idx = np.flatnonzero(keep)
             m, p0, ref, lo, hi = m[idx], p0[idx], ref[idx], lo[idx], hi[idx]
-            reach_far, best, lim = reach_far[idx], best[idx], lim[idx]
+            reach_far, lim = reach_far[idx], lim[idx]
             if len(m) == 0:
                 break
-    if len(m):
-        nxt[m] = np.maximum(nxt[m], best)
-    return nxt, valid
+    return valid
 
 
 def _lookahead(nxt: np.ndarray, valid: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -606,7 +599,7 @@ def build_pslg(
     border_spacing : float, optional
         Spacing of the points along the image sides (default: 2λ).
     max_repairs : int
-        Rounds of exact checking and vertex insertion before giving up.
+        Rounds of exact checking and re-choosing before giving up.
 
     Returns
     -------
@@ -615,8 +608,8 @@ def build_pslg(
     Raises
     ------
     RuntimeError
-        If the graph could not be made injective within `max_repairs` rounds (a bug: the
-        polygon through every candidate point is always valid).
+        If the graph could not be made valid within `max_repairs` rounds (a bug: the polygon
+        through every candidate point is always valid).
     """
     lam = check_positive(spacing, "spacing")
     f = check_positive(thin_factor, "thin_factor")
@@ -639,7 +632,7 @@ def build_pslg(
         ends = np.concatenate(
             [d.pos[d.offsets[:-1]][~d.closed], d.pos[d.offsets[1:] - 1][~d.closed]]
         )
-        nxt, valid = _reach(d, lam, tol, k_max)
+        valid = _reach(d, lam, tol, k_max)
     else:
         ends = np.zeros((0, 2))
         valid = np.zeros((0, 2), bool)
