@@ -262,8 +262,12 @@ def _crack_segments(mask: np.ndarray):
 # ---------------------------------------------------------------------------------------------
 
 
-def pixel_phase(mesh: Mesh, *, chunk: int = 2_000_000, components=None):
+def pixel_phase(mesh: Mesh, *, chunk: int = 4_000_000, components=None):
     """Which phases cover each pixel centre, and the mesh component there.
+
+    Triangles are scan-converted row by row: on each pixel row a triangle covers the pixel
+    centres between its two edge crossings (edges included, so a centre on a shared edge is
+    covered by both triangles).
 
     Returns
     -------
@@ -279,40 +283,44 @@ def pixel_phase(mesh: Mesh, *, chunk: int = 2_000_000, components=None):
     covered = {p: np.zeros((H, W), bool) for p in phases}
     component = {p: np.full((H, W), -1, np.int64) for p in phases}
     P = mesh.points[mesh.triangles]  # (T, 3, 2)
-    r0 = np.clip(np.ceil(P[:, :, 0].min(1) - 1e-9), 0, H - 1).astype(np.int64)
-    r1 = np.clip(np.floor(P[:, :, 0].max(1) + 1e-9), 0, H - 1).astype(np.int64)
-    c0 = np.clip(np.ceil(P[:, :, 1].min(1) - 1e-9), 0, W - 1).astype(np.int64)
-    c1 = np.clip(np.floor(P[:, :, 1].max(1) + 1e-9), 0, W - 1).astype(np.int64)
+    rows = P[:, :, 0]
+    r0 = np.clip(np.ceil(rows.min(1) - 1e-9), 0, H - 1).astype(np.int64)
+    r1 = np.clip(np.floor(rows.max(1) + 1e-9), 0, H - 1).astype(np.int64)
     nr = np.maximum(r1 - r0 + 1, 0)
-    nc = np.maximum(c1 - c0 + 1, 0)
-    npx = nr * nc
-    cum = np.cumsum(npx)
-    start = 0
+    cum = np.cumsum(nr)
     T = len(P)
+    start = 0
     while start < T:
         base = cum[start - 1] if start else 0
-        stop = int(np.searchsorted(cum, base + chunk, side="right"))
-        stop = max(stop, start + 1)
-        sl = slice(start, stop)
-        cnt = npx[sl]
-        rep = np.repeat(np.arange(start, stop), cnt)
-        k = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-        pr = r0[rep] + k // nc[rep]
-        pc = c0[rep] + k % nc[rep]
-        q = np.stack([pr, pc], 1).astype(np.float64)
-        a, b, c = P[rep, 0], P[rep, 1], P[rep, 2]
-        area = _orient(a, b, c)
-        w0 = _orient(b, c, q) * np.sign(area)
-        w1 = _orient(c, a, q) * np.sign(area)
-        w2 = _orient(a, b, q) * np.sign(area)
-        eps = 1e-9 * np.abs(area)
-        inside = (w0 >= -eps) & (w1 >= -eps) & (w2 >= -eps) & (area != 0)
-        rep, pr, pc = rep[inside], pr[inside], pc[inside]
-        ph = mesh.phase[rep]
+        stop = max(int(np.searchsorted(cum, base + chunk // 8, side="right")), start + 1)
+        cnt = nr[start:stop]
+        tri = np.repeat(np.arange(start, stop), cnt)
+        r = (r0[tri] + np.arange(len(tri)) - np.repeat(np.cumsum(cnt) - cnt, cnt)).astype(float)
+        lo = np.full(len(tri), np.inf)
+        hi = np.full(len(tri), -np.inf)
+        for k in range(3):  # crossings of the row with each edge a -> b
+            a, b = P[tri, k], P[tri, (k + 1) % 3]
+            da, db = a[:, 0] - r, b[:, 0] - r
+            crosses = (da * db <= 0) & (a[:, 0] != b[:, 0])
+            t = np.where(crosses, da / np.where(crosses, da - db, 1.0), 0.0)
+            c = a[:, 1] + t * (b[:, 1] - a[:, 1])
+            lo = np.where(crosses, np.minimum(lo, c), lo)
+            hi = np.where(crosses, np.maximum(hi, c), hi)
+            flat = (da == 0) & (db == 0)  # an edge lying on the row
+            lo = np.where(flat, np.minimum(lo, np.minimum(a[:, 1], b[:, 1])), lo)
+            hi = np.where(flat, np.maximum(hi, np.maximum(a[:, 1], b[:, 1])), hi)
+        c0 = np.clip(np.ceil(lo - 1e-9), 0, W).astype(np.int64)
+        c1 = np.clip(np.floor(hi + 1e-9), -1, W - 1).astype(np.int64)
+        n = np.maximum(c1 - c0 + 1, 0)
+        rep = np.repeat(np.arange(len(tri)), n)
+        pc = c0[rep] + np.arange(len(rep)) - np.repeat(np.cumsum(n) - n, n)
+        pr = r[rep].astype(np.int64)
+        t_of = tri[rep]
+        ph = mesh.phase[t_of]
         for p in phases:
             sel = ph == p
             covered[p][pr[sel], pc[sel]] = True
-            component[p][pr[sel], pc[sel]] = comp[rep[sel]]
+            component[p][pr[sel], pc[sel]] = comp[t_of[sel]]
         start = stop
     n_components = {p: int(len(np.unique(comp[mesh.phase == p]))) for p in phases}
     return covered, component, n_components
