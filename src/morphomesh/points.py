@@ -282,11 +282,11 @@ def interior_points(
     r_min = min(theta, theta_c) / thin_factor
     avoid = sample_segments(vertices, segments, 0.5 * beta * r_min) if len(segments) else None
     pts, phases, thins, stats = [], [], [], {}
-    for ph, region, th, t_thin, s in (
-        (1, X, theta, thin, seeds[0]),
-        (0, ~X, theta_c, thin_complement, seeds[1]),
-    ):
-        p, tf, st = hit_and_run(
+    jobs = ((1, X, theta, thin, seeds[0]), (0, ~X, theta_c, thin_complement, seeds[1]))
+
+    def run(job):
+        ph, region, th, t_thin, s = job
+        return hit_and_run(
             region,
             spacing=th,
             seed=np.random.default_rng(s),
@@ -296,6 +296,13 @@ def interior_points(
             avoid_factor=beta,
             margin=beta * th / thin_factor - 1.5,
         )
+
+    # the two phases are independent walks with their own seeds: run them side by side
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        outs = list(pool.map(run, jobs))
+    for (ph, *_), (p, tf, st) in zip(jobs, outs, strict=True):
         pts.append(p)
         phases.append(np.full(len(p), ph, np.int8))
         thins.append(tf)
