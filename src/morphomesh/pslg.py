@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ._geometry import cross, sample_segments
 from ._validate import check_positive
@@ -637,7 +636,7 @@ def build_pslg(
         ends = np.zeros((0, 2))
         valid = np.zeros((0, 2), bool)
     fixed, fill, param, per = _border_vertices(shape, ends, bsp)
-    centre_trees = _centre_trees(loops) if n else None
+    centre_rasters = _centre_rasters(loops) if n else None
 
     # --- choose chords, check them exactly, reject the failures and choose again ------------
     # The sleeve proposes; each chosen chord is then checked exactly (distances and sides),
@@ -673,7 +672,7 @@ def build_pslg(
             ti, tj = i[todo], j[todo]
             worst, _ = _chord_badness(d, ti, tj, tol)
             tbad = worst > 0
-            tbad |= _far_from_centres(d, ti, tj, centre_trees) & ~tbad
+            tbad |= _far_from_centres(d, ti, tj, centre_rasters) & ~tbad
             bad[todo] = tbad
             verified[ti[~tbad], (tj - ti)[~tbad]] = True
         verts, segs, kind, side, vid = _assemble(d, kept, i, j, fixed, fill, param, per, shape)
@@ -737,23 +736,42 @@ def _consecutive(kept: np.ndarray, d: _Dense):
     return i[same], j[same]
 
 
-def _centre_trees(loops: ContourLoops):
-    """KD-trees of the contour pixel centres of X and of Xᶜ (pixels sharing an edge)."""
+def _centre_rasters(loops: ContourLoops):
+    """(M, N) bool rasters of the contour pixels of X and of Xᶜ (pixels sharing an edge)."""
     iface = ~loops.border
-    W = loops.shape[1]
     out = []
     for side in (loops.left, loops.right):
-        key = np.unique(side[iface, 0] * W + side[iface, 1])
-        out.append(cKDTree(np.stack([key // W, key % W], 1).astype(np.float64)))
+        r = np.zeros(loops.shape, bool)
+        r[side[iface, 0], side[iface, 1]] = True
+        out.append(r)
     return tuple(out)
 
 
-def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
-    """Chords with a point at `bound` or more from every contour pixel centre of a phase.
+def _near_centre_distance(pts: np.ndarray, raster: np.ndarray) -> np.ndarray:
+    """Distance from each point to the nearest pixel centre set in `raster`, capped at 1.
+
+    A centre closer than 1 px differs from the point by less than 1 in each coordinate, so it is
+    one of the four integer points around it: four lookups replace a nearest-neighbour search.
+    """
+    H, W = raster.shape
+    f = np.floor(pts).astype(np.int64)
+    best = np.ones(len(pts))
+    for dr in (0, 1):
+        for dc in (0, 1):
+            r, c = f[:, 0] + dr, f[:, 1] + dc
+            ok = (r >= 0) & (r < H) & (c >= 0) & (c < W)
+            hit = ok & raster[np.clip(r, 0, H - 1), np.clip(c, 0, W - 1)]
+            dist = np.hypot(pts[:, 0] - r, pts[:, 1] - c)
+            best = np.where(hit, np.minimum(best, dist), best)
+    return best
+
+
+def _far_from_centres(d: _Dense, i, j, rasters, bound: float = 1.0) -> np.ndarray:
+    """Chords with a point 1 px or more from every contour pixel centre of a phase.
 
     Distance to a point set is 1-Lipschitz along the chord, so a chord sampled every h with all
-    samples closer than ``bound - h/2`` is closer than `bound` everywhere. A coarse pass
-    (h = 1/4) clears half the chords, h = 1/10 nearly all the rest, h = 1/25 decides.
+    samples closer than ``1 - h/2`` is closer than 1 everywhere. A coarse pass (h = 1/4) clears
+    half the chords, h = 1/10 nearly all the rest, h = 1/25 decides.
     """
     far = np.zeros(len(i), bool)
     cand = np.flatnonzero(j - i > 1)  # a single step stays within 0.8 px of its own pixels
@@ -764,10 +782,11 @@ def _far_from_centres(d: _Dense, i, j, trees, bound: float = 1.0) -> np.ndarray:
         pts, rep = sample_segments(d.pos[i[cand]], d.pos[j[cand]], h)
         starts = np.flatnonzero(np.r_[True, rep[1:] != rep[:-1]])  # samples come per chord
         worst = np.zeros(len(cand))
-        for tree in trees:
-            dist, _ = tree.query(pts, distance_upper_bound=bound, workers=-1)
-            worst = np.maximum(worst, np.maximum.reduceat(np.minimum(dist, bound + 1.0), starts))
-        unsure = worst > bound - 0.5 * h  # inf (nothing within bound) is unsure too
+        for raster in rasters:
+            worst = np.maximum(
+                worst, np.maximum.reduceat(_near_centre_distance(pts, raster), starts)
+            )
+        unsure = worst > bound - 0.5 * h  # 1 (no centre within a pixel) is unsure too
         if h == steps[-1]:
             far[cand[unsure]] = True
         cand = cand[unsure]
