@@ -52,12 +52,12 @@ def triangulate_pslg(
         Phase of the whole rectangle when there is no interface (an empty or full mask).
     smoothing : int
         Rounds of guarded Laplacian smoothing of the free vertices (interior points and
-        Triangle's interior Steiner points), each followed by a new constrained Delaunay
+        Triangle's interior Steiner points), followed by one constrained Delaunay
         triangulation of the same points and segments. A vertex moves to the mean of its
         neighbours only if the smallest angle around it does not fall below
-        min(its value before, `min_angle`). The boundary does not move. It raises the median
-        of the smallest angles by about 4° in 6 rounds; 0 (the default) keeps the point
-        process as it is, as the article does.
+        min(its value before, `min_angle`). The boundary does not move. Three rounds raise the
+        median of the smallest angles by about 4° (`mesh_image` uses 3); 0, the default here,
+        keeps the point process as it is, as the article does.
 
     Returns
     -------
