@@ -11,12 +11,11 @@ import csv
 import glob
 import io
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .io import FORMATS, write_mesh
+from .io import FORMATS, atomic_write_text, write_mesh
 
 __all__ = ["BatchItem", "batch_mesh", "expand_inputs"]
 
@@ -125,7 +124,7 @@ def _mesh_one(
         out = Path(outdir) / f"{item.name}{suffix}"
         write_mesh(out, res.mesh, pixel_size=pixel_size, phase_names=phase_names)
         rep_path = Path(outdir) / f"{item.name}.json"
-        _atomic_text(rep_path, res.report.to_json(indent=2))
+        atomic_write_text(rep_path, res.report.to_json(indent=2))
         rep = res.report
         row.update(
             ok=bool(rep.ok),
@@ -146,18 +145,6 @@ def _mesh_one(
         row["error"] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
     row["seconds"] = round(time.perf_counter() - t0, 3)
     return row
-
-
-def _atomic_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def batch_mesh(
@@ -244,5 +231,5 @@ def batch_mesh(
     writer.writeheader()
     for row in rows:
         writer.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
-    _atomic_text(out / "summary.csv", buf.getvalue())
+    atomic_write_text(out / "summary.csv", buf.getvalue())
     return rows

@@ -11,13 +11,11 @@ Exit status: 0 on success, 1 if the mesh was written but a fidelity check failed
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 from . import STAGES, mesh_image
-from .io import FORMATS, write_mesh
+from .io import FORMATS, atomic_output, atomic_write_text, write_mesh
 from .samples import SAMPLES, load_sample
 
 
@@ -89,21 +87,6 @@ def image_to_mask(img, threshold: str | None, label: str):
     return img > t
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise UserError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_overlay(path: Path, mask, mesh) -> None:
     """A PNG of the mesh over the image, phases coloured."""
     try:
@@ -130,18 +113,9 @@ def write_overlay(path: Path, mask, mesh) -> None:
     ax.set_xlim(-0.5, W - 0.5)
     ax.set_ylim(H - 0.5, -0.5)
     ax.set_axis_off()
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise UserError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=folder)
-    os.close(fd)
     try:
-        fig.savefig(tmp, bbox_inches="tight")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        with atomic_output(path, suffix=".png") as tmp:
+            fig.savefig(tmp, bbox_inches="tight")
     finally:
         plt.close(fig)
 
@@ -295,7 +269,7 @@ def _run(args) -> int:
             gmsh_version=args.gmsh_version,
         )
     if args.report:
-        _atomic_write_text(Path(args.report), rep.to_json(indent=2))
+        atomic_write_text(args.report, rep.to_json(indent=2))
     if args.overlay:
         write_overlay(Path(args.overlay), mask, result.mesh)
     if args.json:

@@ -26,17 +26,54 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
 from .mesh import BORDER, INTERFACE, SIDE_NAMES, Mesh
 
-__all__ = ["FORMATS", "read_mesh", "to_meshio", "write_mesh"]
+__all__ = ["FORMATS", "atomic_output", "atomic_write_text", "read_mesh", "to_meshio", "write_mesh"]
 
 #: Suffix -> meshio file format.
 FORMATS = {".msh": "gmsh", ".vtu": "vtu", ".xdmf": "xdmf", ".inp": "abaqus", ".mesh": "medit"}
 _ABAQUS_TRIANGLES = ("CPS3", "CPE3", "CAX3", "S3", "STRI3")
+
+
+@contextmanager
+def atomic_output(path, suffix: str = "") -> Iterator[Path]:
+    """A temporary file next to `path`, renamed to `path` only if the block succeeds.
+
+    On any error the temporary file is removed, so no partial output is ever left.
+
+    Raises
+    ------
+    OSError
+        The folder does not exist or is not writable.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OSError(f"cannot write {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise OSError(f"cannot write {path}: folder {folder} is not writable")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix or path.suffix, dir=folder)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def atomic_write_text(path, text: str) -> Path:
+    """Write `text` to `path` atomically (see `atomic_output`)."""
+    with atomic_output(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
 
 
 def _check_pixel_size(pixel_size) -> float:
@@ -219,11 +256,6 @@ def write_mesh(
         raise ValueError(
             f"abaqus_element must be one of {_ABAQUS_TRIANGLES}, got {abaqus_element!r}"
         )
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise OSError(f"cannot write {path}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise OSError(f"cannot write {path}: folder {folder} is not writable")
     fmt = FORMATS[suffix]
     m = to_meshio(
         mesh,
@@ -239,30 +271,18 @@ def write_mesh(
             import h5py  # noqa: F401
         except ImportError:
             raise ValueError("writing .xdmf needs h5py: pip install h5py") from None
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=folder)
-    os.close(fd)
-    tmp = Path(tmp)
-    extra = []
-    try:
+    with atomic_output(path) as tmp:
         if fmt == "abaqus":
             _write_abaqus(tmp, m, abaqus_element)
-        elif fmt == "xdmf":
-            m.write(tmp, file_format="xdmf")
-            extra = [tmp.with_suffix(".h5")]
+        elif fmt == "xdmf":  # the heavy data goes to a .h5 file beside it, atomic as well
+            with atomic_output(path.with_suffix(".h5")) as h5tmp:
+                m.write(tmp, file_format="xdmf")
+                os.replace(tmp.with_suffix(".h5"), h5tmp)
+                _retarget_xdmf(tmp, tmp.with_suffix(".h5").name, path.with_suffix(".h5").name)
         elif fmt in ("gmsh22", "gmsh"):
             m.write(tmp, file_format=fmt, binary=False)
         else:
             m.write(tmp, file_format=fmt)
-        if fmt == "xdmf":
-            h5 = path.with_suffix(".h5")
-            os.replace(extra[0], h5)
-            _retarget_xdmf(tmp, extra[0].name, h5.name)
-        os.replace(tmp, path)
-    except BaseException:
-        for f in [tmp, *extra]:
-            if f.exists():
-                f.unlink()
-        raise
     return path
 
 
