@@ -120,6 +120,38 @@ def write_overlay(path: Path, mask, mesh) -> None:
         plt.close(fig)
 
 
+def _common_options(ap: argparse.ArgumentParser) -> None:
+    """Options shared by the single-image command and `morphomesh batch`."""
+    ap.add_argument("--threshold", help="for a grey image: a value, or 'otsu'")
+    ap.add_argument("--pixel-size", type=float, default=1.0, help="pixel size s (default 1)")
+    ap.add_argument(
+        "--phase-names",
+        default="complement,object",
+        help="names of phases 0 and 1 in the file (default complement,object)",
+    )
+    ap.add_argument("--spacing", type=float, help="contour spacing λ (px)")
+    ap.add_argument("--interior-spacing", type=float, help="interior spacing θ (px)")
+    ap.add_argument("--connectivity", type=int, choices=[1, 2], help="2: X 8-connected")
+    ap.add_argument("--smoothing", type=int, help="rounds of guarded smoothing")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the point process")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _mesh_params(args) -> dict:
+    params = {"seed": args.seed}
+    for opt in ("spacing", "interior_spacing", "connectivity", "smoothing"):
+        if getattr(args, opt) is not None:
+            params[opt] = getattr(args, opt)
+    return params
+
+
+def _phase_names(args) -> dict:
+    names = [n.strip() for n in args.phase_names.split(",")]
+    if len(names) != 2:
+        raise UserError(f"--phase-names takes two names, got {args.phase_names!r}")
+    return {0: names[0], 1: names[1]}
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="morphomesh",
@@ -133,23 +165,11 @@ def _parser() -> argparse.ArgumentParser:
         choices=sorted(SAMPLES),
         help="mesh a sample that ships with the package (default without IMAGE: article)",
     )
-    ap.add_argument("--threshold", help="for a grey image: a value, or 'otsu'")
-    ap.add_argument("--pixel-size", type=float, default=1.0, help="pixel size s (default 1)")
-    ap.add_argument(
-        "--phase-names",
-        default="complement,object",
-        help="names of phases 0 and 1 in the file (default complement,object)",
-    )
     ap.add_argument("--gmsh-version", default="2.2", choices=["2.2", "4.1"])
-    ap.add_argument("--spacing", type=float, help="contour spacing λ (px)")
-    ap.add_argument("--interior-spacing", type=float, help="interior spacing θ (px)")
-    ap.add_argument("--connectivity", type=int, choices=[1, 2], help="2: X 8-connected")
-    ap.add_argument("--smoothing", type=int, help="rounds of guarded smoothing")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the point process")
     ap.add_argument("--report", help="write the fidelity report as JSON to this file")
     ap.add_argument("--overlay", help="write a PNG of the mesh over the image")
     ap.add_argument("--json", action="store_true", help="print the report as JSON")
-    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    _common_options(ap)
     return ap
 
 
@@ -164,13 +184,7 @@ def _batch_parser() -> argparse.ArgumentParser:
     ap.add_argument("--format", default=".msh", choices=sorted(FORMATS), help="mesh format")
     ap.add_argument("--scheduler", help="address of a dask.distributed scheduler")
     ap.add_argument("--workers", type=int, help="local processes (default: the cores)")
-    ap.add_argument("--threshold", help="for grey images: a value, or 'otsu'")
-    ap.add_argument("--pixel-size", type=float, default=1.0)
-    ap.add_argument("--phase-names", default="complement,object")
-    ap.add_argument("--spacing", type=float)
-    ap.add_argument("--interior-spacing", type=float)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--quiet", action="store_true")
+    _common_options(ap)
     return ap
 
 
@@ -178,14 +192,8 @@ def _run_batch(argv) -> int:
     from .batch import batch_mesh
 
     args = _batch_parser().parse_args(argv)
-    names = [n.strip() for n in args.phase_names.split(",")]
-    if len(names) != 2:
-        raise UserError(f"--phase-names takes two names, got {args.phase_names!r}")
-    params = {"seed": args.seed}
-    if args.spacing is not None:
-        params["spacing"] = args.spacing
-    if args.interior_spacing is not None:
-        params["interior_spacing"] = args.interior_spacing
+    phase_names = _phase_names(args)
+    params = _mesh_params(args)
 
     def show(done, total):
         if not args.quiet:
@@ -202,7 +210,7 @@ def _run_batch(argv) -> int:
         workers=args.workers,
         threshold=args.threshold,
         pixel_size=args.pixel_size,
-        phase_names={0: names[0], 1: names[1]},
+        phase_names=phase_names,
         progress=show,
         **params,
     )
@@ -243,9 +251,7 @@ def _run(args) -> int:
             f"unknown mesh format '{Path(args.output).suffix}' for {args.output}; "
             f"use one of {', '.join(FORMATS)}"
         )
-    names = [n.strip() for n in args.phase_names.split(",")]
-    if len(names) != 2:
-        raise UserError(f"--phase-names takes two names, got {args.phase_names!r}")
+    phase_names = _phase_names(args)
     if args.image:
         mask = read_image(args.image, args.threshold)
         label = args.image
@@ -253,19 +259,15 @@ def _run(args) -> int:
         name = args.sample or "article"
         mask = load_sample(name)
         label = f"sample '{name}'"
-    kw = {"seed": args.seed}
-    for opt in ("spacing", "interior_spacing", "connectivity", "smoothing"):
-        if getattr(args, opt) is not None:
-            kw[opt] = getattr(args, opt)
     progress = None if args.quiet else _progress_bar(sys.stderr)
-    result = mesh_image(mask, progress=progress, **kw)
+    result = mesh_image(mask, progress=progress, **_mesh_params(args))
     rep = result.report
     if args.output:
         write_mesh(
             args.output,
             result.mesh,
             pixel_size=args.pixel_size,
-            phase_names={0: names[0], 1: names[1]},
+            phase_names=phase_names,
             gmsh_version=args.gmsh_version,
         )
     if args.report:
