@@ -10,7 +10,7 @@ import numpy as np
 __all__ = ["as_mask", "check_connectivity", "check_positive"]
 
 
-def as_mask(image, *, name: str = "mask", threshold: float | None = None) -> np.ndarray:
+def as_mask(image, *, name: str = "mask", threshold: float | str | None = None) -> np.ndarray:
     """Return a 2D boolean mask X from a binary, label or thresholded grey image.
 
     Parameters
@@ -20,8 +20,9 @@ def as_mask(image, *, name: str = "mask", threshold: float | None = None) -> np.
         with `threshold`, a grey image (X = image > threshold).
     name : str
         The argument's name, used in error messages.
-    threshold : float, optional
-        Threshold for a grey image. Without it, a float image must hold only 0 and 1.
+    threshold : float or 'otsu', optional
+        Threshold for a grey image (``'otsu'``: Otsu's method). Without it, a float image must
+        hold only 0 and 1.
 
     Returns
     -------
@@ -52,6 +53,18 @@ def as_mask(image, *, name: str = "mask", threshold: float | None = None) -> np.
     if arr.dtype.kind == "f":
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{name} holds NaN or infinite values; clean or mask them first")
+    if isinstance(threshold, str):
+        if threshold != "otsu":
+            try:
+                threshold = float(threshold)
+            except ValueError:
+                raise ValueError(
+                    f"threshold must be a number or 'otsu', got {threshold!r}"
+                ) from None
+        else:
+            from skimage.filters import threshold_otsu
+
+            threshold = float(threshold_otsu(arr))
     if threshold is not None:
         threshold = float(threshold)
         if not math.isfinite(threshold):

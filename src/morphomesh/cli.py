@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from . import STAGES, mesh_image
+from ._validate import as_mask
 from .io import FORMATS, atomic_output, atomic_write_text, write_mesh
 from .samples import SAMPLES, load_sample
 
@@ -76,15 +77,10 @@ def image_to_mask(img, threshold: str | None, label: str):
         if set(values.tolist()) <= {0, 1}:
             return img > 0
         raise UserError(f"{label} is a grey image: give --threshold VALUE or --threshold otsu")
-    if threshold == "otsu":
-        from skimage.filters import threshold_otsu
-
-        return img > threshold_otsu(img)
     try:
-        t = float(threshold)
-    except ValueError:
-        raise UserError(f"--threshold must be a number or 'otsu', got {threshold!r}") from None
-    return img > t
+        return as_mask(img, name=label, threshold=threshold)
+    except ValueError as exc:
+        raise UserError(str(exc).replace("threshold must", "--threshold must")) from None
 
 
 def write_overlay(path: Path, mask, mesh) -> None:

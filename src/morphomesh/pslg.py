@@ -115,7 +115,6 @@ def _dense_points(
     thin_c: np.ndarray | None,
     thin_factor: float,
     remarkable: RemarkablePoints | None,
-    all_midpoints: bool = True,
 ) -> _Dense:
     E = len(loops.start)
     K = loops.n_chains
@@ -141,8 +140,7 @@ def _dense_points(
     ce = ce[rot]
 
     start_sad = _start_is_saddle(loops)[ce]
-    end_sad = loops.saddle_end[ce]
-    has_b = ~start_sad if all_midpoints else end_sad & ~start_sad
+    has_b = ~start_sad  # every edge gives its midpoint too (corners alone: 11 % more vertices)
     cnt = 1 + has_b.astype(np.int64)
     # dense layout: per chain, the points of its edges then one closing point
     per_chain = np.add.reduceat(cnt, loops.chain_offsets[:-1]) + 1 if K else np.zeros(0, int)
@@ -394,7 +392,7 @@ def _point_segment(q, a, b):
 
 
 def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
-    """Exact check of chords i -> j over the steps they replace; worst step per chord."""
+    """Exact check of chords i -> j over the steps they replace: (C,) worst excess, > 0 fails."""
     cnt = j - i
     rep = np.repeat(np.arange(len(i)), cnt)
     start = np.repeat(np.cumsum(cnt) - cnt, cnt)
@@ -409,13 +407,9 @@ def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
             inside = (t > 0) & (t < 1)
             wrong = inside & (side * cr < 0)
             bad = np.where(wrong, np.maximum(bad, 1.0 + np.abs(cr)), bad)
-    worst = np.full(len(i), -np.inf)
-    np.maximum.at(worst, rep, bad)
-    # index of the worst step of each chord
-    order = np.lexsort((-bad, rep))
-    first = np.r_[0, np.cumsum(cnt)[:-1]]
-    worst_m = mm[order[first]] if len(order) else np.zeros(0, np.int64)
-    return worst, worst_m
+    if len(i) == 0:
+        return np.zeros(0)
+    return np.maximum.reduceat(bad, np.r_[0, np.cumsum(cnt)[:-1]])
 
 
 def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
@@ -670,7 +664,7 @@ def build_pslg(
         todo = np.flatnonzero(~verified[i, j - i]) if len(i) else np.zeros(0, np.int64)
         if len(todo):
             ti, tj = i[todo], j[todo]
-            worst, _ = _chord_badness(d, ti, tj, tol)
+            worst = _chord_badness(d, ti, tj, tol)
             tbad = worst > 0
             tbad |= _far_from_centres(d, ti, tj, centre_rasters) & ~tbad
             bad[todo] = tbad

@@ -60,11 +60,9 @@ def mask_from_layer(layer, *, threshold: float | None = None) -> np.ndarray:
     values = np.unique(data)
     if values.size <= 2 and np.all(np.isin(values, (0, 1))):
         return data > 0
-    if threshold is None:
-        from skimage.filters import threshold_otsu
-
-        threshold = float(threshold_otsu(data))
-    return as_mask(data, name=f"layer '{layer.name}'", threshold=threshold)
+    return as_mask(
+        data, name=f"layer '{layer.name}'", threshold="otsu" if threshold is None else threshold
+    )
 
 
 def _meta(base: str, suffix: str, meta: dict, **extra) -> dict:
