@@ -107,3 +107,66 @@ def test_bad_arguments():
         build_pslg(loops, thin_factor=0.5)
     with pytest.raises(ValueError, match="spacing"):
         build_pslg(loops, spacing=-1)
+
+
+def _reference_path(d, valid, weight):
+    """Sequential dynamic programme (right to left along each section) for `_choose_path`."""
+    n, T = valid.shape
+    mand = np.flatnonzero(d.mandatory)
+    cost = np.zeros(n)
+    choice = np.arange(n)
+    for m in range(n - 1, -1, -1):
+        nm = mand[mand > m]
+        end = min(nm[0] if len(nm) else d.last[m], d.last[m])
+        if end <= m:
+            continue
+        best, arg = np.inf, m
+        for t in range(1, min(T - 1, end - m) + 1):
+            if valid[m, t]:
+                L2 = float(np.sum((d.pos[m + t] - d.pos[m]) ** 2))
+                c = cost[m + t] + (1.0 + weight / max(L2, 0.09))
+                if c < best:
+                    best, arg = c, m + t
+        choice[m] = arg
+        cost[m] = 0.0 if d.mandatory[m] else best
+    return choice
+
+
+def test_path_choice_is_the_cheapest_path():
+    from types import SimpleNamespace
+
+    from morphomesh.pslg import _choose_path
+
+    # a straight run of 11 candidates 1 px apart, chords of at most 4 steps: the fewest
+    # segments is 3, and the balanced split (no segment of 2) is the cheapest
+    n = 11
+    d = SimpleNamespace(
+        pos=np.c_[np.zeros(n), np.arange(n, dtype=float)],
+        mandatory=np.r_[True, np.zeros(n - 2, bool), True],
+        last=np.full(n, n - 1),
+    )
+    valid = np.zeros((n, 6), bool)
+    valid[:, 1:5] = True
+    choice = _choose_path(d, valid, 0.5)
+    path = [0]
+    while path[-1] != n - 1:
+        path.append(choice[path[-1]])
+    steps = np.diff(path)
+    assert len(steps) == 3 and steps.min() == 3, path
+    # random valid tables and positions: the same choice as a sequential programme
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        n = int(rng.integers(5, 60))
+        pos = np.cumsum(rng.uniform(0.2, 1.5, (n, 2)), axis=0)
+        mandatory = rng.uniform(size=n) < 0.1
+        mandatory[[0, -1]] = True
+        valid = rng.uniform(size=(n, 8)) < 0.5
+        valid[:, 0] = False
+        valid[:, 1] = True
+        mi = np.flatnonzero(mandatory)
+        for m in range(n):  # chords never pass the next mandatory point
+            later = mi[mi > m]
+            end = later[0] if len(later) else n - 1
+            valid[m, np.arange(8) > end - m] = False
+        d = SimpleNamespace(pos=pos, mandatory=mandatory, last=np.full(n, n - 1))
+        np.testing.assert_array_equal(_choose_path(d, valid, 0.5), _reference_path(d, valid, 0.5))

@@ -234,6 +234,16 @@ def _dense_points(
         hp = np.clip(hp, first_idx[cidx] + 1, last_idx[cidx] - 1)
         ok = last_idx[cidx] - first_idx[cidx] >= 2
         mandatory[hp[ok]] = True
+    # long sections between mandatory points are cut, so the path search takes a bounded
+    # number of steps (one more vertex per 128 px of contour at most)
+    mi = np.flatnonzero(mandatory)
+    gap = np.diff(mi)
+    long_ = np.flatnonzero(gap > _MAX_SECTION)
+    if len(long_):
+        cuts = (gap[long_] - 1) // _MAX_SECTION
+        base = np.repeat(mi[long_], cuts)
+        step = np.arange(cuts.sum()) - np.repeat(np.cumsum(cuts) - cuts, cuts) + 1
+        mandatory[base + step * _MAX_SECTION] = True
     return _Dense(
         pos=pos,
         arc=arc,
@@ -255,6 +265,8 @@ def _dense_points(
 
 
 _CORNER_MARGIN = 0.04
+_SHORT_WEIGHT = 0.5
+_MAX_SECTION = 256  # candidates between mandatory points (bounds the path search's steps)
 
 
 def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
@@ -338,27 +350,45 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     return valid
 
 
-def _lookahead(nxt: np.ndarray, valid: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
-    """Choose, among the valid chords from each point, the one whose end reaches farthest.
+def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIGHT) -> np.ndarray:
+    """For each candidate, the next vertex on the cheapest path to the next mandatory point.
 
-    Plain greedy (always the longest chord) often ends a chord where the next one can only be
-    short; looking one chord ahead removes most of those short segments. With `rows`, only
-    those rows are computed (the others are returned as -1).
+    A path costs 1 per segment plus ``short_weight / L²`` for a segment of length L (clipped at
+    0.3 px): the fewest vertices first, then no needlessly short segments, whose small
+    triangles Triangle's quality refinement would have to grade away with Steiner points.
+    Chords never pass a mandatory point, so the sections between them are independent; the
+    dynamic programme runs on all of them at once, one distance-to-the-section-end at a time
+    (sections are at most `_MAX_SECTION` candidates long). Ties go to the shorter chord.
     """
     n, T = valid.shape
-    idx = np.arange(n) if rows is None else rows
-    J = np.minimum(idx[:, None] + np.arange(T)[None, :], n - 1)
-    v = valid[idx]
-    score = np.where(v, nxt[J] * (T + 1) + np.arange(T)[None, :], -1)
-    out = idx + np.argmax(score, axis=1)
-    none = ~v.any(axis=1)
-    out[none] = nxt[idx[none]]
-    out = np.minimum(np.maximum(out, np.minimum(idx + 1, nxt[idx])), nxt[idx])
-    if rows is None:
-        return out
-    full = np.full(n, -1, np.int64)
-    full[rows] = out
-    return full
+    idx = np.arange(n)
+    choice = idx.copy()
+    if n == 0:
+        return choice
+    mand_idx = np.flatnonzero(d.mandatory)
+    nm = mand_idx[np.minimum(np.searchsorted(mand_idx, idx, side="right"), len(mand_idx) - 1)]
+    nm = np.where(nm > idx, nm, d.last)
+    k = np.minimum(nm, d.last) - idx
+    cost = np.zeros(n)  # cost from a candidate to its section end; 0 at mandatory points
+    order = np.argsort(k, kind="stable")
+    ks = k[order]
+    bounds = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1], True])
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        kk = int(ks[a])
+        if kk <= 0:
+            continue
+        R = order[a:b]
+        tm = min(T - 1, kk)
+        J = R[:, None] + np.arange(1, tm + 1)[None, :]
+        dv = d.pos[J] - d.pos[R][:, None, :]
+        L2 = dv[..., 0] ** 2 + dv[..., 1] ** 2
+        c = np.where(
+            valid[R, 1 : tm + 1], cost[J] + (1.0 + short_weight / np.maximum(L2, 0.09)), np.inf
+        )
+        best = np.argmin(c, axis=1)
+        choice[R] = R + 1 + best
+        cost[R] = np.where(d.mandatory[R], 0.0, c[np.arange(len(R)), best])
+    return choice
 
 
 def _path(nxt: np.ndarray, starts: np.ndarray) -> np.ndarray:
@@ -642,21 +672,11 @@ def build_pslg(
     T = valid.shape[1]
     verified = np.zeros_like(valid)
     verified[:, 1] = True  # a single step along the contour is always faithful
-    choice = None
-    changed = None
     per_round = stats.setdefault("rounds", [])  # (chords checked, failed, crossings)
     while True:
         keep = np.zeros(n, bool)
         if n:
-            far_t = T - 1 - np.argmax(valid[:, ::-1], axis=1)
-            nxt = np.minimum(np.arange(n) + far_t, d.last)
-            if choice is None:
-                choice = _lookahead(nxt, valid)
-            else:  # only rows whose window holds a changed row need choosing again
-                rows = np.unique((changed[:, None] - np.arange(T)[None, :]).ravel())
-                rows = rows[(rows >= 0) & (rows < n)]
-                choice[rows] = _lookahead(nxt, valid, rows)[rows]
-            keep = _path(choice, d.offsets[:-1])
+            keep = _path(_choose_path(d, valid), d.offsets[:-1])
         keep |= d.mandatory
         kept = np.flatnonzero(keep)
         i, j = _consecutive(kept, d)
@@ -693,7 +713,6 @@ def build_pslg(
         # too, which keeps the number of rounds small
         tb = j[bad] - i[bad]
         valid[i[bad]] &= np.arange(T)[None, :] < tb[:, None]
-        changed = i[bad]
         rejected += int(bad.sum())
     stats["repair_rounds"] = rounds
     stats["rejected_chords"] = rejected
