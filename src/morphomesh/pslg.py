@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._accel import kernels
 from ._geometry import cross, sample_segments
 from ._validate import check_positive
 from .contour import ContourLoops
@@ -269,14 +270,24 @@ _SHORT_WEIGHT = 0.5
 _MAX_SECTION = 256  # candidates between mandatory points (bounds the path search's steps)
 
 
+def _pseudo_angle(x, y):
+    """A monotone stand-in for atan2(y, x) with values in (-2, 2] (no trigonometry)."""
+    den = np.abs(x) + np.abs(y)
+    p = y / np.where(den > 0, den, 1.0)
+    return np.where(x >= 0, p, np.where(y >= 0, 2.0 - p, -2.0 - p))
+
+
 def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     """(n, T) bool: ``valid[m, t]`` when candidate m may be joined to m + t by one chord.
 
-    Each check point q at distance ρ and angle φ from m (relative to the first step) allows
-    chord directions within asin(tol/ρ) of φ; a pixel centre must also stay on its own side,
-    which halves its interval. The intersection of the intervals of all the steps the chord
-    replaces is updated as the chord grows, so the whole scan costs O(n · λ). Chords are checked
-    exactly afterwards; the sleeve only proposes them.
+    Each check point q at distance ρ from m allows the chord directions within asin(tol/ρ) of
+    the direction of q (the two tangents to the disc of radius tol around q); a pixel centre
+    must also stay on its own side, which halves its interval (with a margin at corner pixels).
+    The intersection of the intervals of all the steps the chord replaces is updated as the
+    chord grows, so the whole scan costs O(n · λ). Directions are compared by a pseudo-angle
+    measured from the first step, and the tangents come from rotations by sin = tol/ρ, so the
+    scan needs no trigonometry. Chords are checked exactly afterwards; the sleeve only
+    proposes them. With numba installed a compiled kernel does the same arithmetic.
     """
     n = len(d.pos)
     # next mandatory index after m
@@ -285,51 +296,66 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
         np.minimum(np.searchsorted(mand_idx, np.arange(n), side="right"), len(mand_idx) - 1)
     ]
     limit = np.minimum(nm, d.last)
-    alive = np.flatnonzero(limit > np.arange(n) + 1)
     max_steps = int(np.ceil(2.0 * spacing)) + 2
     valid = np.zeros((n, max_steps + 1), bool)
     valid[:, 1] = True
+    K = kernels()
+    if K is not None and n:
+        args = (d.pos, d.chk, d.corner, d.arc, d.warc, limit)
+        K["reach"](*args, float(spacing), float(tol), float(k_max), _CORNER_MARGIN, valid)
+        return valid
+    alive = np.flatnonzero(limit > np.arange(n) + 1)
     if len(alive) == 0:
         return valid
-    p0 = d.pos[alive]
-    ref = d.pos[alive + 1] - p0
-    ref /= np.linalg.norm(ref, axis=1, keepdims=True)
-    lo = np.full(len(alive), -np.pi)
-    hi = np.full(len(alive), np.pi)
-    reach_far = np.zeros(len(alive))
     m = alive.copy()
-    lim = limit[alive]
+    p0 = d.pos[m]
+    r = d.pos[m + 1] - p0
+    nr = np.sqrt(r[:, 0] * r[:, 0] + r[:, 1] * r[:, 1])
+    r0, r1 = r[:, 0] / nr, r[:, 1] / nr
+    lo = np.full(len(m), -2.0)
+    hi = np.full(len(m), 2.0)
+    reach_far = np.zeros(len(m))
+    lim = limit[m]
     for t in range(1, max_steps + 1):
         seg = m + t - 1  # the step (seg -> seg + 1) now covered by the chord
-        for c, side in ((0, 1.0), (1, -1.0), (2, 0.0)):
-            v = d.chk[seg, c] - p0
-            rho = np.hypot(v[:, 0], v[:, 1])
-            phi = np.arctan2(cross(ref, v), (ref * v).sum(1))
-            alpha = np.where(
-                rho > tol, np.arcsin(np.minimum(tol / np.maximum(rho, 1e-12), 1)), np.pi
-            )
-            if side != 0:
-                # a corner pixel's centre is passed with a margin: a chord through it would
-                # leave the chord more than a pixel from the other phase's centres
-                margin = np.where(
-                    d.corner[seg, c],
-                    np.arcsin(np.minimum(_CORNER_MARGIN / np.maximum(rho, 1e-12), 1.0)),
-                    0.0,
-                )
-            if side > 0:
-                lo = np.maximum(lo, phi - alpha)
-                hi = np.minimum(hi, np.where(rho > 1e-12, phi - margin, hi))
-            elif side < 0:
-                lo = np.maximum(lo, np.where(rho > 1e-12, phi + margin, lo))
-                hi = np.minimum(hi, phi + alpha)
-            else:
-                lo = np.maximum(lo, phi - alpha)
-                hi = np.minimum(hi, phi + alpha)
+        for c in range(3):
+            v0 = d.chk[seg, c, 0] - p0[:, 0]
+            v1 = d.chk[seg, c, 1] - p0[:, 1]
+            x = r0 * v0 + r1 * v1
+            y = r0 * v1 - r1 * v0
+            rho = np.sqrt(v0 * v0 + v1 * v1)
+            far = rho > tol
+            sn = tol / np.where(far, rho, 1.0)
+            cs = np.sqrt(np.maximum(1.0 - sn * sn, 0.0))
+            if c != 1:  # lower tangent (clockwise): X centres and crack points
+                xr, yr = x * cs + y * sn, y * cs - x * sn
+                use = far & ~((y < 0) & (yr >= 0))
+                lo = np.where(use, np.maximum(lo, _pseudo_angle(xr, yr)), lo)
+            if c != 0:  # upper tangent (counter-clockwise): Xᶜ centres and crack points
+                xr, yr = x * cs - y * sn, y * cs + x * sn
+                use = far & ~((y >= 0) & (yr < 0))
+                hi = np.where(use, np.minimum(hi, _pseudo_angle(xr, yr)), hi)
+            if c != 2:  # the centre's own side, passed with a margin at corner pixels
+                sm = np.where(d.corner[seg, c], _CORNER_MARGIN / np.where(rho > 0, rho, 1.0), 0.0)
+                sm = np.minimum(sm, 1.0)
+                cm = np.sqrt(np.maximum(1.0 - sm * sm, 0.0))
+                here = rho > 1e-12
+                if c == 0:  # X centre: the chord passes to its left (clockwise of it)
+                    xr, yr = x * cm + y * sm, y * cm - x * sm
+                    wrap = (y < 0) & (yr >= 0) & (sm > 0)
+                    bound = np.where(wrap, -np.inf, _pseudo_angle(xr, yr))
+                    hi = np.where(here, np.minimum(hi, bound), hi)
+                else:  # Xᶜ centre: counter-clockwise of it
+                    xr, yr = x * cm - y * sm, y * cm + x * sm
+                    wrap = (y >= 0) & (yr < 0) & (sm > 0)
+                    bound = np.where(wrap, np.inf, _pseudo_angle(xr, yr))
+                    lo = np.where(here, np.maximum(lo, bound), lo)
             reach_far = np.maximum(reach_far, rho - tol)
         j = m + t
-        v = d.pos[j] - p0
-        L = np.hypot(v[:, 0], v[:, 1])
-        th = np.arctan2(cross(ref, v), (ref * v).sum(1))
+        w0 = d.pos[j, 0] - p0[:, 0]
+        w1 = d.pos[j, 1] - p0[:, 1]
+        L = np.sqrt(w0 * w0 + w1 * w1)
+        th = _pseudo_angle(r0 * w0 + r1 * w1, r0 * w1 - r1 * w0)
         ok = (
             (th >= lo - 1e-9)
             & (th <= hi + 1e-9)
@@ -343,7 +369,7 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
         keep = (lo <= hi + 1e-9) & (j < lim) & (d.warc[j] - d.warc[m] < spacing)
         if not keep.all():
             idx = np.flatnonzero(keep)
-            m, p0, ref, lo, hi = m[idx], p0[idx], ref[idx], lo[idx], hi[idx]
+            m, p0, r0, r1, lo, hi = m[idx], p0[idx], r0[idx], r1[idx], lo[idx], hi[idx]
             reach_far, lim = reach_far[idx], lim[idx]
             if len(m) == 0:
                 break
@@ -368,7 +394,12 @@ def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIG
     mand_idx = np.flatnonzero(d.mandatory)
     nm = mand_idx[np.minimum(np.searchsorted(mand_idx, idx, side="right"), len(mand_idx) - 1)]
     nm = np.where(nm > idx, nm, d.last)
-    k = np.minimum(nm, d.last) - idx
+    end = np.minimum(nm, d.last)
+    K = kernels()
+    if K is not None:
+        K["path"](d.pos, valid, end, d.mandatory, float(short_weight), choice)
+        return choice
+    k = end - idx
     cost = np.zeros(n)  # cost from a candidate to its section end; 0 at mandatory points
     order = np.argsort(k, kind="stable")
     ks = k[order]
@@ -381,7 +412,7 @@ def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIG
         tm = min(T - 1, kk)
         J = R[:, None] + np.arange(1, tm + 1)[None, :]
         dv = d.pos[J] - d.pos[R][:, None, :]
-        L2 = dv[..., 0] ** 2 + dv[..., 1] ** 2
+        L2 = dv[..., 0] * dv[..., 0] + dv[..., 1] * dv[..., 1]
         c = np.where(
             valid[R, 1 : tm + 1], cost[J] + (1.0 + short_weight / np.maximum(L2, 0.09)), np.inf
         )

@@ -1,0 +1,48 @@
+"""The compiled kernels (numba, optional) against the numpy versions they replace."""
+
+import numpy as np
+import pytest
+from skimage import data
+from skimage.morphology import skeletonize
+
+import morphomesh
+from morphomesh import _accel
+from morphomesh import pslg as pg
+
+pytest.importorskip("numba")
+
+
+def _masks():
+    rng = np.random.default_rng(3)
+    yield "article", morphomesh.article_shape()
+    yield "horse", ~data.horse().astype(bool)
+    yield "skeleton", skeletonize(~data.horse().astype(bool))
+    yield "micrograph", morphomesh.synthetic_micrograph((256, 256), n_particles=60, seed=2)
+    yield "noise", rng.uniform(size=(60, 70)) < 0.5
+    yield "checkerboard", (np.indices((12, 12)).sum(0) % 2).astype(bool)
+
+
+@pytest.mark.parametrize("name,mask", list(_masks()), ids=[n for n, _ in _masks()])
+def test_kernels_match_numpy(name, mask):
+    assert _accel.kernels() is not None
+    res = morphomesh.mesh_image(mask, report=False, until="remarkable points")
+    d = pg._dense_points(
+        res.loops, res.thin.contour, res.thin_complement.contour, 2.0, res.remarkable
+    )
+    for spacing, tol in ((10.0, 0.9), (4.0, 0.99), (25.0, 0.75)):
+        fast = pg._reach(d, spacing, tol, 3.0)
+        with _accel.numpy_only():
+            slow = pg._reach(d, spacing, tol, 3.0)
+            slow_path = pg._choose_path(d, slow)
+        np.testing.assert_array_equal(fast, slow)
+        np.testing.assert_array_equal(pg._choose_path(d, fast), slow_path)
+
+
+def test_same_mesh_with_and_without_kernels():
+    mask = morphomesh.synthetic_micrograph((192, 192), n_particles=40, seed=5)
+    fast = morphomesh.mesh_image(mask, report=False, seed=1).mesh
+    with _accel.numpy_only():
+        slow = morphomesh.mesh_image(mask, report=False, seed=1).mesh
+    np.testing.assert_array_equal(fast.points, slow.points)
+    np.testing.assert_array_equal(fast.triangles, slow.triangles)
+    np.testing.assert_array_equal(fast.phase, slow.phase)
