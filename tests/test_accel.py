@@ -46,3 +46,20 @@ def test_same_mesh_with_and_without_kernels():
     np.testing.assert_array_equal(fast.points, slow.points)
     np.testing.assert_array_equal(fast.triangles, slow.triangles)
     np.testing.assert_array_equal(fast.phase, slow.phase)
+
+
+def test_far_check_kernel_matches_numpy():
+    res = morphomesh.mesh_image(morphomesh.article_shape(), report=False, until="remarkable points")
+    d = pg._dense_points(
+        res.loops, res.thin.contour, res.thin_complement.contour, 2.0, res.remarkable
+    )
+    rasters = pg._centre_rasters(res.loops)
+    rng = np.random.default_rng(0)
+    n = len(d.pos)
+    i = rng.integers(0, n - 30, 4000)
+    j = i + rng.integers(1, 30, 4000)
+    fast = pg._far_from_centres(d, i, j, rasters)
+    with _accel.numpy_only():
+        slow = pg._far_from_centres(d, i, j, rasters)
+    assert 0 < slow.sum() < len(slow)  # both answers occur
+    np.testing.assert_array_equal(fast, slow)

@@ -33,7 +33,11 @@ def kernels() -> dict | None:
         return None
     jit = numba.njit(cache=True, nogil=True)
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
-    _KERNELS = {"reach": jit(_reach_kernel), "path": jit(_path_kernel)}
+    _KERNELS = {
+        "reach": jit(_reach_kernel),
+        "path": jit(_path_kernel),
+        "far": jit(_far_kernel),
+    }
     return _KERNELS
 
 
@@ -151,6 +155,43 @@ def _path_kernel(pos, valid, end, mandatory, short_weight, choice):
                     arg = t
         choice[m] = m + arg
         cost[m] = 0.0 if mandatory[m] else best
+
+
+def _far_kernel(a, b, raster_x, raster_c, steps, bound, out):
+    """Fill ``out`` like `pslg._far_from_centres`, chord by chord."""
+    H, W = raster_x.shape
+    for q in range(a.shape[0]):
+        dr = b[q, 0] - a[q, 0]
+        dc = b[q, 1] - a[q, 1]
+        length = math.sqrt(dr * dr + dc * dc)
+        for s in range(steps.shape[0]):
+            h = steps[s]
+            ns = int(math.ceil(length / h)) + 1
+            den = max(ns - 1, 1)
+            worst = 0.0
+            for k in range(ns):
+                t = k / den
+                p0 = a[q, 0] + t * dr
+                p1 = a[q, 1] + t * dc
+                f0 = int(math.floor(p0))
+                f1 = int(math.floor(p1))
+                for which in range(2):
+                    best = 1.0
+                    for dd in range(4):
+                        r = f0 + dd // 2
+                        c = f1 + dd % 2
+                        if r < 0 or r >= H or c < 0 or c >= W:
+                            continue
+                        hit = raster_x[r, c] if which == 0 else raster_c[r, c]
+                        if hit:
+                            er = p0 - r
+                            ec = p1 - c
+                            best = min(best, math.sqrt(er * er + ec * ec))
+                    worst = max(worst, best)
+            if not worst > bound - 0.5 * h:
+                break
+            if s == steps.shape[0] - 1:
+                out[q] = True
 
 
 @contextmanager

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._accel import kernels
-from ._geometry import cross, sample_segments
+from ._geometry import cross
 from ._validate import check_positive
 from .contour import ContourLoops
 from .mesh import INTERFACE
@@ -805,9 +805,24 @@ def _near_centre_distance(pts: np.ndarray, raster: np.ndarray) -> np.ndarray:
             r, c = f[:, 0] + dr, f[:, 1] + dc
             ok = (r >= 0) & (r < H) & (c >= 0) & (c < W)
             hit = ok & raster[np.clip(r, 0, H - 1), np.clip(c, 0, W - 1)]
-            dist = np.hypot(pts[:, 0] - r, pts[:, 1] - c)
+            er, ec = pts[:, 0] - r, pts[:, 1] - c
+            dist = np.sqrt(er * er + ec * ec)
             best = np.where(hit, np.minimum(best, dist), best)
     return best
+
+
+_FAR_STEPS = (0.25, 0.1, 0.04)
+
+
+def _chord_samples(a: np.ndarray, b: np.ndarray, h: float):
+    """Points every <= h along each chord a → b, both ends included, and their chord."""
+    dr, dc = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    ns = np.ceil(np.sqrt(dr * dr + dc * dc) / h).astype(np.int64) + 1
+    rep = np.repeat(np.arange(len(a)), ns)
+    k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
+    t = k / np.repeat(np.maximum(ns - 1, 1), ns)
+    pts = np.stack([a[rep, 0] + t * dr[rep], a[rep, 1] + t * dc[rep]], 1)
+    return pts, rep
 
 
 def _far_from_centres(d: _Dense, i, j, rasters, bound: float = 1.0) -> np.ndarray:
@@ -819,11 +834,19 @@ def _far_from_centres(d: _Dense, i, j, rasters, bound: float = 1.0) -> np.ndarra
     """
     far = np.zeros(len(i), bool)
     cand = np.flatnonzero(j - i > 1)  # a single step stays within 0.8 px of its own pixels
-    steps = (0.25, 0.1, 0.04)
-    for h in steps:
+    K = kernels()
+    if K is not None:
+        if len(cand):
+            a, b = d.pos[i[cand]], d.pos[j[cand]]
+            steps = np.asarray(_FAR_STEPS)
+            out = np.zeros(len(cand), bool)
+            K["far"](a, b, rasters[0], rasters[1], steps, float(bound), out)
+            far[cand] = out
+        return far
+    for h in _FAR_STEPS:
         if len(cand) == 0:
             break
-        pts, rep = sample_segments(d.pos[i[cand]], d.pos[j[cand]], h)
+        pts, rep = _chord_samples(d.pos[i[cand]], d.pos[j[cand]], h)
         starts = np.flatnonzero(np.r_[True, rep[1:] != rep[:-1]])  # samples come per chord
         worst = np.zeros(len(cand))
         for raster in rasters:
@@ -831,7 +854,7 @@ def _far_from_centres(d: _Dense, i, j, rasters, bound: float = 1.0) -> np.ndarra
                 worst, np.maximum.reduceat(_near_centre_distance(pts, raster), starts)
             )
         unsure = worst > bound - 0.5 * h  # 1 (no centre within a pixel) is unsure too
-        if h == steps[-1]:
+        if h == _FAR_STEPS[-1]:
             far[cand[unsure]] = True
         cand = cand[unsure]
     return far
