@@ -63,3 +63,16 @@ def test_far_check_kernel_matches_numpy():
         slow = pg._far_from_centres(d, i, j, rasters)
     assert 0 < slow.sum() < len(slow)  # both answers occur
     np.testing.assert_array_equal(fast, slow)
+
+
+def test_smoothing_kernel_matches_numpy():
+    from morphomesh.triangulate import triangulate_pslg
+
+    res = morphomesh.mesh_image(
+        morphomesh.synthetic_micrograph((160, 160), n_particles=30, seed=4), report=False
+    )
+    fast = triangulate_pslg(res.pslg, res.interior, min_angle=28, smoothing=3)
+    with _accel.numpy_only():
+        slow = triangulate_pslg(res.pslg, res.interior, min_angle=28, smoothing=3)
+    np.testing.assert_array_equal(fast.points, slow.points)
+    np.testing.assert_array_equal(fast.triangles, slow.triangles)

@@ -37,6 +37,7 @@ def kernels() -> dict | None:
         "reach": jit(_reach_kernel),
         "path": jit(_path_kernel),
         "far": jit(_far_kernel),
+        "smooth": jit(_smooth_kernel),
     }
     return _KERNELS
 
@@ -192,6 +193,45 @@ def _far_kernel(a, b, raster_x, raster_c, steps, bound, out):
                 break
             if s == steps.shape[0] - 1:
                 out[q] = True
+
+
+def _smooth_kernel(pts, tri, a, b, fixed, deg, cos_q, out):
+    """One round of `triangulate._smooth` (guarded Laplacian smoothing) into ``out``."""
+    n = pts.shape[0]
+    s1 = np.zeros((n, 2))
+    s2 = np.zeros((n, 2))
+    for k in range(2):
+        for i in range(a.shape[0]):
+            s1[a[i], k] += pts[b[i], k]
+        for i in range(a.shape[0]):
+            s2[b[i], k] += pts[a[i], k]
+    target = np.empty_like(pts)
+    for v in range(n):
+        for k in range(2):
+            target[v, k] = pts[v, k] if fixed[v] else (s1[v, k] + s2[v, k]) / deg[v]
+    before = np.full(n, -1.0)
+    after = np.full(n, -1.0)
+    for P, worst in ((pts, before), (target, after)):
+        for t in range(tri.shape[0]):
+            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+            e0x, e0y = P[i2, 0] - P[i1, 0], P[i2, 1] - P[i1, 1]
+            e1x, e1y = P[i0, 0] - P[i2, 0], P[i0, 1] - P[i2, 1]
+            e2x, e2y = P[i1, 0] - P[i0, 0], P[i1, 1] - P[i0, 1]
+            l0 = e0x * e0x + e0y * e0y
+            l1 = e1x * e1x + e1y * e1y
+            l2 = e2x * e2x + e2y * e2y
+            c0 = -(e1x * e2x + e1y * e2y) / math.sqrt(max(l1 * l2, 1e-300))
+            c1 = -(e2x * e0x + e2y * e0y) / math.sqrt(max(l2 * l0, 1e-300))
+            c2 = -(e0x * e1x + e0y * e1y) / math.sqrt(max(l0 * l1, 1e-300))
+            c = max(max(c0, c1), c2)
+            if not (e2x * (-e1y) - e2y * (-e1x) > 0):
+                c = 2.0
+            for v in (i0, i1, i2):
+                worst[v] = max(worst[v], c)
+    for v in range(n):
+        move = not fixed[v] and after[v] <= max(before[v], cos_q)
+        for k in range(2):
+            out[v, k] = target[v, k] if move else pts[v, k]
 
 
 @contextmanager

@@ -15,6 +15,7 @@ import triangle as tr
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ._accel import kernels
 from ._geometry import cross
 from ._validate import check_positive
 from .mesh import BORDER, INTERFACE, Mesh
@@ -167,10 +168,14 @@ def triangulate_pslg(
 def _max_cos(P: np.ndarray) -> np.ndarray:
     """(T,) cosine of the smallest angle of each triangle (2 for an inverted or flat one)."""
     e0, e1, e2 = P[:, 2] - P[:, 1], P[:, 0] - P[:, 2], P[:, 1] - P[:, 0]
-    l0, l1, l2 = (np.einsum("ij,ij->i", v, v) for v in (e0, e1, e2))
-    c0 = -np.einsum("ij,ij->i", e1, e2) / np.sqrt(np.maximum(l1 * l2, 1e-300))
-    c1 = -np.einsum("ij,ij->i", e2, e0) / np.sqrt(np.maximum(l2 * l0, 1e-300))
-    c2 = -np.einsum("ij,ij->i", e0, e1) / np.sqrt(np.maximum(l0 * l1, 1e-300))
+
+    def dot(u, v):
+        return u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
+
+    l0, l1, l2 = dot(e0, e0), dot(e1, e1), dot(e2, e2)
+    c0 = -dot(e1, e2) / np.sqrt(np.maximum(l1 * l2, 1e-300))
+    c1 = -dot(e2, e0) / np.sqrt(np.maximum(l2 * l0, 1e-300))
+    c2 = -dot(e0, e1) / np.sqrt(np.maximum(l0 * l1, 1e-300))
     out = np.maximum(np.maximum(c0, c1), c2)
     return np.where(cross(e2, -e1) > 0, out, 2.0)
 
@@ -188,12 +193,20 @@ def _smooth(pts, tri, segs, marks, rounds, min_angle):
     n = len(pts)
     a, b = tri.ravel(), tri[:, [1, 2, 0]].ravel()
     deg = np.maximum(np.bincount(a, minlength=n) + np.bincount(b, minlength=n), 1)
-    order = np.argsort(a, kind="stable")
-    va = a[order]
-    starts = np.flatnonzero(np.r_[True, va[1:] != va[:-1]])
-    owner = va[starts]
-    tri_of = order // 3
     cos_q = np.cos(np.radians(min_angle))
+    K = kernels()
+    if K is not None:  # the same rounds, compiled
+        for _ in range(rounds):
+            new = np.empty_like(pts)
+            K["smooth"](pts, tri, a, b, fixed, deg, cos_q, new)
+            pts = new
+        rounds = 0
+    else:
+        order = np.argsort(a, kind="stable")
+        va = a[order]
+        starts = np.flatnonzero(np.r_[True, va[1:] != va[:-1]])
+        owner = va[starts]
+        tri_of = order // 3
 
     def vertex_worst(P):  # the largest "smallest-angle cosine" around each vertex
         out = np.full(n, -1.0)
