@@ -76,3 +76,17 @@ def test_smoothing_kernel_matches_numpy():
         slow = triangulate_pslg(res.pslg, res.interior, min_angle=28, smoothing=3)
     np.testing.assert_array_equal(fast.points, slow.points)
     np.testing.assert_array_equal(fast.triangles, slow.triangles)
+
+
+@pytest.mark.parametrize("name,mask", list(_masks())[:4], ids=[n for n, _ in list(_masks())[:4]])
+def test_repulsion_kernel_matches_numpy(name, mask):
+    from morphomesh.points import interior_points
+
+    res = morphomesh.mesh_image(mask, report=False, until="pslg")
+    kw = dict(spacing=6.0, thin=res.thin.region, thin_complement=res.thin_complement.region, seed=3)
+    fast = interior_points(mask, res.pslg.vertices, res.pslg.segments, **kw)
+    with _accel.numpy_only():
+        slow = interior_points(mask, res.pslg.vertices, res.pslg.segments, **kw)
+    assert len(fast) > 10
+    np.testing.assert_array_equal(fast.points, slow.points)
+    np.testing.assert_array_equal(fast.thin, slow.thin)

@@ -38,6 +38,7 @@ def kernels() -> dict | None:
         "path": jit(_path_kernel),
         "far": jit(_far_kernel),
         "smooth": jit(_smooth_kernel),
+        "repulse": jit(_repulse_kernel),
     }
     return _KERNELS
 
@@ -232,6 +233,103 @@ def _smooth_kernel(pts, tri, a, b, fixed, deg, cos_q, out):
         move = not fixed[v] and after[v] <= max(before[v], cos_q)
         for k in range(2):
             out[v, k] = target[v, k] if move else pts[v, k]
+
+
+def _repulse_kernel(
+    cand, r, beta, a_starts, a_pts, a_gw, a_cell, grid, cell, kk, kept_pts, kept_r, n_kept,
+    b_head, b_next, theta, acc,
+):  # fmt: skip
+    """One batch of `points._repulse`; the kept candidates are appended to the kept points.
+
+    Returns the number kept; their indices are ``acc[:n]``.
+    """
+    C = cand.shape[0]
+    gh, gw = grid.shape
+    a_gh = (a_starts.shape[0] - 1) // a_gw
+    bh, bw = b_head.shape
+    surv = np.empty(C, np.int64)
+    n_surv = 0
+    for c in range(C):
+        x0 = cand[c, 0]
+        x1 = cand[c, 1]
+        rc = r[c]
+        bad = False
+        ai = int(math.floor((x0 + 0.5) / a_cell))
+        aj = int(math.floor((x1 + 0.5) / a_cell))
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                ii = ai + di
+                jj = aj + dj
+                if bad or ii < 0 or ii >= a_gh or jj < 0 or jj >= a_gw:
+                    continue
+                cid = ii * a_gw + jj
+                for q in range(a_starts[cid], a_starts[cid + 1]):
+                    er = a_pts[q, 0] - x0
+                    ec = a_pts[q, 1] - x1
+                    if math.sqrt(er * er + ec * ec) < beta * rc:
+                        bad = True
+                        break
+        if bad:
+            continue
+        if n_kept > 0:
+            gi = int(math.floor((x0 + 0.5) / cell))
+            gj = int(math.floor((x1 + 0.5) / cell))
+            for di in range(-kk, kk + 1):
+                for dj in range(-kk, kk + 1):
+                    ii = min(max(gi + di, 0), gh - 1)
+                    jj = min(max(gj + dj, 0), gw - 1)
+                    p = grid[ii, jj]
+                    if p >= 0:
+                        er = kept_pts[p, 0] - x0
+                        ec = kept_pts[p, 1] - x1
+                        if math.sqrt(er * er + ec * ec) < min(rc, kept_r[p]):
+                            bad = True
+        if bad:
+            continue
+        surv[n_surv] = c
+        n_surv += 1
+    n_acc = 0
+    for s in range(n_surv):
+        c = surv[s]
+        x0 = cand[c, 0]
+        x1 = cand[c, 1]
+        bi = int(math.floor((x0 + 0.5) / theta))
+        bj = int(math.floor((x1 + 0.5) / theta))
+        drop = False
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                ii = bi + di
+                jj = bj + dj
+                if ii < 0 or ii >= bh or jj < 0 or jj >= bw:
+                    continue
+                e = b_head[ii, jj]
+                while e >= 0:
+                    ce = surv[e]
+                    er = cand[ce, 0] - x0
+                    ec = cand[ce, 1] - x1
+                    if math.sqrt(er * er + ec * ec) < min(r[ce], r[c]):
+                        drop = True
+                    e = b_next[e]
+        b_next[s] = b_head[bi, bj]
+        b_head[bi, bj] = s
+        if not drop:
+            acc[n_acc] = c
+            n_acc += 1
+    for s in range(n_surv):
+        c = surv[s]
+        b_head[
+            int(math.floor((cand[c, 0] + 0.5) / theta)), int(math.floor((cand[c, 1] + 0.5) / theta))
+        ] = -1
+    for q in range(n_acc):
+        c = acc[q]
+        p = n_kept + q
+        kept_pts[p, 0] = cand[c, 0]
+        kept_pts[p, 1] = cand[c, 1]
+        kept_r[p] = r[c]
+        grid[
+            int(math.floor((cand[c, 0] + 0.5) / cell)), int(math.floor((cand[c, 1] + 0.5) / cell))
+        ] = p
+    return n_acc
 
 
 @contextmanager

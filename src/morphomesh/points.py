@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._accel import kernels
 from ._geometry import sample_segments as _sample
 from ._validate import as_mask, check_positive
 
@@ -134,7 +135,19 @@ def hit_and_run(
     off = np.arange(-kk, kk + 1)
     dr, dc = np.meshgrid(off, off, indexing="ij")
     dr, dc = dr.ravel(), dc.ravel()
-    tree = cKDTree(avoid) if avoid is not None and len(avoid) else None
+    K = kernels()
+    tree = None
+    if K is not None:
+        # the avoided points bucketed in cells of the largest avoidance distance (CSR layout)
+        a_cell = avoid_factor * theta
+        a_csr = _buckets(avoid if avoid is not None else np.zeros((0, 2)), a_cell, H, W)
+        b_cell = theta
+        b_head = np.full((int(math.ceil(H / b_cell)) + 2, int(math.ceil(W / b_cell)) + 2), -1)
+        b_next = np.full(walkers, -1, np.int64)
+        buf_pts = np.zeros((1024, 2))
+        buf_r = np.zeros(1024)
+    elif avoid is not None and len(avoid):
+        tree = cKDTree(avoid)
 
     kept_pts = np.zeros((0, 2))
     kept_r = np.zeros(0)
@@ -180,47 +193,31 @@ def hit_and_run(
         _, ci, cj = inside(cand)
         is_thin = T[ci, cj] if T is not None else np.zeros(len(cand), bool)
         r = np.where(is_thin, theta / f, theta)
-        ok = np.ones(len(cand), bool)
-        # --- repulsion from the PSLG --------------------------------------------------------
-        if tree is not None:
-            dist, _ = tree.query(cand, distance_upper_bound=avoid_factor * theta)
-            ok &= dist >= avoid_factor * r
-        # --- repulsion from kept points (grid), for the candidates still in the running --------
-        idx = np.flatnonzero(ok)
-        if len(idx) and len(kept_pts):
-            gi = np.floor((cand[idx, 0] + 0.5) / cell).astype(np.int64)
-            gj = np.floor((cand[idx, 1] + 0.5) / cell).astype(np.int64)
-            ni = np.clip(gi[:, None] + dr[None, :], 0, gh - 1)
-            nj = np.clip(gj[:, None] + dc[None, :], 0, gw - 1)
-            nb = grid[ni, nj]  # a clipped index only adds an exact distance test
-            rows, cols = np.nonzero(nb >= 0)
-            if len(rows):
-                p_idx = nb[rows, cols]
-                q = kept_pts[p_idx]
-                c = cand[idx[rows]]
-                close = np.hypot(q[:, 0] - c[:, 0], q[:, 1] - c[:, 1]) < np.minimum(
-                    r[idx[rows]], kept_r[p_idx]
-                )
-                taken = np.zeros(len(idx), bool)
-                taken[rows[close]] = True
-                idx = idx[~taken]
-        # --- conflicts inside the batch: the earlier candidate wins ----------------------------
-        if len(idx) > 1:
-            pairs = cKDTree(cand[idx]).query_pairs(theta, output_type="ndarray")
-            if len(pairs):
-                a, b = pairs[:, 0], pairs[:, 1]
-                dd = np.hypot(*(cand[idx[a]] - cand[idx[b]]).T)
-                close = dd < np.minimum(r[idx[a]], r[idx[b]])
-                drop = np.unique(np.maximum(a[close], b[close]))
-                idx = np.delete(idx, drop)
-        if len(idx):
-            base = len(kept_pts)
-            kept_pts = np.concatenate([kept_pts, cand[idx]])
-            kept_r = np.concatenate([kept_r, r[idx]])
+        if K is not None:
+            if len(kept_pts) + len(cand) > len(buf_pts):
+                grow = max(2 * len(buf_pts), len(kept_pts) + len(cand))
+                buf_pts = np.concatenate([buf_pts, np.zeros((grow - len(buf_pts), 2))])
+                buf_r = np.concatenate([buf_r, np.zeros(grow - len(buf_r))])
+            acc = np.zeros(len(cand), np.int64)
+            n_acc = K["repulse"](
+                cand, r, avoid_factor, a_csr[0], a_csr[1], a_csr[2], a_cell,
+                grid, cell, kk, buf_pts, buf_r, len(kept_pts),
+                b_head, b_next, theta, acc,
+            )  # fmt: skip
+            idx = acc[:n_acc]
+            kept_pts = buf_pts[: len(kept_pts) + n_acc]
+            kept_r = buf_r[: len(kept_pts)]
             kept_thin = np.concatenate([kept_thin, is_thin[idx]])
-            gi = np.floor((cand[idx, 0] + 0.5) / cell).astype(np.int64)
-            gj = np.floor((cand[idx, 1] + 0.5) / cell).astype(np.int64)
-            grid[gi, gj] = base + np.arange(len(idx))
+        else:
+            idx = _repulse(cand, r, tree, avoid_factor, theta, grid, cell, dr, dc, kept_pts, kept_r)
+            if len(idx):
+                base = len(kept_pts)
+                kept_pts = np.concatenate([kept_pts, cand[idx]])
+                kept_r = np.concatenate([kept_r, r[idx]])
+                kept_thin = np.concatenate([kept_thin, is_thin[idx]])
+                gi = np.floor((cand[idx, 0] + 0.5) / cell).astype(np.int64)
+                gj = np.floor((cand[idx, 1] + 0.5) / cell).astype(np.int64)
+                grid[gi, gj] = base + np.arange(len(idx))
         if len(idx) < stop_fraction * walkers:
             quiet += 1
             if quiet >= 2:
@@ -228,7 +225,64 @@ def hit_and_run(
         else:
             quiet = 0
     stats["points"] = len(kept_pts)
-    return kept_pts, kept_thin, stats
+    return np.array(kept_pts), kept_thin, stats
+
+
+def _buckets(pts: np.ndarray, cell: float, H: int, W: int):
+    """Points sorted by the cell (of side `cell`) they fall in: (cell starts, points, columns)."""
+    gh, gw = int(math.ceil(H / cell)) + 2, int(math.ceil(W / cell)) + 2
+    gi = np.clip(np.floor((pts[:, 0] + 0.5) / cell).astype(np.int64), 0, gh - 1)
+    gj = np.clip(np.floor((pts[:, 1] + 0.5) / cell).astype(np.int64), 0, gw - 1)
+    key = gi * gw + gj
+    order = np.argsort(key, kind="stable")
+    starts = np.searchsorted(key[order], np.arange(gh * gw + 1))
+    return starts.astype(np.int64), np.ascontiguousarray(pts[order]), gw
+
+
+def _repulse(cand, r, tree, avoid_factor, theta, grid, cell, dr, dc, kept_pts, kept_r):
+    """Indices of the candidates kept: far enough from the PSLG, the kept points and each other.
+
+    Numpy version of the ``repulse`` kernel: the earlier candidate of a close pair in the batch
+    wins, whether or not it is kept itself.
+    """
+    gh, gw = grid.shape
+    ok = np.ones(len(cand), bool)
+    # --- repulsion from the PSLG ------------------------------------------------------------
+    if tree is not None:
+        _, near = tree.query(cand, distance_upper_bound=avoid_factor * theta)
+        found = near < tree.n
+        q = tree.data[np.minimum(near, tree.n - 1)]
+        er, ec = q[:, 0] - cand[:, 0], q[:, 1] - cand[:, 1]
+        ok &= ~found | (np.sqrt(er * er + ec * ec) >= avoid_factor * r)
+    # --- repulsion from kept points (grid), for the candidates still in the running ------------
+    idx = np.flatnonzero(ok)
+    if len(idx) and len(kept_pts):
+        gi = np.floor((cand[idx, 0] + 0.5) / cell).astype(np.int64)
+        gj = np.floor((cand[idx, 1] + 0.5) / cell).astype(np.int64)
+        ni = np.clip(gi[:, None] + dr[None, :], 0, gh - 1)
+        nj = np.clip(gj[:, None] + dc[None, :], 0, gw - 1)
+        nb = grid[ni, nj]  # a clipped index only adds an exact distance test
+        rows, cols = np.nonzero(nb >= 0)
+        if len(rows):
+            p_idx = nb[rows, cols]
+            q = kept_pts[p_idx]
+            c = cand[idx[rows]]
+            er, ec = q[:, 0] - c[:, 0], q[:, 1] - c[:, 1]
+            close = np.sqrt(er * er + ec * ec) < np.minimum(r[idx[rows]], kept_r[p_idx])
+            taken = np.zeros(len(idx), bool)
+            taken[rows[close]] = True
+            idx = idx[~taken]
+    # --- conflicts inside the batch: the earlier candidate wins --------------------------------
+    if len(idx) > 1:
+        pairs = cKDTree(cand[idx]).query_pairs(theta, output_type="ndarray")
+        if len(pairs):
+            a, b = pairs[:, 0], pairs[:, 1]
+            er = cand[idx[a], 0] - cand[idx[b], 0]
+            ec = cand[idx[a], 1] - cand[idx[b], 1]
+            close = np.sqrt(er * er + ec * ec) < np.minimum(r[idx[a]], r[idx[b]])
+            drop = np.unique(np.maximum(a[close], b[close]))
+            idx = np.delete(idx, drop)
+    return idx
 
 
 def interior_points(
