@@ -8,7 +8,9 @@ Each size runs in its own process so that the peak resident memory is that size'
 masks are `morphomesh.synthetic_micrograph` with 300 particles (with pores) over the same field
 of view, their radius growing with the image size. The baseline is scikit-image's
 `find_contours` at level 0.5 and one `triangle.triangulate(..., 'pq30')` of the contours and
-the image rectangle.
+the image rectangle. Both are timed `--repeat` times (default 3) and the best run is shown,
+since timings on a shared 2-core machine vary by 15–40 % between identical runs. The compiled
+kernels are used when numba is installed (``MORPHOMESH_NO_NUMBA=1`` times the numpy code).
 """
 
 from __future__ import annotations
@@ -64,15 +66,19 @@ def baseline(mask: np.ndarray) -> dict:
     }
 
 
-def run_one(size: int, report: bool) -> dict:
+def run_one(size: int, report: bool, repeat: int = 3) -> dict:
     import morphomesh
 
     mask = make_mask(size)
     mesh_image = morphomesh.mesh_image
-    mesh_image(mask[:64, :64], report=False)  # warm up imports
-    t0 = time.perf_counter()
-    res = mesh_image(mask, report=False, seed=0)
-    total = time.perf_counter() - t0
+    mesh_image(mask[:64, :64], report=False)  # warm up imports (and load compiled kernels)
+    total = np.inf
+    for _ in range(repeat):  # the best of `repeat` runs: this machine's timings are noisy
+        t0 = time.perf_counter()
+        run = mesh_image(mask, report=False, seed=0)
+        t = time.perf_counter() - t0
+        if t < total:
+            total, res = t, run
     out = {
         "size": size,
         "pixels": int(mask.size),
@@ -98,7 +104,8 @@ def run_one(size: int, report: bool) -> dict:
             "pixel_disagreement": rep.pixel_disagreement,
             "ok": rep.ok,
         }
-    out["baseline"] = baseline(mask)
+    out["baseline"] = min((baseline(mask) for _ in range(repeat)), key=lambda b: b["time"])
+    out["kernels"] = morphomesh._accel.kernels() is not None
     return out
 
 
@@ -106,14 +113,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[512, 2048, 4096])
     ap.add_argument("--no-report", action="store_true", help="skip the fidelity report")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per size; the best is shown")
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
-        print(json.dumps(run_one(args.one, not args.no_report)))
+        print(json.dumps(run_one(args.one, not args.no_report, max(1, args.repeat))))
         return 0
     rows = []
     for size in args.sizes:
-        cmd = [sys.executable, __file__, "--one", str(size)]
+        cmd = [sys.executable, __file__, "--one", str(size), "--repeat", str(args.repeat)]
         if args.no_report:
             cmd.append("--no-report")
         proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -122,7 +130,8 @@ def main(argv=None) -> int:
             return 1
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
     stages = list(rows[0]["stages"])
-    print("Per-stage times (s)")
+    kern = "numba kernels" if rows[0]["kernels"] else "numpy only (numba not installed)"
+    print(f"Per-stage times (s), best of {args.repeat} runs, {kern}")
     print(f"{'size':>6} " + " ".join(f"{s[:12]:>12}" for s in stages) + f" {'total':>8}")
     for r in rows:
         print(

@@ -85,3 +85,21 @@ def test_band_skeleton_gives_the_same_remarkable_points():
 
     depth = ndi.distance_transform_cdt(np.pad(x, 1, constant_values=True), metric="chessboard")
     assert (depth[1:-1, 1:-1][sx] <= 12).all()
+
+
+def test_end_points_equal_the_hit_or_miss_union():
+    from scipy import ndimage as ndi
+    from skimage import data
+    from skimage.morphology import skeletonize
+
+    s = skeletonize(~data.horse().astype(bool))
+    s[0, :5] = True  # a branch along the image border
+    expected = np.zeros_like(s)
+    for k in range(9):
+        hit = np.zeros((3, 3), bool)
+        hit[1, 1] = True
+        if k < 8:  # one of the eight neighbours; k == 8: an isolated pixel
+            hit.flat[[0, 1, 2, 3, 5, 6, 7, 8][k]] = True
+        expected |= ndi.binary_hit_or_miss(s, hit, ~hit)
+    assert expected.sum() > 10
+    np.testing.assert_array_equal(end_points(s), expected)

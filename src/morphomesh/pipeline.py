@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Generator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -32,6 +33,14 @@ STAGES = (
     "triangulation",
     "report",
 )
+
+
+def _side_by_side(f, g):
+    """``(f(), g())`` in two threads: the two phases' morphology (scipy.ndimage releases the
+    GIL), so both cores work."""
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        fg = pool.submit(g)
+        return f(), fg.result()
 
 
 @dataclass(frozen=True)
@@ -229,7 +238,7 @@ def mesh_image_steps(
             lambda: dict(
                 zip(
                     ("contour", "contour_complement"),
-                    (inner_gradient(x), inner_gradient(~x)),
+                    _side_by_side(lambda: inner_gradient(x), lambda: inner_gradient(~x)),
                     strict=True,
                 )
             ),
@@ -237,8 +246,14 @@ def mesh_image_steps(
         yield (
             "thin zones",
             lambda: dict(
-                thin=thin_zones(x, p.thin_radius, contour=done["contour"]),
-                thin_complement=thin_zones(~x, p.thin_radius, contour=done["contour_complement"]),
+                zip(
+                    ("thin", "thin_complement"),
+                    _side_by_side(
+                        lambda: thin_zones(x, p.thin_radius, contour=done["contour"]),
+                        lambda: thin_zones(~x, p.thin_radius, contour=done["contour_complement"]),
+                    ),
+                    strict=True,
+                )
             ),
         )
         yield (

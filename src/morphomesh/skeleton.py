@@ -65,11 +65,13 @@ def skeletons(mask, *, band: float | None = None) -> tuple[np.ndarray, np.ndarra
             )[1:-1, 1:-1]
             return region & (depth <= width)
 
-        parts = (restrict(x), restrict(~x))
     else:
-        parts = (x, ~x)
+
+        def restrict(region):
+            return region
+
     with ThreadPoolExecutor(max_workers=2) as pool:
-        sx, sc = pool.map(skeleton, parts)
+        sx, sc = pool.map(lambda region: skeleton(restrict(region)), (x, ~x))
     return sx, sc
 
 
@@ -111,8 +113,16 @@ def end_points(skel) -> np.ndarray:
     ends : (M, N) ndarray of bool
     """
     s = as_mask(skel, name="skel")
-    count = ndi.convolve(s.astype(np.uint8), _NEIGHBOURS, mode="constant", cval=0)
-    return s & (count <= 1)
+    # neighbours counted at the skeleton's own pixels only (a skeleton is sparse)
+    r, c = np.nonzero(s)
+    p = np.pad(s, 1)
+    count = np.zeros(len(r), np.int64)
+    for dr, dc in zip(*np.nonzero(_NEIGHBOURS), strict=True):
+        count += p[r + dr, c + dc]
+    out = np.zeros_like(s)
+    end = count <= 1
+    out[r[end], c[end]] = True
+    return out
 
 
 @dataclass(frozen=True)
