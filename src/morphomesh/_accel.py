@@ -33,6 +33,7 @@ def kernels() -> dict | None:
         return None
     jit = numba.njit(cache=True, nogil=True)
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
+    globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
     _KERNELS = {
         "reach": jit(_reach_kernel),
         "path": jit(_path_kernel),
@@ -196,6 +197,26 @@ def _far_kernel(a, b, raster_x, raster_c, steps, bound, out):
                 out[q] = True
 
 
+def _tri_max_cos(P, i0, i1, i2):
+    """`triangulate._max_cos` of one triangle."""
+    e0x, e0y = P[i2, 0] - P[i1, 0], P[i2, 1] - P[i1, 1]
+    e1x, e1y = P[i0, 0] - P[i2, 0], P[i0, 1] - P[i2, 1]
+    e2x, e2y = P[i1, 0] - P[i0, 0], P[i1, 1] - P[i0, 1]
+    l0 = e0x * e0x + e0y * e0y
+    l1 = e1x * e1x + e1y * e1y
+    l2 = e2x * e2x + e2y * e2y
+    c0 = -(e1x * e2x + e1y * e2y) / math.sqrt(max(l1 * l2, 1e-300))
+    c1 = -(e2x * e0x + e2y * e0y) / math.sqrt(max(l2 * l0, 1e-300))
+    c2 = -(e0x * e1x + e0y * e1y) / math.sqrt(max(l0 * l1, 1e-300))
+    c = max(max(c0, c1), c2)
+    if not (e2x * (-e1y) - e2y * (-e1x) > 0):
+        c = 2.0
+    return c
+
+
+_tri_max_cos_jit = _tri_max_cos  # replaced by its compiled version in `kernels`
+
+
 def _smooth_kernel(pts, tri, a, b, fixed, deg, cos_q, out):
     """One round of `triangulate._smooth` (guarded Laplacian smoothing) into ``out``."""
     n = pts.shape[0]
@@ -210,29 +231,39 @@ def _smooth_kernel(pts, tri, a, b, fixed, deg, cos_q, out):
     for v in range(n):
         for k in range(2):
             target[v, k] = pts[v, k] if fixed[v] else (s1[v, k] + s2[v, k]) / deg[v]
+    mc = _tri_max_cos_jit
+    T = tri.shape[0]
     before = np.full(n, -1.0)
     after = np.full(n, -1.0)
-    for P, worst in ((pts, before), (target, after)):
-        for t in range(tri.shape[0]):
-            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
-            e0x, e0y = P[i2, 0] - P[i1, 0], P[i2, 1] - P[i1, 1]
-            e1x, e1y = P[i0, 0] - P[i2, 0], P[i0, 1] - P[i2, 1]
-            e2x, e2y = P[i1, 0] - P[i0, 0], P[i1, 1] - P[i0, 1]
-            l0 = e0x * e0x + e0y * e0y
-            l1 = e1x * e1x + e1y * e1y
-            l2 = e2x * e2x + e2y * e2y
-            c0 = -(e1x * e2x + e1y * e2y) / math.sqrt(max(l1 * l2, 1e-300))
-            c1 = -(e2x * e0x + e2y * e0y) / math.sqrt(max(l2 * l0, 1e-300))
-            c2 = -(e0x * e1x + e0y * e1y) / math.sqrt(max(l0 * l1, 1e-300))
-            c = max(max(c0, c1), c2)
-            if not (e2x * (-e1y) - e2y * (-e1x) > 0):
-                c = 2.0
-            for v in (i0, i1, i2):
-                worst[v] = max(worst[v], c)
+    c_before = np.empty(T)
+    for t in range(T):
+        c = mc(pts, tri[t, 0], tri[t, 1], tri[t, 2])
+        c_before[t] = c
+        for v in (tri[t, 0], tri[t, 1], tri[t, 2]):
+            before[v] = max(before[v], c)
+        c = mc(target, tri[t, 0], tri[t, 1], tri[t, 2])
+        for v in (tri[t, 0], tri[t, 1], tri[t, 2]):
+            after[v] = max(after[v], c)
+    move = np.zeros(n, np.bool_)
     for v in range(n):
-        move = not fixed[v] and after[v] <= max(before[v], cos_q)
+        move[v] = not fixed[v] and after[v] <= max(before[v], cos_q)
         for k in range(2):
-            out[v, k] = target[v, k] if move else pts[v, k]
+            out[v, k] = target[v, k] if move[v] else pts[v, k]
+    bad = np.zeros(T, np.bool_)
+    while True:
+        any_bad = False
+        for t in range(T):
+            bad[t] = mc(out, tri[t, 0], tri[t, 1], tri[t, 2]) > max(c_before[t], cos_q)
+            any_bad = any_bad or bad[t]
+        if not any_bad:
+            break
+        for t in range(T):
+            if bad[t]:
+                for v in (tri[t, 0], tri[t, 1], tri[t, 2]):
+                    if move[v]:
+                        move[v] = False
+                        out[v, 0] = pts[v, 0]
+                        out[v, 1] = pts[v, 1]
 
 
 def _repulse_kernel(
