@@ -229,12 +229,14 @@ def _smooth(pts, tri, segs, rounds, min_angle):
         after = vertex_worst(_max_cos(target[tri]))
         move = ~fixed & (after <= np.maximum(before, cos_q))
         new = np.where(move[:, None], target, pts)
-        limit = np.maximum(c_before, cos_q)
+        # only triangles with a moved vertex can have changed
+        touched = np.flatnonzero(move[tri].any(axis=1))
+        limit = np.maximum(c_before[touched], cos_q)
         while True:
-            bad = _max_cos(new[tri]) > limit
+            bad = _max_cos(new[tri[touched]]) > limit
             if not bad.any():
                 break
-            back = tri[bad].ravel()
+            back = tri[touched[bad]].ravel()
             back = back[move[back]]
             move[back] = False
             new[back] = pts[back]
