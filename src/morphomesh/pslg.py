@@ -261,7 +261,7 @@ def _dense_points(
 
 
 # ---------------------------------------------------------------------------------------------
-# greedy reach by angular sleeves, for all candidate starts at once
+# valid chords by angular sleeves for all candidate starts at once, then the cheapest path
 # ---------------------------------------------------------------------------------------------
 
 
