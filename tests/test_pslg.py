@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+import morphomesh
 from morphomesh import build_pslg, geodesic_loops, remarkable_points, segment_intersections
 from morphomesh._geometry import sample_segments
 from morphomesh.metrics import _crack_segments, hausdorff
@@ -170,3 +171,21 @@ def test_path_choice_is_the_cheapest_path():
             valid[m, np.arange(8) > end - m] = False
         d = SimpleNamespace(pos=pos, mandatory=mandatory, last=np.full(n, n - 1))
         np.testing.assert_array_equal(_choose_path(d, valid, 0.5), _reference_path(d, valid, 0.5))
+
+
+def test_long_smooth_loops_are_cut_into_bounded_sections():
+    from morphomesh.pslg import _MAX_SECTION, _dense_points
+
+    mask = disc((420, 420), (209.6, 210.3), 190.0)  # few remarkable points, a long loop
+    res = morphomesh.mesh_image(mask, seed=0)
+    d = _dense_points(res.loops, None, None, 2.0, res.remarkable)
+    gaps = np.diff(np.flatnonzero(d.mandatory))
+    assert gaps.max() <= _MAX_SECTION
+    assert len(d.pos) > 4 * _MAX_SECTION  # the cut happened
+    rep = res.report
+    assert rep.ok and rep.hausdorff_contour < 1 and rep.hausdorff_interpixel <= 1
+    segs = res.pslg.interface_segments
+    L = np.hypot(*(res.pslg.vertices[segs[:, 0]] - res.pslg.vertices[segs[:, 1]]).T)
+    # a digitised arc is a straight digital segment only over about R^(1/3) px, and the
+    # segments must stay within 0.9 px of both phases' contour centres
+    assert np.median(L) > 0.8 * 190 ** (1 / 3)

@@ -1,7 +1,13 @@
-"""Optional compiled kernels (numba) for the PSLG stage's two sequential scans.
+"""Optional compiled kernels (numba) for the loops the numpy code runs as many small steps.
 
-The vectorised numpy versions in `pslg` are the reference; these do the same arithmetic in the
-same order, one candidate at a time, and give the same tables (tested). They are used when numba
+- ``reach``: the PSLG's angular sleeve (`pslg._reach`);
+- ``path``: the PSLG's cheapest-path search (`pslg._choose_path`);
+- ``far``: the exact far-from-centres check of the chosen chords (`pslg._far_from_centres`);
+- ``repulse``: the repulsion tests of one hit-and-run batch (`points._repulse`);
+- ``smooth``: one round of guarded smoothing (`triangulate._smooth`).
+
+The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
+order, one item at a time, and give the same results (tested, bit for bit). They are used when numba
 is installed (``pip install morphomesh[fast]``) unless ``MORPHOMESH_NO_NUMBA`` is set. Numba is
 imported and the kernels compiled on first use only (cached on disk afterwards), so
 ``import morphomesh`` stays light.
@@ -11,37 +17,51 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from contextlib import contextmanager
 
 import numpy as np
 
 _KERNELS: dict | None = None
 _TRIED = False
+_LOCK = threading.Lock()
 
 
 def kernels() -> dict | None:
     """The compiled kernels, or None when numba is missing or disabled."""
-    global _KERNELS, _TRIED
     if _TRIED:
         return _KERNELS
-    _TRIED = True
-    if os.environ.get("MORPHOMESH_NO_NUMBA"):
-        return None
+    with _LOCK:  # the two phases' threads may ask at the same time
+        if not _TRIED:
+            _load()
+    return _KERNELS
+
+
+def _load() -> None:
+    global _KERNELS, _TRIED
     try:
-        import numba
-    except ImportError:
-        return None
+        if os.environ.get("MORPHOMESH_NO_NUMBA"):
+            return
+        try:
+            import numba
+        except ImportError:
+            return
+        _KERNELS = _build(numba)
+    finally:
+        _TRIED = True
+
+
+def _build(numba) -> dict:
     jit = numba.njit(cache=True, nogil=True)
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
     globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
-    _KERNELS = {
+    return {
         "reach": jit(_reach_kernel),
         "path": jit(_path_kernel),
         "far": jit(_far_kernel),
         "smooth": jit(_smooth_kernel),
         "repulse": jit(_repulse_kernel),
     }
-    return _KERNELS
 
 
 def _pseudo_angle(x, y):
