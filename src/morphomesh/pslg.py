@@ -336,19 +336,23 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
                 use = far & ~((y >= 0) & (yr < 0))
                 hi = np.where(use, np.minimum(hi, _pseudo_angle(xr, yr)), hi)
             if c != 2:  # the centre's own side, passed with a margin at corner pixels
-                sm = np.where(d.corner[seg, c], _CORNER_MARGIN / np.where(rho > 0, rho, 1.0), 0.0)
-                sm = np.minimum(sm, 1.0)
-                cm = np.sqrt(np.maximum(1.0 - sm * sm, 0.0))
+                bound = _pseudo_angle(x, y)
+                k = np.flatnonzero(d.corner[seg, c] & (rho > 0))
+                if len(k):
+                    sm = np.minimum(_CORNER_MARGIN / rho[k], 1.0)
+                    cm = np.sqrt(np.maximum(1.0 - sm * sm, 0.0))
+                    xk, yk = x[k], y[k]
+                    if c == 0:  # X centre: the chord passes to its left (clockwise of it)
+                        xr, yr = xk * cm + yk * sm, yk * cm - xk * sm
+                        wrap = (yk < 0) & (yr >= 0)
+                    else:  # Xᶜ centre: counter-clockwise of it
+                        xr, yr = xk * cm - yk * sm, yk * cm + xk * sm
+                        wrap = (yk >= 0) & (yr < 0)
+                    bound[k] = np.where(wrap, -np.inf if c == 0 else np.inf, _pseudo_angle(xr, yr))
                 here = rho > 1e-12
-                if c == 0:  # X centre: the chord passes to its left (clockwise of it)
-                    xr, yr = x * cm + y * sm, y * cm - x * sm
-                    wrap = (y < 0) & (yr >= 0) & (sm > 0)
-                    bound = np.where(wrap, -np.inf, _pseudo_angle(xr, yr))
+                if c == 0:
                     hi = np.where(here, np.minimum(hi, bound), hi)
-                else:  # Xᶜ centre: counter-clockwise of it
-                    xr, yr = x * cm - y * sm, y * cm + x * sm
-                    wrap = (y >= 0) & (yr < 0) & (sm > 0)
-                    bound = np.where(wrap, np.inf, _pseudo_angle(xr, yr))
+                else:
                     lo = np.where(here, np.maximum(lo, bound), lo)
             reach_far = np.maximum(reach_far, rho - tol)
         j = m + t
