@@ -213,6 +213,7 @@ def _smooth(pts, tri, segs, rounds, min_angle):
         out[owner] = np.maximum.reduceat(c[tri_of], starts)
         return out
 
+    c_before = _max_cos(pts[tri]) if rounds else None
     for _ in range(rounds):
         # each interior edge appears in two triangles: the doubled sums average the same
         acc = np.stack(
@@ -224,7 +225,6 @@ def _smooth(pts, tri, segs, rounds, min_angle):
             1,
         )
         target = np.where(fixed[:, None], pts, acc / deg[:, None])
-        c_before = _max_cos(pts[tri])
         before = vertex_worst(c_before)
         after = vertex_worst(_max_cos(target[tri]))
         move = ~fixed & (after <= np.maximum(before, cos_q))
@@ -232,13 +232,21 @@ def _smooth(pts, tri, segs, rounds, min_angle):
         # only triangles with a moved vertex can have changed
         touched = np.flatnonzero(move[tri].any(axis=1))
         limit = np.maximum(c_before[touched], cos_q)
+        t_tri = tri[touched]
+        c_touched = _max_cos(new[t_tri])
         while True:
-            bad = _max_cos(new[tri[touched]]) > limit
+            bad = c_touched > limit
             if not bad.any():
                 break
-            back = tri[touched[bad]].ravel()
+            back = t_tri[bad].ravel()
             back = back[move[back]]
             move[back] = False
             new[back] = pts[back]
+            hit = np.zeros(n, bool)
+            hit[back] = True
+            redo = np.flatnonzero(hit[t_tri].any(axis=1))  # only these changed
+            c_touched[redo] = _max_cos(new[t_tri[redo]])
         pts = new
+        c_before = c_before.copy()
+        c_before[touched] = c_touched  # the others did not change
     return pts
