@@ -71,7 +71,8 @@ def run_one(size: int, report: bool, repeat: int = 3) -> dict:
 
     mask = make_mask(size)
     mesh_image = morphomesh.mesh_image
-    mesh_image(mask[:64, :64], report=False)  # warm up imports (and load compiled kernels)
+    morphomesh._accel.kernels()  # load the compiled kernels (if numba is installed)
+    mesh_image(mask[:64, :64], report=False)  # warm up imports
     total = np.inf
     for _ in range(repeat):  # the best of `repeat` runs: this machine's timings are noisy
         t0 = time.perf_counter()

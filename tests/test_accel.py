@@ -12,6 +12,12 @@ from morphomesh import pslg as pg
 pytest.importorskip("numba")
 
 
+@pytest.fixture(autouse=True)
+def _loaded():
+    # load the kernels whatever the size (small inputs alone would not load numba)
+    assert _accel.kernels() is not None
+
+
 def _masks():
     rng = np.random.default_rng(3)
     yield "article", morphomesh.article_shape()
@@ -24,7 +30,6 @@ def _masks():
 
 @pytest.mark.parametrize("name,mask", list(_masks()), ids=[n for n, _ in _masks()])
 def test_kernels_match_numpy(name, mask):
-    assert _accel.kernels() is not None
     res = morphomesh.mesh_image(mask, report=False, until="remarkable points")
     d = pg._dense_points(
         res.loops, res.thin.contour, res.thin_complement.contour, 2.0, res.remarkable
@@ -90,3 +95,14 @@ def test_repulsion_kernel_matches_numpy(name, mask):
     assert len(fast) > 10
     np.testing.assert_array_equal(fast.points, slow.points)
     np.testing.assert_array_equal(fast.thin, slow.thin)
+
+
+def test_small_inputs_do_not_need_numba():
+    assert _accel.kernels(_accel.MIN_WORK - 1) is not None  # loaded already: used
+    saved = (_accel._KERNELS, _accel._TRIED)
+    _accel._KERNELS, _accel._TRIED = None, False
+    try:
+        assert _accel.kernels(_accel.MIN_WORK - 1) is None  # not loaded for little work
+        assert not _accel._TRIED
+    finally:
+        _accel._KERNELS, _accel._TRIED = saved

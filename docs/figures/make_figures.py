@@ -201,7 +201,7 @@ def benchmark():
 
     sizes = [256, 512, 1024]
     rows = []
-    morphomesh.mesh_image(np.eye(64, dtype=bool), report=False)  # load the compiled kernels
+    morphomesh._accel.kernels()  # load the compiled kernels (if numba is installed)
     for s in sizes:
         x = morphomesh.synthetic_micrograph((s, s), n_particles=300, mean_radius=9 * s / 512)
         t0 = time.perf_counter()

@@ -27,10 +27,22 @@ _TRIED = False
 _LOCK = threading.Lock()
 
 
-def kernels() -> dict | None:
-    """The compiled kernels, or None when numba is missing or disabled."""
+#: Below this much work (items the kernel would loop over) numba is not loaded for it: the numpy
+#: code is as fast there, and importing numba and its cached kernels costs about 0.4 s (the
+#: first compilation, about 4 s, happens once per installation).
+MIN_WORK = 20_000
+
+
+def kernels(work: int | None = None) -> dict | None:
+    """The compiled kernels, or None when numba is missing or disabled.
+
+    With `work` under `MIN_WORK` they are returned only if already loaded; both versions give
+    the same results, so the choice only changes the time.
+    """
     if _TRIED:
         return _KERNELS
+    if work is not None and work < MIN_WORK:
+        return None
     with _LOCK:  # the two phases' threads may ask at the same time
         if not _TRIED:
             _load()

@@ -135,7 +135,7 @@ def hit_and_run(
     off = np.arange(-kk, kk + 1)
     dr, dc = np.meshgrid(off, off, indexing="ij")
     dr, dc = dr.ravel(), dc.ravel()
-    K = kernels()
+    K = kernels(len(flat) // 4)
     tree = None
     if K is not None:
         # the avoided points bucketed in cells of the largest avoidance distance (CSR layout)

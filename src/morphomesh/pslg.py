@@ -299,7 +299,7 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     max_steps = int(np.ceil(2.0 * spacing)) + 2
     valid = np.zeros((n, max_steps + 1), bool)
     valid[:, 1] = True
-    K = kernels()
+    K = kernels(4 * n)
     if K is not None and n:
         args = (d.pos, d.chk, d.corner, d.arc, d.warc, limit)
         K["reach"](*args, float(spacing), float(tol), float(k_max), _CORNER_MARGIN, valid)
@@ -399,7 +399,7 @@ def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIG
     nm = mand_idx[np.minimum(np.searchsorted(mand_idx, idx, side="right"), len(mand_idx) - 1)]
     nm = np.where(nm > idx, nm, d.last)
     end = np.minimum(nm, d.last)
-    K = kernels()
+    K = kernels(n)
     if K is not None:
         K["path"](d.pos, valid, end, d.mandatory, float(short_weight), choice)
         return choice
@@ -838,7 +838,7 @@ def _far_from_centres(d: _Dense, i, j, rasters, bound: float = 1.0) -> np.ndarra
     """
     far = np.zeros(len(i), bool)
     cand = np.flatnonzero(j - i > 1)  # a single step stays within 0.8 px of its own pixels
-    K = kernels()
+    K = kernels(8 * len(cand))
     if K is not None:
         if len(cand):
             a, b = d.pos[i[cand]], d.pos[j[cand]]

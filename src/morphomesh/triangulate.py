@@ -195,7 +195,7 @@ def _smooth(pts, tri, segs, rounds, min_angle):
     a, b = tri.ravel(), tri[:, [1, 2, 0]].ravel()
     deg = np.maximum(np.bincount(a, minlength=n) + np.bincount(b, minlength=n), 1)
     cos_q = np.cos(np.radians(min_angle))
-    K = kernels()
+    K = kernels(len(tri) * rounds)
     if K is not None:  # the same rounds, compiled
         for _ in range(rounds):
             new = np.empty_like(pts)
