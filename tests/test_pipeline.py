@@ -259,15 +259,19 @@ def test_steps_generator_yields_progress_and_returns_the_result():
         next(mesh_image_steps(np.zeros((2, 3, 4))))
 
 
-def test_economy_and_quality_on_a_2048_micrograph():
-    """Hundreds of particles and pores, 2048², default settings: at most 0.03 triangles per
-    pixel, smallest angles p5 >= 28° and median >= 45°, every fidelity check passing."""
+@pytest.mark.parametrize(
+    "size,n,radius,roughness", [(2048, 300, 36, 0.02), (1024, 100, 18, 0.06)], ids=str
+)
+def test_economy_and_quality_on_micrographs(size, n, radius, roughness):
+    """Hundreds of particles and pores, default settings: at most 0.03 triangles per pixel,
+    smallest angles p5 >= 28° and median >= 45°, every fidelity check passing (smooth
+    particles at 2048², rough ones at 1024²)."""
     x = morphomesh.synthetic_micrograph(
-        (2048, 2048), n_particles=300, mean_radius=36, roughness=0.02, seed=0
+        (size, size), n_particles=n, mean_radius=radius, roughness=roughness, seed=0
     )
     rep = mesh_image(x).report
-    assert rep.topology["image"][1]["components"] >= 100
-    assert rep.topology["image"][0]["holes"] >= 100
+    assert rep.topology["image"][1]["components"] >= 0.3 * n
+    assert rep.topology["image"][0]["holes"] >= 0.3 * n
     assert rep.ok, rep.summary()
     assert rep.triangles_per_pixel <= 0.03, rep.summary()
     assert rep.min_angle["p5"] >= 28.0 and rep.min_angle["median"] >= 45.0, rep.summary()
