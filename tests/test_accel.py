@@ -106,3 +106,19 @@ def test_small_inputs_do_not_need_numba():
         assert not _accel._TRIED
     finally:
         _accel._KERNELS, _accel._TRIED = saved
+
+
+def test_a_numba_that_fails_falls_back_to_numpy(monkeypatch):
+    def broken(numba, cache):
+        raise TypeError("no such signature")
+
+    saved = (_accel._KERNELS, _accel._TRIED)
+    _accel._KERNELS, _accel._TRIED = None, False
+    monkeypatch.setattr(_accel, "_build", broken)
+    try:
+        with pytest.warns(RuntimeWarning, match="using the numpy code"):
+            assert _accel.kernels() is None
+        mesh = morphomesh.mesh_image(morphomesh.article_shape()).report
+        assert mesh.ok
+    finally:
+        _accel._KERNELS, _accel._TRIED = saved

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 import threading
+import warnings
 from contextlib import contextmanager
 
 import numpy as np
@@ -58,13 +59,51 @@ def _load() -> None:
             import numba
         except ImportError:
             return
-        _KERNELS = _build(numba)
+        try:
+            try:
+                built = _build(numba, cache=True)
+            except RuntimeError:  # no writable cache location: compile in memory
+                built = _build(numba, cache=False)
+            _smoke(built)
+        except Exception as exc:  # a numba that cannot compile them: the numpy code runs
+            warnings.warn(
+                f"morphomesh: numba kernels unavailable ({type(exc).__name__}: {exc}); "
+                "using the numpy code (same results, slower)",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+            return
+        _KERNELS = built
     finally:
         _TRIED = True
 
 
-def _build(numba) -> dict:
-    jit = numba.njit(cache=True, nogil=True)
+def _smoke(K: dict) -> None:
+    """Call every kernel once on tiny inputs of the types the stages pass (compiles them)."""
+    pos = np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 2.0]])
+    valid = np.zeros((3, 4), bool)
+    lim = np.array([2, 2, 2], np.int64)
+    arc = np.array([0.0, 1.0, 2.0])
+    K["reach"](pos, np.zeros((3, 3, 2)), np.zeros((3, 2), bool), arc, arc, lim, 1.0, 0.9, 3.0,
+               0.04, valid)  # fmt: skip
+    choice = np.zeros(3, np.int64)
+    K["path"](pos, valid, lim, np.array([True, False, True]), 0.5, choice)
+    out = np.zeros(1, bool)
+    ras = np.ones((3, 3), bool)
+    K["far"](pos[:1], pos[2:], ras, ras, np.array([0.25, 0.1, 0.04]), 1.0, out)
+    pts = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0], [1.0, 1.0]])
+    tri = np.array([[0, 1, 2], [1, 3, 2]], np.int64)
+    K["smooth"](pts, tri, tri.ravel(), tri[:, [1, 2, 0]].ravel(), np.zeros(4, bool),
+                np.ones(4, np.int64), np.float64(0.88), np.zeros((4, 2)))  # fmt: skip
+    grid = np.full((4, 4), -1, np.int64)
+    K["repulse"](np.array([[1.0, 1.0]]), np.array([1.0]), 0.8, np.zeros(10, np.int64),
+                 np.zeros((0, 2)), 3, 1.0, grid, 1.0, 1, np.zeros((4, 2)), np.zeros(4), 0,
+                 np.full((4, 4), -1, np.int64), np.full(1, -1, np.int64), 1.0,
+                 np.zeros(1, np.int64))  # fmt: skip
+
+
+def _build(numba, cache: bool) -> dict:
+    jit = numba.njit(cache=cache, nogil=True)
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
     globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
     return {
