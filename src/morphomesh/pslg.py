@@ -636,6 +636,12 @@ def build_pslg(
 ) -> PSLG:
     """Build the PSLG of the interface between X and Xᶜ and of the image rectangle.
 
+    The candidate vertices are the pixel corners and edge midpoints along each contour chain;
+    an angular sleeve finds every chord that may replace a run of them (`tolerance`, k, λ,
+    each pixel centre on its own side), a dynamic programme picks the path with the fewest
+    vertices and no needlessly short segments through the remarkable points, and every chosen
+    chord is then checked exactly (distances, sides, crossings) and replaced if it fails.
+
     Parameters
     ----------
     loops : ContourLoops
