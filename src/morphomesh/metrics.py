@@ -485,14 +485,20 @@ def fidelity_report(
     lx = phase_boundary(mesh, table=table)
     la, lb = pts[lx[:, 0]], pts[lx[:, 1]]
     centres = np.argwhere(inner_gradient(x, footprint="cross")).astype(np.float64)
-    hd_contour = _hausdorff_to_curve(centres, la, lb, h)
     crack = _crack_segments(x)
-    hd_interpixel = _hausdorff_curves(crack[:, 0], crack[:, 1], la, lb, h)
+    comp, n_comp = _triangle_components(mesh, table)
+    # the two distances and the pixel phases are independent: side by side on both cores
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        f_contour = pool.submit(_hausdorff_to_curve, centres, la, lb, h)
+        f_interpixel = pool.submit(_hausdorff_curves, crack[:, 0], crack[:, 1], la, lb, h)
+        f_phase = pool.submit(pixel_phase, mesh, components=(comp, n_comp))
+        hd_contour, hd_interpixel = f_contour.result(), f_interpixel.result()
+        covered, component, _ = f_phase.result()
 
     # --- topology and pixel agreement -----------------------------------------------------
     img_topo = topology(x, connectivity=conn)
-    comp, n_comp = _triangle_components(mesh, table)
-    covered, component, _ = pixel_phase(mesh, components=(comp, n_comp))
     mesh_topo = _mesh_topology(mesh, comp, table)
     match = img_topo == mesh_topo
     disagree = np.zeros((H, W), bool)
