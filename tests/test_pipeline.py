@@ -81,6 +81,23 @@ def _skeletonised_horse():
     return skeletonize(_horse())
 
 
+def _nuclei():
+    """A real micrograph: the haematoxylin channel of scikit-image's IHC sample, Otsu (about
+    660 nuclei and fragments, rough pixel-level edges)."""
+    from skimage.color import rgb2hed
+
+    h = rgb2hed(data.immunohistochemistry())[..., 0]
+    return h > filters.threshold_otsu(h)
+
+
+def _galaxies():
+    """A real image with hundreds of small objects: the Hubble deep field, Otsu, 400² crop."""
+    from skimage.color import rgb2gray
+
+    g = rgb2gray(data.hubble_deep_field())[:400, :400]
+    return g > filters.threshold_otsu(g)
+
+
 SHAPES = {
     "article": morphomesh.article_shape,
     "disc": disc,
@@ -95,6 +112,8 @@ SHAPES = {
     "horse": _horse,
     "coins": _coins,
     "skeleton_horse": _skeletonised_horse,
+    "nuclei": _nuclei,
+    "galaxies": _galaxies,
     "micrograph": lambda: morphomesh.synthetic_micrograph((256, 256), n_particles=80, seed=2),
 }
 
