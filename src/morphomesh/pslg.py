@@ -116,6 +116,7 @@ def _dense_points(
     thin_c: np.ndarray | None,
     thin_factor: float,
     remarkable: RemarkablePoints | None,
+    spacing: float | None = None,
 ) -> _Dense:
     E = len(loops.start)
     K = loops.n_chains
@@ -224,7 +225,8 @@ def _dense_points(
     rk[a_idx] = rem_kind[ce]
     rk[is_mid] = -1
     mandatory |= rk >= 0
-    # a closed chain also keeps the point halfway round, so no loop collapses to a chord
+    # a short closed chain also keeps the point halfway round, so that it cannot collapse to a
+    # chord; a chain longer than 3λ (thin-weighted) needs at least four segments anyway
     if closed.any():
         half = arc[first_idx] + 0.5 * clen
         cidx = np.flatnonzero(closed)
@@ -234,6 +236,8 @@ def _dense_points(
         hp = np.searchsorted(key, targets)
         hp = np.clip(hp, first_idx[cidx] + 1, last_idx[cidx] - 1)
         ok = last_idx[cidx] - first_idx[cidx] >= 2
+        if spacing is not None:
+            ok &= warc[last_idx[cidx]] <= 3.0 * spacing
         mandatory[hp[ok]] = True
     # long sections between mandatory points are cut, so the path search takes a bounded
     # number of steps (one more vertex per 128 px of contour at most)
@@ -689,7 +693,7 @@ def build_pslg(
     shape = tuple(loops.shape)
     stats: dict = {}
 
-    d = _dense_points(loops, thin_contour, thin_contour_complement, f, remarkable)
+    d = _dense_points(loops, thin_contour, thin_contour_complement, f, remarkable, lam)
     n = len(d.pos)
     stats["candidates"] = n
     if n:
