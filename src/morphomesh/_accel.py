@@ -7,9 +7,9 @@
 - ``smooth``: one round of guarded smoothing (`triangulate._smooth`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
-order, one item at a time, and give the same results (tested, bit for bit). They are used when numba
-is installed (``pip install morphomesh[fast]``) unless ``MORPHOMESH_NO_NUMBA`` is set. Numba is
-imported and the kernels compiled on first use only (cached on disk afterwards), so
+order, one item at a time, and give the same results (tested, bit for bit). They are used when
+numba is installed (``pip install morphomesh[fast]``) unless ``MORPHOMESH_NO_NUMBA`` is set.
+Numba is imported and the kernels compiled on first use only (cached on disk afterwards), so
 ``import morphomesh`` stays light.
 """
 
@@ -29,8 +29,8 @@ _LOCK = threading.Lock()
 
 
 #: Below this much work (items the kernel would loop over) numba is not loaded for it: the numpy
-#: code is as fast there, and importing numba and its cached kernels costs about 0.4 s (the
-#: first compilation, about 4 s, happens once per installation).
+#: code is as fast there, and importing numba and its cached kernels costs about 0.8 s once per
+#: process (the first compilation, about 4 s, happens once per installation).
 MIN_WORK = 20_000
 
 
@@ -123,7 +123,7 @@ def _pseudo_angle(x, y):
     return 2.0 - p if y >= 0 else -2.0 - p
 
 
-_pseudo_angle_jit = _pseudo_angle  # replaced by its compiled version in `kernels`
+_pseudo_angle_jit = _pseudo_angle  # replaced by its compiled version in `_build`
 
 
 def _reach_kernel(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, valid):
@@ -285,7 +285,7 @@ def _tri_max_cos(P, i0, i1, i2):
     return c
 
 
-_tri_max_cos_jit = _tri_max_cos  # replaced by its compiled version in `kernels`
+_tri_max_cos_jit = _tri_max_cos  # replaced by its compiled version in `_build`
 
 
 def _smooth_kernel(pts, tri, a, b, fixed, deg, cos_q, out):
