@@ -122,3 +122,26 @@ def test_a_numba_that_fails_falls_back_to_numpy(monkeypatch):
         assert mesh.ok
     finally:
         _accel._KERNELS, _accel._TRIED = saved
+
+
+def test_report_distance_kernels_match_numpy():
+    from morphomesh.metrics import _NearCrack, _NearSegments, phase_boundary
+
+    mask = morphomesh.synthetic_micrograph((160, 160), n_particles=30, seed=6)
+    res = morphomesh.mesh_image(mask, report=False)
+    lx = phase_boundary(res.mesh)
+    a, b = res.mesh.points[lx[:, 0]], res.mesh.points[lx[:, 1]]
+    rng = np.random.default_rng(2)
+    q = np.concatenate(
+        [rng.uniform(-0.5, 159.5, (_accel.MIN_WORK, 2)), a + rng.normal(0, 0.5, a.shape)]
+    )
+    for near in (_NearSegments(a, b, mask.shape), _NearCrack(mask)):
+        fast = near(q)
+        with _accel.numpy_only():
+            slow = near(q)
+        np.testing.assert_array_equal(fast, slow)
+    fast = morphomesh.fidelity_report(res.mesh, mask)
+    with _accel.numpy_only():
+        slow = morphomesh.fidelity_report(res.mesh, mask)
+    assert fast.hausdorff_contour == slow.hausdorff_contour
+    assert fast.hausdorff_interpixel == slow.hausdorff_interpixel

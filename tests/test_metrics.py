@@ -88,3 +88,33 @@ def test_import_needs_no_qt():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def _brute(q, a, b):
+    from morphomesh.metrics import _exact_segment_distance
+
+    return np.array([_exact_segment_distance(np.repeat(p[None], len(a), 0), a, b).min() for p in q])
+
+
+def test_near_distances_are_exact_below_a_pixel():
+    from morphomesh import _accel
+    from morphomesh.metrics import _crack_segments, _NearCrack, _NearSegments
+
+    mask = disc((60, 70), (29.3, 35.1), 17.0) & ~disc((60, 70), (29.0, 33.0), 6.0)
+    result = mesh_image(mask, report=False)
+    lx = phase_boundary(result.mesh)
+    a, b = result.mesh.points[lx[:, 0]], result.mesh.points[lx[:, 1]]
+    crack = _crack_segments(mask)
+    rng = np.random.default_rng(0)
+    near_pts = np.repeat(a, 4, 0)
+    q = np.concatenate(
+        [rng.uniform(-0.5, 59.5, (300, 2)), near_pts + rng.normal(0, 0.5, near_pts.shape)]
+    )
+    with _accel.numpy_only():  # the numpy code (the kernels are compared in test_accel)
+        for near, sa, sb in ((_NearSegments(a, b, mask.shape), a, b),
+                             (_NearCrack(mask), crack[:, 0], crack[:, 1])):  # fmt: skip
+            got, exact = near(q), _brute(q, sa, sb)
+            close = exact < 1.0
+            assert close.sum() > 100 and (~close).sum() > 100
+            np.testing.assert_allclose(got[close], exact[close], rtol=0, atol=1e-12)
+            assert np.all(got[~close] >= exact[~close] - 1e-12)  # the fallback bounds above

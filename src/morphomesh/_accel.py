@@ -4,7 +4,9 @@
 - ``path``: the PSLG's cheapest-path search (`pslg._choose_path`);
 - ``far``: the exact far-from-centres check of the chosen chords (`pslg._far_from_centres`);
 - ``repulse``: the repulsion tests of one hit-and-run batch (`points._repulse`);
-- ``smooth``: one round of guarded smoothing (`triangulate._smooth`).
+- ``smooth``: one round of guarded smoothing (`triangulate._smooth`);
+- ``near_segments``, ``near_crack``: the fidelity report's exact distances to the mesh's phase
+  boundary and to the inter-pixel boundary (`metrics._NearSegments`, `metrics._NearCrack`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -100,6 +102,10 @@ def _smoke(K: dict) -> None:
                  np.zeros((0, 2)), 3, 1.0, grid, 1.0, 1, np.zeros((4, 2)), np.zeros(4), 0,
                  np.full((4, 4), -1, np.int64), np.full(1, -1, np.int64), 1.0,
                  np.zeros(1, np.int64))  # fmt: skip
+    d = np.zeros(1)
+    K["near_segments"](pos[:1], pos[:1], pos[1:2], np.zeros(2, np.int64), np.zeros(0, np.int64),
+                       np.zeros(1, np.int64), d)  # fmt: skip
+    K["near_crack"](pos[:1], np.ones((2, 3), bool), np.ones((3, 2), bool), d)
 
 
 def _build(numba, cache: bool) -> dict:
@@ -112,6 +118,8 @@ def _build(numba, cache: bool) -> dict:
         "far": jit(_far_kernel),
         "smooth": jit(_smooth_kernel),
         "repulse": jit(_repulse_kernel),
+        "near_segments": jit(_near_segments_kernel),
+        "near_crack": jit(_near_crack_kernel),
     }
 
 
@@ -432,6 +440,57 @@ def _repulse_kernel(
             int(math.floor((cand[c, 0] + 0.5) / cell)), int(math.floor((cand[c, 1] + 0.5) / cell))
         ] = p
     return n_acc
+
+
+def _near_segments_kernel(q, a, b, starts, seg, cells, out):
+    """`metrics._NearSegments` before its fallback: the nearest segment listed in q's pixel."""
+    for i in range(q.shape[0]):
+        cell = cells[i]
+        best = math.inf
+        for p in range(starts[cell], starts[cell + 1]):
+            s = seg[p]
+            abr = b[s, 0] - a[s, 0]
+            abc = b[s, 1] - a[s, 1]
+            qr = q[i, 0] - a[s, 0]
+            qc = q[i, 1] - a[s, 1]
+            ll = abr * abr + abc * abc
+            t = (qr * abr + qc * abc) / (ll if ll > 0 else 1.0)
+            t = min(max(t, 0.0), 1.0)
+            dr = qr - t * abr
+            dc = qc - t * abc
+            best = min(best, math.sqrt(dr * dr + dc * dc))
+        out[i] = best
+
+
+def _near_crack_kernel(q, h, v, out):
+    """`metrics._NearCrack` before its fallback: the 12 unit crack edges around each point."""
+    H1, W = h.shape
+    H, W1 = v.shape
+    for k in range(q.shape[0]):
+        y = q[k, 0]
+        x = q[k, 1]
+        fy = int(math.floor(y - 0.5))
+        fx = int(math.floor(x - 0.5))
+        ry = int(math.floor(y + 0.5))
+        rx = int(math.floor(x + 0.5))
+        best = math.inf
+        for di in range(2):
+            i = fy + di
+            for dj in range(-1, 2):
+                j = rx + dj
+                if 0 <= i < H1 and 0 <= j < W and h[i, j]:
+                    d_across = y - (i + 0.5)
+                    d_along = max(abs(x - j) - 0.5, 0.0)
+                    best = min(best, math.sqrt(d_across * d_across + d_along * d_along))
+        for di in range(2):
+            i = fx + di
+            for dj in range(-1, 2):
+                j = ry + dj
+                if 0 <= j < H and 0 <= i < W1 and v[j, i]:
+                    d_across = x - (i + 0.5)
+                    d_along = max(abs(y - j) - 0.5, 0.0)
+                    best = min(best, math.sqrt(d_across * d_across + d_along * d_along))
+        out[k] = best
 
 
 @contextmanager

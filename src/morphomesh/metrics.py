@@ -10,6 +10,7 @@ Distances to curves are measured on points sampled every h along them; the dista
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -18,6 +19,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from ._accel import kernels
 from ._geometry import cross, sample_segments
 from ._validate import as_mask, check_connectivity
 from .mesh import Mesh
@@ -194,6 +196,147 @@ class _SegmentDistance:
         return np.hypot(diff[:, 0], diff[:, 1])
 
 
+def _exact_segment_distance(q, a, b):
+    """Distance from each q to the segment a→b (rows paired), spelled out for the kernels."""
+    abr, abc = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    qr, qc = q[:, 0] - a[:, 0], q[:, 1] - a[:, 1]
+    ll = abr * abr + abc * abc
+    t = np.clip((qr * abr + qc * abc) / np.where(ll > 0, ll, 1.0), 0.0, 1.0)
+    dr, dc = qr - t * abr, qc - t * abc
+    return np.sqrt(dr * dr + dc * dc)
+
+
+class _NearSegments:
+    """Exact distance from points to segments closer than 1 px, by a list of segments per pixel.
+
+    Each pixel lists the segments within 1 + √2/2 px of its centre, so a point closer than 1 px
+    to a segment finds it in its own pixel's list. Points farther than 1 px from every listed
+    segment (a failing mesh) get `_SegmentDistance`'s answer, an upper bound.
+    """
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, shape):
+        self.a, self.b = a, b
+        self._slow = None
+        H, W = int(shape[0]), int(shape[1])
+        self.gw = W + 2
+        reach = 1.0 + math.sqrt(0.5)
+        lo = np.floor(np.minimum(a, b) - reach + 0.5).astype(np.int64)
+        hi = np.floor(np.maximum(a, b) + reach + 0.5).astype(np.int64)
+        lo = np.maximum(lo, -1)
+        hi = np.minimum(hi, [H, W])
+        nr, nc = hi[:, 0] - lo[:, 0] + 1, hi[:, 1] - lo[:, 1] + 1
+        cnt = nr * nc
+        seg = np.repeat(np.arange(len(a)), cnt)
+        k = np.arange(len(seg)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        r = lo[seg, 0] + k // nc[seg]
+        c = lo[seg, 1] + k % nc[seg]
+        near = _exact_segment_distance(np.stack([r, c], 1).astype(np.float64), a[seg], b[seg])
+        keep = near <= reach
+        key = (r[keep] + 1) * self.gw + (c[keep] + 1)
+        order = np.argsort(key, kind="stable")
+        self.seg = seg[keep][order]
+        counts = np.bincount(key, minlength=(H + 2) * self.gw)
+        self.starts = np.r_[0, np.cumsum(counts)].astype(np.int64)
+
+    def _cells(self, q):
+        r = np.clip(np.floor(q[:, 0] + 0.5).astype(np.int64), -1, len(self.starts) // self.gw - 2)
+        c = np.clip(np.floor(q[:, 1] + 0.5).astype(np.int64), -1, self.gw - 2)
+        return (r + 1) * self.gw + (c + 1)
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        out = np.full(len(q), np.inf)
+        if len(self.a) == 0 or len(q) == 0:
+            return out
+        K = kernels(len(q))
+        if K is not None:
+            K["near_segments"](q, self.a, self.b, self.starts, self.seg, self._cells(q), out)
+        else:
+            cell = self._cells(q)
+            lo, hi = self.starts[cell], self.starts[cell + 1]
+            cnt = hi - lo
+            has = np.flatnonzero(cnt > 0)
+            if len(has):
+                c = cnt[has]
+                rep = np.repeat(np.arange(len(has)), c)
+                pos = np.arange(len(rep)) - np.repeat(np.cumsum(c) - c, c) + lo[has][rep]
+                s = self.seg[pos]
+                d = _exact_segment_distance(q[has][rep], self.a[s], self.b[s])
+                out[has] = np.minimum.reduceat(d, np.r_[0, np.cumsum(c)[:-1]])
+        far = out >= 1.0
+        if far.any():
+            if self._slow is None:
+                self._slow = _SegmentDistance(self.a, self.b)
+            out[far] = self._slow(q[far])
+        return out
+
+
+class _NearCrack:
+    """Exact distance from points to the inter-pixel boundary inside the image, below 1 px.
+
+    A unit crack edge closer than 1 px to a point is one of the 12 around it (6 horizontal,
+    6 vertical), looked up in two rasters; farther points fall back to `_SegmentDistance`.
+    """
+
+    def __init__(self, mask: np.ndarray):
+        self.h = np.ascontiguousarray(mask[:-1, :] != mask[1:, :])  # (i, j) | (i + 1, j)
+        self.v = np.ascontiguousarray(mask[:, :-1] != mask[:, 1:])  # (i, j) | (i, j + 1)
+        self.mask = mask
+        self._slow = None
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        best = np.full(len(q), np.inf)
+        K = kernels(len(q))
+        if K is not None:
+            K["near_crack"](q, self.h, self.v, best)
+        else:
+            y, x = q[:, 0], q[:, 1]
+            fy, fx = np.floor(y - 0.5).astype(np.int64), np.floor(x - 0.5).astype(np.int64)
+            ry, rx = np.floor(y + 0.5).astype(np.int64), np.floor(x + 0.5).astype(np.int64)
+            for raster, across, along, f, r, transpose in (
+                (self.h, y, x, fy, rx, False),
+                (self.v, x, y, fx, ry, True),
+            ):
+                n0, n1 = raster.shape
+                for di in (0, 1):
+                    i = f + di  # the crack line across, at i + 1/2
+                    for dj in (-1, 0, 1):
+                        j = r + dj  # the pixel along
+                        i0, i1 = (j, i) if transpose else (i, j)
+                        ok = (i0 >= 0) & (i0 < n0) & (i1 >= 0) & (i1 < n1)
+                        ok &= raster[np.clip(i0, 0, n0 - 1), np.clip(i1, 0, n1 - 1)]
+                        d_across = across - (i + 0.5)
+                        d_along = np.maximum(np.abs(along - j) - 0.5, 0.0)
+                        d = np.sqrt(d_across * d_across + d_along * d_along)
+                        best = np.where(ok, np.minimum(best, d), best)
+        far = best >= 1.0
+        if far.any():
+            if self._slow is None:
+                crack = _crack_segments(self.mask)
+                self._slow = _SegmentDistance(crack[:, 0], crack[:, 1])
+            best[far] = self._slow(q[far]) if len(self._slow.a) else np.inf
+        return best
+
+
+class _NearCentres:
+    """Exact distance from points to a raster of pixel centres below 1 px (four lookups);
+    farther points get a KD-tree answer."""
+
+    def __init__(self, raster: np.ndarray):
+        self.raster = raster
+        self._slow = None
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        from .pslg import _near_centre_distance
+
+        d = _near_centre_distance(q, self.raster)
+        far = d >= 1.0
+        if far.any():
+            if self._slow is None:
+                self._slow = _points_distance(np.argwhere(self.raster).astype(np.float64))
+            d[far] = self._slow(q[far])
+        return d
+
+
 def _points_distance(points: np.ndarray):
     tree = cKDTree(points)
     return lambda q: tree.query(q, workers=-1)[0]
@@ -222,26 +365,33 @@ def _sup_along(a: np.ndarray, b: np.ndarray, dist, h: float) -> float:
     return float(bound.max())
 
 
-def _hausdorff_to_curve(points, a, b, h) -> float:
-    """Hausdorff distance (upper bound) between a point set and the segments a→b."""
+def _hausdorff_to_curve(points, a, b, h, *, to_curve=None, to_points=None) -> float:
+    """Hausdorff distance (upper bound) between a point set and the segments a→b.
+
+    `to_curve` and `to_points` may give faster distance functions to the two sets.
+    """
     if len(points) == 0 and len(a) == 0:
         return 0.0
     if len(points) == 0 or len(a) == 0:
         return float("inf")
-    to_curve = _SegmentDistance(a, b)
-    return float(max(to_curve(points).max(), _sup_along(a, b, _points_distance(points), h)))
+    to_curve = _SegmentDistance(a, b) if to_curve is None else to_curve
+    to_points = _points_distance(points) if to_points is None else to_points
+    return float(max(to_curve(points).max(), _sup_along(a, b, to_points, h)))
 
 
-def _hausdorff_curves(a1, b1, a2, b2, h) -> float:
-    """Hausdorff distance (upper bound) between two sets of segments."""
+def _hausdorff_curves(a1, b1, a2, b2, h, *, to_1=None, to_2=None) -> float:
+    """Hausdorff distance (upper bound) between two sets of segments.
+
+    `to_1` and `to_2` may give faster distance functions to the two sets.
+    """
     if len(a1) == 0 and len(a2) == 0:
         return 0.0
     if len(a1) == 0 or len(a2) == 0:
         return float("inf")
     return float(
         max(
-            _sup_along(a1, b1, _SegmentDistance(a2, b2), h),
-            _sup_along(a2, b2, _SegmentDistance(a1, b1), h),
+            _sup_along(a1, b1, _SegmentDistance(a2, b2) if to_2 is None else to_2, h),
+            _sup_along(a2, b2, _SegmentDistance(a1, b1) if to_1 is None else to_1, h),
         )
     )
 
@@ -484,15 +634,23 @@ def fidelity_report(
     # --- Hausdorff distances --------------------------------------------------------------
     lx = phase_boundary(mesh, table=table)
     la, lb = pts[lx[:, 0]], pts[lx[:, 1]]
-    centres = np.argwhere(inner_gradient(x, footprint="cross")).astype(np.float64)
+    contour = inner_gradient(x, footprint="cross")
+    centres = np.argwhere(contour).astype(np.float64)
     crack = _crack_segments(x)
     comp, n_comp = _triangle_components(mesh, table)
+    to_mesh = _NearSegments(la, lb, (H, W))
     # the two distances and the pixel phases are independent: side by side on both cores
     from concurrent.futures import ThreadPoolExecutor
 
     with ThreadPoolExecutor(max_workers=3) as pool:
-        f_contour = pool.submit(_hausdorff_to_curve, centres, la, lb, h)
-        f_interpixel = pool.submit(_hausdorff_curves, crack[:, 0], crack[:, 1], la, lb, h)
+        f_contour = pool.submit(
+            _hausdorff_to_curve, centres, la, lb, h, to_curve=to_mesh,
+            to_points=_NearCentres(contour),
+        )  # fmt: skip
+        f_interpixel = pool.submit(
+            _hausdorff_curves, crack[:, 0], crack[:, 1], la, lb, h, to_1=_NearCrack(x),
+            to_2=to_mesh,
+        )  # fmt: skip
         f_phase = pool.submit(pixel_phase, mesh, components=(comp, n_comp))
         hd_contour, hd_interpixel = f_contour.result(), f_interpixel.result()
         covered, component, _ = f_phase.result()
