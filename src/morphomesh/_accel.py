@@ -474,22 +474,21 @@ def _near_crack_kernel(q, h, v, out):
         ry = int(math.floor(y + 0.5))
         rx = int(math.floor(x + 0.5))
         best = math.inf
-        for di in range(2):
-            i = fy + di
-            for dj in range(-1, 2):
-                j = rx + dj
-                if 0 <= i < H1 and 0 <= j < W and h[i, j]:
-                    d_across = y - (i + 0.5)
-                    d_along = max(abs(x - j) - 0.5, 0.0)
-                    best = min(best, math.sqrt(d_across * d_across + d_along * d_along))
-        for di in range(2):
-            i = fx + di
-            for dj in range(-1, 2):
-                j = ry + dj
-                if 0 <= j < H and 0 <= i < W1 and v[j, i]:
-                    d_across = x - (i + 0.5)
-                    d_along = max(abs(y - j) - 0.5, 0.0)
-                    best = min(best, math.sqrt(d_across * d_across + d_along * d_along))
+        for vertical in range(2):  # horizontal crack edges (rows i | i + 1), then vertical
+            across, along = (x, y) if vertical else (y, x)
+            f, r = (fx, ry) if vertical else (fy, rx)
+            for di in range(2):
+                i = f + di  # the crack line across, at i + 1/2
+                for dj in range(-1, 2):
+                    j = r + dj  # the pixel along
+                    if vertical:
+                        ok = 0 <= j < H and 0 <= i < W1 and v[j, i]
+                    else:
+                        ok = 0 <= i < H1 and 0 <= j < W and h[i, j]
+                    if ok:
+                        d_across = across - (i + 0.5)
+                        d_along = max(abs(along - j) - 0.5, 0.0)
+                        best = min(best, math.sqrt(d_across * d_across + d_along * d_along))
         out[k] = best
 
 
