@@ -25,3 +25,11 @@ def sample_segments(a: np.ndarray, b: np.ndarray, h: float):
     k = np.arange(len(rep)) - np.repeat(np.cumsum(ns) - ns, ns)
     t = (k / np.repeat(np.maximum(ns - 1, 1), ns))[:, None]
     return a[rep] + t * (b[rep] - a[rep]), rep
+
+
+def cell_lists(key: np.ndarray, n_cells: int):
+    """Items grouped by cell: ``order`` sorts them by `key`, and the items of cell k are
+    ``order[starts[k]:starts[k + 1]]`` (a CSR layout for the kernels' neighbour searches)."""
+    order = np.argsort(key, kind="stable")
+    starts = np.r_[0, np.cumsum(np.bincount(key, minlength=n_cells))].astype(np.int64)
+    return order, starts

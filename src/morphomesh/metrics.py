@@ -20,7 +20,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ._accel import kernels
-from ._geometry import cross, sample_segments
+from ._geometry import cell_lists, cross, sample_segments
 from ._validate import as_mask, check_connectivity
 from .mesh import Mesh
 from .morphology import inner_gradient
@@ -232,11 +232,8 @@ class _NearSegments:
         c = lo[seg, 1] + k % nc[seg]
         near = _exact_segment_distance(np.stack([r, c], 1).astype(np.float64), a[seg], b[seg])
         keep = near <= reach
-        key = (r[keep] + 1) * self.gw + (c[keep] + 1)
-        order = np.argsort(key, kind="stable")
+        order, self.starts = cell_lists((r[keep] + 1) * self.gw + (c[keep] + 1), (H + 2) * self.gw)
         self.seg = seg[keep][order]
-        counts = np.bincount(key, minlength=(H + 2) * self.gw)
-        self.starts = np.r_[0, np.cumsum(counts)].astype(np.int64)
 
     def _cells(self, q):
         r = np.clip(np.floor(q[:, 0] + 0.5).astype(np.int64), -1, len(self.starts) // self.gw - 2)

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ._accel import kernels
+from ._geometry import cell_lists
 from ._geometry import sample_segments as _sample
 from ._validate import as_mask, check_positive
 
@@ -233,10 +234,8 @@ def _buckets(pts: np.ndarray, cell: float, H: int, W: int):
     gh, gw = int(math.ceil(H / cell)) + 2, int(math.ceil(W / cell)) + 2
     gi = np.clip(np.floor((pts[:, 0] + 0.5) / cell).astype(np.int64), 0, gh - 1)
     gj = np.clip(np.floor((pts[:, 1] + 0.5) / cell).astype(np.int64), 0, gw - 1)
-    key = gi * gw + gj
-    order = np.argsort(key, kind="stable")
-    starts = np.searchsorted(key[order], np.arange(gh * gw + 1))
-    return starts.astype(np.int64), np.ascontiguousarray(pts[order]), gw
+    order, starts = cell_lists(gi * gw + gj, gh * gw)
+    return starts, np.ascontiguousarray(pts[order]), gw
 
 
 def _repulse(cand, r, tree, avoid_factor, theta, grid, cell, dr, dc, kept_pts, kept_r):
