@@ -274,6 +274,17 @@ _SHORT_WEIGHT = 0.5
 _MAX_SECTION = 256  # candidates between mandatory points (bounds the path search's steps)
 
 
+def _section_end(d) -> np.ndarray:
+    """(n,) the first mandatory candidate after each one (its chain's last at the latest): no
+    chord passes it."""
+    idx = np.arange(len(d.mandatory))
+    mand_idx = np.flatnonzero(d.mandatory)
+    if len(mand_idx) == 0:
+        return np.asarray(d.last).copy()
+    nm = mand_idx[np.minimum(np.searchsorted(mand_idx, idx, side="right"), len(mand_idx) - 1)]
+    return np.minimum(np.where(nm > idx, nm, d.last), d.last)
+
+
 def _pseudo_angle(x, y):
     """A monotone stand-in for atan2(y, x) with values in (-2, 2] (no trigonometry)."""
     den = np.abs(x) + np.abs(y)
@@ -294,12 +305,7 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     proposes them. With numba installed a compiled kernel does the same arithmetic.
     """
     n = len(d.pos)
-    # next mandatory index after m
-    mand_idx = np.flatnonzero(d.mandatory)
-    nm = mand_idx[
-        np.minimum(np.searchsorted(mand_idx, np.arange(n), side="right"), len(mand_idx) - 1)
-    ]
-    limit = np.minimum(nm, d.last)
+    limit = _section_end(d)
     max_steps = int(np.ceil(2.0 * spacing)) + 2
     valid = np.zeros((n, max_steps + 1), bool)
     valid[:, 1] = True
@@ -399,10 +405,7 @@ def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIG
     choice = idx.copy()
     if n == 0:
         return choice
-    mand_idx = np.flatnonzero(d.mandatory)
-    nm = mand_idx[np.minimum(np.searchsorted(mand_idx, idx, side="right"), len(mand_idx) - 1)]
-    nm = np.where(nm > idx, nm, d.last)
-    end = np.minimum(nm, d.last)
+    end = _section_end(d)
     K = kernels(n)
     if K is not None:
         K["path"](d.pos, valid, end, d.mandatory, float(short_weight), choice)
