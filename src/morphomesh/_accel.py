@@ -91,8 +91,10 @@ def _smoke(K: dict) -> None:
     choice = np.zeros(3, np.int64)
     K["path"](pos, valid, lim, np.array([True, False, True]), 0.5, choice)
     out = np.zeros(1, bool)
-    ras = np.ones((3, 3), bool)
-    K["far"](pos[:1], pos[2:], ras, ras, np.array([0.25, 0.1, 0.04]), 1.0, out)
+    ras = np.zeros((3, 3), np.int32)
+    ras[1:] = 1
+    one = np.ones(1, np.int64)
+    K["far"](pos[:1], pos[2:], ras, one, one - 1, np.array([0.25, 0.1, 0.04]), 1.0, out)
     pts = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0], [1.0, 1.0]])
     tri = np.array([[0, 1, 2], [1, 3, 2]], np.int64)
     K["smooth"](pts, tri, tri.ravel(), tri[:, [1, 2, 0]].ravel(), np.zeros(4, bool),
@@ -239,9 +241,9 @@ def _path_kernel(pos, valid, end, mandatory, short_weight, choice):
         cost[m] = 0.0 if mandatory[m] else best
 
 
-def _far_kernel(a, b, raster_x, raster_c, steps, bound, out):
+def _far_kernel(a, b, ranks, la, lb, steps, bound, out):
     """Fill ``out`` like `pslg._far_from_centres`, chord by chord."""
-    H, W = raster_x.shape
+    H, W = ranks.shape
     for q in range(a.shape[0]):
         dr = b[q, 0] - a[q, 0]
         dc = b[q, 1] - a[q, 1]
@@ -258,13 +260,22 @@ def _far_kernel(a, b, raster_x, raster_c, steps, bound, out):
                 f0 = int(math.floor(p0))
                 f1 = int(math.floor(p1))
                 for which in range(2):
+                    own = la[q] if which == 0 else lb[q]
+                    other = lb[q] if which == 0 else la[q]
                     best = 1.0
                     for dd in range(4):
                         r = f0 + dd // 2
                         c = f1 + dd % 2
                         if r < 0 or r >= H or c < 0 or c >= W:
                             continue
-                        hit = raster_x[r, c] if which == 0 else raster_c[r, c]
+                        if ranks[r, c] != own:
+                            continue
+                        hit = (
+                            (r > 0 and ranks[r - 1, c] == other)
+                            or (r < H - 1 and ranks[r + 1, c] == other)
+                            or (c > 0 and ranks[r, c - 1] == other)
+                            or (c < W - 1 and ranks[r, c + 1] == other)
+                        )
                         if hit:
                             er = p0 - r
                             ec = p1 - c

@@ -7,7 +7,7 @@ from numbers import Real
 
 import numpy as np
 
-__all__ = ["as_mask", "check_connectivity", "check_positive"]
+__all__ = ["as_labels", "as_mask", "check_connectivity", "check_positive"]
 
 
 def as_mask(image, *, name: str = "mask", threshold: float | str | None = None) -> np.ndarray:
@@ -81,6 +81,48 @@ def as_mask(image, *, name: str = "mask", threshold: float | str | None = None) 
         "and 1): segment it first or give a threshold (e.g. threshold=0.5, or 'otsu' on the "
         "command line)"
     )
+
+
+def as_labels(image, *, name: str = "labels") -> np.ndarray:
+    """Return a 2D int64 label image: every distinct value is a region.
+
+    Parameters
+    ----------
+    image : (M, N) array_like of int or bool
+        Integer labels (any values, negative too). A boolean mask is the labels 0 and 1. Float
+        arrays are accepted when every value is a whole number (labels saved as floats).
+
+    Raises
+    ------
+    TypeError
+        The image is not numeric.
+    ValueError
+        The image is not 2D, is empty, or holds values that are not whole numbers.
+    """
+    arr = np.asarray(image)
+    if arr.dtype == object or arr.dtype.kind in "USVcmM":
+        raise TypeError(f"{name} must be an integer 2D array, got dtype {arr.dtype!s}")
+    if arr.ndim != 2:
+        hint = " (a 3D stack or a colour image: pass one plane, e.g. labels[0])"
+        raise ValueError(
+            f"{name} must be a 2D image, got an array of shape {arr.shape}"
+            + (hint if arr.ndim == 3 else "")
+        )
+    if arr.size == 0 or min(arr.shape) < 1:
+        raise ValueError(f"{name} is empty (shape {arr.shape})")
+    if arr.dtype == bool:
+        return arr.astype(np.int64)
+    if arr.dtype.kind == "f":
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} holds NaN or infinite values")
+        if not np.all(arr == np.round(arr)) or np.abs(arr).max() > 2**53:
+            raise ValueError(
+                f"{name} holds values that are not whole numbers (a grey image?): labels must "
+                "be integers; threshold a grey image with mesh_image(image, threshold=...)"
+            )
+    if arr.dtype.kind == "u" and arr.dtype.itemsize == 8 and arr.max() > np.iinfo(np.int64).max:
+        raise ValueError(f"{name} holds values above 2**63 - 1")
+    return arr.astype(np.int64)
 
 
 def check_connectivity(connectivity) -> int:

@@ -54,6 +54,11 @@ class FidelityReport:
     pixel_disagreement: float
     sample_step: float
     checks: dict = field(default_factory=dict)
+    interfaces: dict = field(default_factory=dict)
+    adjacency: dict = field(default_factory=dict)
+    junctions: dict = field(default_factory=dict)
+    n_labels: int = 2
+    pixels_in_other_label: int = 0
 
     @property
     def ok(self) -> bool:
@@ -69,13 +74,25 @@ class FidelityReport:
         return json.dumps(self.to_dict(), **kw)
 
     def summary(self) -> str:
-        """A few lines for a terminal or a widget."""
+        """A few lines for a terminal or a widget: worst values and where they occur."""
         t = self.topology
-        ph = ", ".join(
-            f"phase {p}: {t['image'][p]['components']} comp/{t['image'][p]['holes']} holes "
-            f"(mesh {t['mesh'][p]['components']}/{t['mesh'][p]['holes']})"
-            for p in sorted(t["image"])
-        )
+        if self.n_labels <= 4:
+            ph = ", ".join(
+                f"label {p}: {t['image'][p]['components']} comp/{t['image'][p]['holes']} holes "
+                f"(mesh {t['mesh'][p]['components']}/{t['mesh'][p]['holes']})"
+                for p in sorted(t["image"])
+            )
+        else:
+            bad = t.get("labels_differing", [])
+            ph = f"{self.n_labels} labels" + (
+                f"; differing: {', '.join(map(str, bad[:5]))}" if bad else ", each as the image"
+            )
+        worst = ""
+        if self.interfaces:
+            k_i = max(self.interfaces, key=lambda k: self.interfaces[k]["hausdorff_interpixel"])
+            k_c = max(self.interfaces, key=lambda k: self.interfaces[k]["hausdorff_contour"])
+            if len(self.interfaces) > 1:
+                worst = f" (worst at interfaces {k_c} and {k_i} of {len(self.interfaces)})"
         lines = [
             f"{self.n_triangles} triangles, {self.n_points} points "
             f"({self.triangles_per_pixel:.4f} per pixel of {self.shape[0]}x{self.shape[1]})",
@@ -83,10 +100,18 @@ class FidelityReport:
             f"median {self.min_angle['median']:.1f} deg; under 20 deg: "
             f"{100 * self.min_angle['fraction_below_20']:.2f} %",
             f"Hausdorff: to contour pixel centres {self.hausdorff_contour:.3f} px, "
-            f"to inter-pixel boundary {self.hausdorff_interpixel:.3f} px",
+            f"to inter-pixel boundary {self.hausdorff_interpixel:.3f} px{worst}",
             f"topology {'kept' if t['match'] else 'CHANGED'}: {ph}",
-            f"conformity {'exact' if self.conformity['ok'] else 'BROKEN'}; pixels in the other "
-            f"phase: {100 * self.pixel_disagreement:.3f} %",
+        ]
+        if self.adjacency and self.n_labels > 2:
+            a, j = self.adjacency, self.junctions
+            lines.append(
+                f"adjacency {'kept' if a['match'] else 'CHANGED'} ({a['image_pairs']} pairs); "
+                f"junctions {j['image']} (mesh {j['mesh']}, within {j['max_distance']:.2f} px)"
+            )
+        lines += [
+            f"conformity {'exact' if self.conformity['ok'] else 'BROKEN'}; pixels in another "
+            f"label: {self.pixels_in_other_label} ({100 * self.pixel_disagreement:.3f} %)",
             "checks: "
             + (
                 "all pass"
@@ -323,15 +348,30 @@ class _NearCentres:
         self._slow = None
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
-        from .pslg import _near_centre_distance
-
-        d = _near_centre_distance(q, self.raster)
+        d = _raster_centre_distance(q, self.raster)
         far = d >= 1.0
         if far.any():
             if self._slow is None:
                 self._slow = _points_distance(np.argwhere(self.raster).astype(np.float64))
             d[far] = self._slow(q[far])
         return d
+
+
+def _raster_centre_distance(pts: np.ndarray, raster: np.ndarray) -> np.ndarray:
+    """Distance from each point to the nearest pixel centre set in `raster`, capped at 1 (a
+    centre closer than 1 px is one of the four integer points around the point)."""
+    H, W = raster.shape
+    f = np.floor(pts).astype(np.int64)
+    best = np.ones(len(pts))
+    for dr in (0, 1):
+        for dc in (0, 1):
+            r, c = f[:, 0] + dr, f[:, 1] + dc
+            ok = (r >= 0) & (r < H) & (c >= 0) & (c < W)
+            hit = ok & raster[np.clip(r, 0, H - 1), np.clip(c, 0, W - 1)]
+            er, ec = pts[:, 0] - r, pts[:, 1] - c
+            dist = np.sqrt(er * er + ec * ec)
+            best = np.where(hit, np.minimum(best, dist), best)
+    return best
 
 
 def _points_distance(points: np.ndarray):
@@ -405,30 +445,140 @@ def _crack_segments(mask: np.ndarray):
 
 
 # ---------------------------------------------------------------------------------------------
-# pixel phases and topology
+# interfaces between pairs of labels: distances restricted to one pair
 # ---------------------------------------------------------------------------------------------
 
 
-def pixel_phase(mesh: Mesh, *, chunk: int = 4_000_000, components=None):
-    """Which phases cover each pixel centre, and the mesh component there.
+class _PairPoints:
+    """Distance from points to the points of the same pair (a KD-tree in 3D: the pair id, far
+    apart, is the third coordinate, so a nearest neighbour is always of the query's pair)."""
+
+    _SEP = 1e7
+
+    def __init__(self, points: np.ndarray, pair: np.ndarray):
+        self.tree = cKDTree(np.c_[points, pair * self._SEP]) if len(points) else None
+
+    def __call__(self, q: np.ndarray, pair: np.ndarray) -> np.ndarray:
+        if self.tree is None:
+            return np.full(len(q), np.inf)
+        d, _ = self.tree.query(np.c_[q, pair * self._SEP], workers=-1)
+        return np.where(d >= 0.5 * self._SEP, np.inf, d)
+
+
+class _PairSegments:
+    """Exact distance from points to the segments of their own pair, below 1 px by per-pixel
+    lists (as `_NearSegments`), farther ones from samples every 1/2 px (an upper bound)."""
+
+    def __init__(self, a, b, pair, shape):
+        self.a, self.b, self.pair = a, b, pair
+        self.near = _NearSegments(a, b, shape)
+        self._slow = None
+
+    def __call__(self, q: np.ndarray, qpair: np.ndarray) -> np.ndarray:
+        out = np.full(len(q), np.inf)
+        nz = self.near
+        if len(self.a) == 0 or len(q) == 0:
+            return out
+        cell = nz._cells(q)
+        lo, hi = nz.starts[cell], nz.starts[cell + 1]
+        cnt = hi - lo
+        has = np.flatnonzero(cnt > 0)
+        if len(has):
+            c = cnt[has]
+            rep = np.repeat(np.arange(len(has)), c)
+            pos = np.arange(len(rep)) - np.repeat(np.cumsum(c) - c, c) + lo[has][rep]
+            sg = nz.seg[pos]
+            d = _exact_segment_distance(q[has][rep], self.a[sg], self.b[sg])
+            d = np.where(self.pair[sg] == qpair[has][rep], d, np.inf)
+            out[has] = np.minimum.reduceat(d, np.r_[0, np.cumsum(c)[:-1]])
+        far = out >= 1.0
+        if far.any():
+            if self._slow is None:
+                pts, owner = sample_segments(self.a, self.b, 0.5)
+                self._slow = _PairPoints(pts, self.pair[owner])
+            # the nearest sample is within 1/4 px of the nearest point: an upper bound
+            out[far] = self._slow(q[far], qpair[far]) + 0.25
+        return out
+
+
+def _pair_centre_distance(pts, ranks, own, other) -> np.ndarray:
+    """Distance to the nearest contour pixel centre of label `own` along `other`, capped at 1."""
+    from .pslg import _near_centre_distance
+
+    return _near_centre_distance(pts, ranks, own, other)
+
+
+def _per_segment_sup(a, b, dist, h) -> np.ndarray:
+    """Per segment a→b, an upper bound of the largest distance along it (`dist(points, seg)`),
+    sampled every 1/4 px, then every h where the maximum may lie."""
+    if len(a) == 0:
+        return np.zeros(0)
+    coarse = max(0.25, h)
+    pts, rep = sample_segments(a, b, coarse)
+    starts = np.flatnonzero(np.r_[True, rep[1:] != rep[:-1]])
+    bound = np.maximum.reduceat(dist(pts, rep), starts) + 0.5 * coarse
+    if coarse > h:
+        per = bound - 0.5 * coarse
+        cand = np.flatnonzero(bound > np.minimum(per.max(), 1.0) - 0.5 * coarse + 0.5 * h)
+        cand = cand[bound[cand] > 0.5]  # far below the bounds: not worth refining
+        if len(cand):
+            pts, rep = sample_segments(a[cand], b[cand], h)
+            starts = np.flatnonzero(np.r_[True, rep[1:] != rep[:-1]])
+            fine = np.maximum.reduceat(dist(pts, cand[rep]), starts)
+            bound[cand] = np.minimum(bound[cand], fine + 0.5 * h)
+    return bound
+
+
+def _crack_pairs(R: np.ndarray):
+    """Unit crack segments between two labels, their pair id (lo * L + hi of the ranks) and
+    the two pixels."""
+    L = int(R.max()) + 1
+    i, j = np.nonzero(R[:-1, :] != R[1:, :])
+    hs = np.stack([np.c_[i + 0.5, j - 0.5], np.c_[i + 0.5, j + 0.5]], 1)
+    hp = np.stack([np.c_[i, j], np.c_[i + 1, j]], 1)
+    i, j = np.nonzero(R[:, :-1] != R[:, 1:])
+    vs = np.stack([np.c_[i - 0.5, j + 0.5], np.c_[i + 0.5, j + 0.5]], 1)
+    vp = np.stack([np.c_[i, j], np.c_[i, j + 1]], 1)
+    seg = np.concatenate([hs, vs]).reshape(-1, 2, 2).astype(np.float64)
+    pix = np.concatenate([hp, vp]).reshape(-1, 2, 2)
+    ra = R[pix[:, 0, 0], pix[:, 0, 1]].astype(np.int64)
+    rb = R[pix[:, 1, 0], pix[:, 1, 1]].astype(np.int64)
+    pair = np.minimum(ra, rb) * L + np.maximum(ra, rb)
+    return seg, pair, pix
+
+
+# ---------------------------------------------------------------------------------------------
+# pixel coverage, topology, adjacency and junctions
+# ---------------------------------------------------------------------------------------------
+
+
+def pixel_phase(mesh: Mesh, labels=None, *, chunk: int = 4_000_000, components=None):
+    """Which triangles cover each pixel centre.
 
     Triangles are scan-converted row by row: on each pixel row a triangle covers the pixel
     centres between its two edge crossings (edges included, so a centre on a shared edge is
     covered by both triangles).
 
+    Parameters
+    ----------
+    mesh : Mesh
+    labels : (M, N) array_like of int, optional
+        The label image; without it, a binary image is assumed from the mesh's phases 0/1.
+
     Returns
     -------
-    covered : dict of phase -> (M, N) ndarray of bool
-        The pixel centre lies in (or on the boundary of) a triangle of that phase.
-    component : dict of phase -> (M, N) ndarray of int64
-        Component (by shared edges) of that phase's triangles at the pixel, -1 if none.
-    n_components : dict of phase -> int
+    own : (M, N) ndarray of bool
+        The pixel centre lies in (or on the boundary of) a triangle of its own label.
+    component : (M, N) ndarray of int64
+        The component (same-label triangles joined by shared edges) of such a triangle, -1 if
+        none.
+    n_components : int
     """
     H, W = mesh.shape
-    comp, _ = components if components is not None else _triangle_components(mesh)
-    phases = [int(p) for p in np.unique(mesh.phase)]
-    covered = {p: np.zeros((H, W), bool) for p in phases}
-    component = {p: np.full((H, W), -1, np.int64) for p in phases}
+    lab = np.asarray(labels, np.int64) if labels is not None else None
+    comp, n_comp = components if components is not None else _triangle_components(mesh)
+    own = np.zeros((H, W), bool)
+    component = np.full((H, W), -1, np.int64)
     P = mesh.points[mesh.triangles]  # (T, 3, 2)
     rows = P[:, :, 0]
     r0 = np.clip(np.ceil(rows.min(1) - 1e-9), 0, H - 1).astype(np.int64)
@@ -464,21 +614,17 @@ def pixel_phase(mesh: Mesh, *, chunk: int = 4_000_000, components=None):
         pr = r[rep].astype(np.int64)
         t_of = tri[rep]
         ph = mesh.phase[t_of]
-        for p in phases:
-            sel = ph == p
-            covered[p][pr[sel], pc[sel]] = True
-            component[p][pr[sel], pc[sel]] = comp[t_of[sel]]
+        img = lab[pr, pc] if lab is not None else ph
+        sel = ph == img
+        own[pr[sel], pc[sel]] = True
+        component[pr[sel], pc[sel]] = comp[t_of[sel]]
         start = stop
-    n_components = {p: int(len(np.unique(comp[mesh.phase == p]))) for p in phases}
-    return covered, component, n_components
-
-
-def _orient(a, b, c):
-    return cross(b - a, c - a)
+    return own, component, int(n_comp)
 
 
 def _triangle_components(mesh: Mesh, table=None):
-    """Components of same-phase triangles joined by a shared edge."""
+    """Components of same-phase triangles joined by a shared edge: (component per triangle,
+    number of components)."""
     _, tri, _ = table if table is not None else edge_table(mesh.triangles, mesh.n_points)
     both = tri[:, 1] >= 0
     t0, t1 = tri[both, 0], tri[both, 1]
@@ -488,46 +634,142 @@ def _triangle_components(mesh: Mesh, table=None):
     return connected_components(g, directed=False)[::-1]
 
 
-def topology(mask, *, connectivity: int = 2) -> dict:
-    """Components and holes of X and Xᶜ in the image.
+def _image_components(R: np.ndarray, connectivity: int):
+    """Components of every label under the saddle rule: (component per pixel, count)."""
+    from skimage.measure import label as cc_label
 
-    X uses `connectivity`, Xᶜ the dual one. A hole of a phase is a component of the other
-    phase that does not touch the image border.
+    from .graph import saddle_joins
+
+    comp = cc_label(R, background=-1, connectivity=1).astype(np.int64) - 1
+    n = int(comp.max()) + 1 if comp.size else 0
+    main, anti = saddle_joins(R, connectivity)
+    i, j = np.nonzero(main)
+    k, m = np.nonzero(anti)
+    u = np.r_[comp[i, j], comp[k, m + 1]]
+    v = np.r_[comp[i + 1, j + 1], comp[k + 1, m]]
+    if len(u):
+        g = coo_matrix((np.ones(len(u)), (u, v)), shape=(n, n))
+        n, merged = connected_components(g, directed=False)
+        comp = merged[comp]
+    return comp, int(n)
+
+
+def _image_euler(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
+    """(L,) Euler characteristic V - E + F of each label's pixels as closed squares, the corner
+    of two diagonal pixels that the rule does not join counted once for each."""
+    from .graph import saddle_joins
+
+    H, W = R.shape
+    F = np.bincount(R.ravel(), minlength=L)
+    shared = np.bincount(R[:-1, :][R[:-1, :] == R[1:, :]], minlength=L) + np.bincount(
+        R[:, :-1][R[:, :-1] == R[:, 1:]], minlength=L
+    )
+    E = 4 * F - shared
+    P = np.pad(R, 1, constant_values=-1)
+    q = np.stack([P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]]).reshape(4, -1)
+    q = np.sort(q, axis=0)
+    distinct = (q >= 0) & np.r_[np.ones((1, q.shape[1]), bool), q[1:] != q[:-1]]
+    V = np.bincount(q[distinct], minlength=L)
+    tl, tr = R[:-1, :-1], R[:-1, 1:]
+    bl, br = R[1:, :-1], R[1:, 1:]
+    d_main = (tl == br) & (tl != tr) & (tl != bl)
+    d_anti = (tr == bl) & (tr != tl) & (tr != br)
+    main, anti = saddle_joins(R, connectivity)
+    V = V + np.bincount(tl[d_main & ~main], minlength=L) + np.bincount(tr[d_anti & ~anti], minlength=L)
+    return V - E + F
+
+
+def _mesh_euler(mesh: Mesh, rank_of_tri: np.ndarray, L: int, table) -> np.ndarray:
+    """(L,) Euler characteristic of each label's closed triangles."""
+    edges, etri, _ = table
+    tris = mesh.triangles
+    F = np.bincount(rank_of_tri, minlength=L)
+    both = etri[:, 1] >= 0
+    r0 = rank_of_tri[etri[:, 0]]
+    r1 = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
+    E = np.bincount(r0, minlength=L) + np.bincount(r1[both & (r1 != r0)], minlength=L)
+    vl = np.unique(tris.ravel().astype(np.int64) * L + np.repeat(rank_of_tri, 3))
+    V = np.bincount(vl % L, minlength=L)
+    return V - E + F
+
+
+def topology(labels, *, connectivity: int = 2) -> dict:
+    """Components and holes of every label in the image, under the saddle rule.
+
+    A binary mask is the labels 0 (Xᶜ) and 1 (X); X uses `connectivity` and Xᶜ the dual one.
+    In a label image, pixels join by shared edges and through the corners the rule of
+    `boundary_graph` joins; a hole of a label is a bounded component of the rest of the image.
+
+    Returns
+    -------
+    dict
+        ``{label value: {"components": c, "holes": h}}``.
     """
-    x = as_mask(mask)
+    from .graph import label_order
+
     conn = check_connectivity(connectivity)
-    out = {}
-    labels = {}
-    for p, region, c in ((1, x, conn), (0, ~x, 3 - conn)):
-        lab, n = ndi.label(region, structure=ndi.generate_binary_structure(2, c))
-        labels[p] = (lab, n)
-    for p in (0, 1):
-        lab, n = labels[p]
-        olab, on = labels[1 - p]
-        border = np.unique(np.r_[olab[0], olab[-1], olab[:, 0], olab[:, -1]])
-        holes = on - np.count_nonzero(border > 0)
-        out[p] = {"components": int(n), "holes": int(holes)}
-    return out
+    lab = _as_label_image(labels)
+    order = label_order(lab)
+    R, L = order.ranks, order.n_labels
+    comp, n = _image_components(R, conn)
+    first = np.zeros(n, np.int64)
+    first[comp.ravel()] = R.ravel()
+    n_comp = np.bincount(first, minlength=L)
+    chi = _image_euler(R, L, conn)
+    return {
+        int(order.values[k]): {"components": int(n_comp[k]), "holes": int(n_comp[k] - chi[k])}
+        for k in range(L)
+    }
 
 
-def _mesh_topology(mesh: Mesh, comp: np.ndarray, table) -> dict:
-    """Components and holes of each phase in the mesh (triangles joined by shared edges)."""
-    edges, tri, count = table
-    on_border = tri[:, 1] < 0
-    border_tris = tri[on_border, 0]
-    out = {}
-    for p in (0, 1):
-        mine = mesh.phase == p
-        n = int(len(np.unique(comp[mine]))) if mine.any() else 0
-        other = ~mine
-        if other.any():
-            ocomps = np.unique(comp[other])
-            touching = np.unique(comp[border_tris[other[border_tris]]])
-            holes = int(len(ocomps) - len(touching))
-        else:
-            holes = 0
-        out[p] = {"components": n, "holes": holes}
-    return out
+def _as_label_image(labels) -> np.ndarray:
+    arr = np.asarray(labels)
+    if arr.dtype == bool:
+        return arr.astype(np.int64)
+    from ._validate import as_labels
+
+    return as_labels(arr)
+
+
+def _image_junctions(R: np.ndarray) -> np.ndarray:
+    """(J, 2) corners where three or four labels meet (three-label saddles excepted: the
+    diagonal label bridges them), and where an interface meets the image border."""
+    H, W = R.shape
+    tl, tr = R[:-1, :-1], R[:-1, 1:]
+    bl, br = R[1:, :-1], R[1:, 1:]
+    q = np.sort(np.stack([tl, tr, bl, br]), axis=0)
+    n_distinct = 1 + (q[1:] != q[:-1]).sum(0)
+    saddle = ((tl == br) & (tl != tr) & (tl != bl)) | ((tr == bl) & (tr != tl) & (tr != br))
+    i, j = np.nonzero((n_distinct >= 3) & ~saddle)
+    inner = np.c_[i + 0.5, j + 0.5]
+    top = np.flatnonzero(R[0, :-1] != R[0, 1:])
+    bottom = np.flatnonzero(R[-1, :-1] != R[-1, 1:])
+    left = np.flatnonzero(R[:-1, 0] != R[1:, 0])
+    right = np.flatnonzero(R[:-1, -1] != R[1:, -1])
+    border = np.concatenate(
+        [
+            np.c_[np.full(len(top), -0.5), top + 0.5],
+            np.c_[np.full(len(bottom), H - 0.5), bottom + 0.5],
+            np.c_[left + 0.5, np.full(len(left), -0.5)],
+            np.c_[right + 0.5, np.full(len(right), W - 0.5)],
+        ]
+    )
+    return np.concatenate([inner, border]).reshape(-1, 2)
+
+
+def _mesh_junctions(mesh: Mesh, rank_of_tri: np.ndarray, L: int) -> np.ndarray:
+    """(J, 2) mesh vertices where three or more labels meet, or two on the image border."""
+    H, W = mesh.shape
+    vl = np.unique(mesh.triangles.ravel().astype(np.int64) * L + np.repeat(rank_of_tri, 3))
+    n_lab = np.bincount(vl // L, minlength=mesh.n_points)
+    p = mesh.points
+    on_rect = (
+        np.isclose(p[:, 0], -0.5)
+        | np.isclose(p[:, 0], H - 0.5)
+        | np.isclose(p[:, 1], -0.5)
+        | np.isclose(p[:, 1], W - 0.5)
+    )
+    return p[(n_lab >= 3) | (on_rect & (n_lab >= 2))]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -537,44 +779,62 @@ def _mesh_topology(mesh: Mesh, comp: np.ndarray, table) -> dict:
 
 def fidelity_report(
     mesh: Mesh,
-    mask,
+    labels,
     *,
     connectivity: int = 2,
     sample_step: float | None = None,
 ) -> FidelityReport:
-    """Measure a mesh against its mask.
+    """Measure a mesh against the label image (or binary mask) it was made from.
+
+    Every figure is computed from the mesh and the image alone, so it can be checked on any
+    mesh, however it was made.
 
     Parameters
     ----------
     mesh : Mesh
-    mask : (M, N) array_like of bool
-        X, the segmentation the mesh was made from.
+    labels : (M, N) array_like of int or bool
+        The labels (a boolean mask is the labels 0 = Xᶜ and 1 = X).
     connectivity : {1, 2}
-        The rule the mesh follows (X 8-connected by default).
+        The saddle rule the mesh follows (see `boundary_graph`).
     sample_step : float, optional
-        Sampling step h along curves for the Hausdorff distances (default 0.02 px; curves are
-        first sampled every 1/4 px and only where the maximum may lie every h). Distances to
-        curves are exact point-to-segment distances; the reported Hausdorff distances are upper
-        bounds, within h/2 of the truth.
+        Sampling step h along curves for the Hausdorff distances (default 0.02 px). Distances
+        are exact point-to-segment distances; the reported values are upper bounds within h/2.
 
     Returns
     -------
     FidelityReport
-        ``hausdorff_contour``: between the mesh's phase boundary L(X) and the centres of the
-        contour pixels ∂⁻X (the article's definition; pixels of X sharing an edge with Xᶜ).
-        ``hausdorff_interpixel``: between L(X) and the inter-pixel boundary. ``topology``:
-        components and holes of each phase in the image and in the mesh, and whether every
-        image component maps to exactly one mesh component of the same phase and back.
-        ``conformity``: total area, edge manifoldness, orientation. ``pixel_disagreement``:
-        fraction of pixel centres not covered by a triangle of their own phase.
+        Per interface (pair of labels a|b): ``hausdorff_interpixel`` between the mesh's
+        edges between a and b and the inter-pixel boundary between them; ``hausdorff_contour``
+        between those edges and the centres of the contour pixels of a along b and of b along a
+        (the article's definition, for both labels). The top-level figures are the worst over
+        interfaces. ``topology``: components and holes of every label in the image and in the
+        mesh, and whether every image component maps to exactly one mesh component of its label
+        and back. ``adjacency``: which labels touch which, image vs mesh. ``junctions``: image
+        junctions vs mesh vertices where three labels (or two on the border) meet.
+        ``conformity``: area, manifold edges, orientation. ``pixel_disagreement``: fraction of
+        pixel centres not covered by a triangle of their own label.
     """
-    x = as_mask(mask)
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .graph import label_order
+
     conn = check_connectivity(connectivity)
-    H, W = x.shape
+    lab = _as_label_image(labels)
+    H, W = lab.shape
     if tuple(mesh.shape) != (H, W):
-        raise ValueError(f"mesh shape {tuple(mesh.shape)} differs from mask shape {(H, W)}")
+        raise ValueError(f"mesh shape {tuple(mesh.shape)} differs from image shape {(H, W)}")
     h = 0.02 if sample_step is None else float(sample_step)
+    order = label_order(lab)
+    R, L, values = order.ranks, order.n_labels, order.values
     pts, tris = mesh.points, mesh.triangles
+
+    # the mesh's labels as ranks (a label absent from the image gets rank L)
+    pos = np.clip(np.searchsorted(np.sort(values), mesh.phase), 0, L - 1)
+    sorted_vals = np.sort(values)
+    rank_by_sorted = np.argsort(values)
+    known = sorted_vals[pos] == mesh.phase
+    rank_of_tri = np.where(known, rank_by_sorted[pos], L).astype(np.int64)
+    LL = L + 1
 
     # --- quality ---------------------------------------------------------------------------
     ang = mesh.angles().min(1) if len(tris) else np.zeros(1)
@@ -585,21 +845,27 @@ def fidelity_report(
         "fraction_below_20": float(np.mean(ang < 20.0)),
     }
     P = pts[tris]
-    la = np.linalg.norm(P[:, 1] - P[:, 2], axis=1)
-    lb = np.linalg.norm(P[:, 2] - P[:, 0], axis=1)
-    lc = np.linalg.norm(P[:, 0] - P[:, 1], axis=1)
+    la_ = np.linalg.norm(P[:, 1] - P[:, 2], axis=1)
+    lb_ = np.linalg.norm(P[:, 2] - P[:, 0], axis=1)
+    lc_ = np.linalg.norm(P[:, 0] - P[:, 1], axis=1)
     area_t = mesh.areas()
-    s = 0.5 * (la + lb + lc)
-    r_in = np.abs(area_t) / np.maximum(s, 1e-300)
-    r_out = la * lb * lc / np.maximum(4 * np.abs(area_t), 1e-300)
+    s_ = 0.5 * (la_ + lb_ + lc_)
+    r_in = np.abs(area_t) / np.maximum(s_, 1e-300)
+    r_out = la_ * lb_ * lc_ / np.maximum(4 * np.abs(area_t), 1e-300)
     rr = 2 * r_in / np.maximum(r_out, 1e-300)
     radius_ratio = {"min": float(rr.min()), "median": float(np.median(rr))}
 
     # --- areas and conformity -------------------------------------------------------------
-    area = {}
-    for p, npx in ((1, int(x.sum())), (0, int((~x).sum()))):
-        a = float(area_t[mesh.phase == p].sum())
-        area[p] = {"mesh": a, "pixels": npx, "relative_error": (a - npx) / max(npx, 1)}
+    npx = np.bincount(R.ravel(), minlength=LL)
+    amesh = np.bincount(rank_of_tri, weights=area_t, minlength=LL)
+    area = {
+        int(values[k]): {
+            "mesh": float(amesh[k]),
+            "pixels": int(npx[k]),
+            "relative_error": float((amesh[k] - npx[k]) / max(npx[k], 1)),
+        }
+        for k in range(L)
+    }
     table = edge_table(tris, len(pts))
     edges, etri, count = table
     boundary = count == 1
@@ -620,72 +886,139 @@ def fidelity_report(
         "edges_in_more_than_two_triangles": int(np.count_nonzero(count > 2)),
         "boundary_edges_off_the_rectangle": int(np.count_nonzero(~on_rect)),
         "unused_points": int(np.count_nonzero(~used)),
+        "labels_not_in_image": int(np.count_nonzero(~known)),
     }
     conformity["ok"] = bool(
         conformity["area_error"] <= 1e-6 * H * W
         and conformity["inverted_or_degenerate"] == 0
         and conformity["edges_in_more_than_two_triangles"] == 0
         and conformity["boundary_edges_off_the_rectangle"] == 0
+        and conformity["labels_not_in_image"] == 0
     )
 
-    # --- Hausdorff distances --------------------------------------------------------------
-    lx = phase_boundary(mesh, table=table)
-    la, lb = pts[lx[:, 0]], pts[lx[:, 1]]
-    contour = inner_gradient(x, footprint="cross")
-    centres = np.argwhere(contour).astype(np.float64)
-    crack = _crack_segments(x)
+    # --- interfaces: the mesh's edges between two labels and the image's cracks ---------------
+    both = etri[:, 1] >= 0
+    ra = rank_of_tri[etri[:, 0]]
+    rb = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
+    differ = both & (ra != rb)
+    m_pair = (np.minimum(ra, rb) * LL + np.maximum(ra, rb))[differ]
+    lx = edges[differ]
+    ma, mb = pts[lx[:, 0]], pts[lx[:, 1]]
+    crack, c_pair, c_pix = _crack_pairs(R)
+    c_pair = (c_pair // L) * LL + c_pair % L  # same pair code as the mesh's
     comp, n_comp = _triangle_components(mesh, table)
-    to_mesh = _NearSegments(la, lb, (H, W))
-    # the two distances and the pixel phases are independent: side by side on both cores
-    from concurrent.futures import ThreadPoolExecutor
+    binary = L == 2 and np.all(known)
 
-    with ThreadPoolExecutor(max_workers=3) as pool:
-        f_contour = pool.submit(
-            _hausdorff_to_curve, centres, la, lb, h, to_curve=to_mesh,
-            to_points=_NearCentres(contour),
-        )  # fmt: skip
-        f_interpixel = pool.submit(
-            _hausdorff_curves, crack[:, 0], crack[:, 1], la, lb, h, to_1=_NearCrack(x),
-            to_2=to_mesh,
-        )  # fmt: skip
-        f_phase = pool.submit(pixel_phase, mesh, components=(comp, n_comp))
-        hd_contour, hd_interpixel = f_contour.result(), f_interpixel.result()
-        covered, component, _ = f_phase.result()
+    if binary:
+        x = R == 1
+        contour_x = inner_gradient(x, footprint="cross")
+        contour_c = inner_gradient(~x, footprint="cross")
+        to_mesh = _NearSegments(ma, mb, (H, W))
+        with ThreadPoolExecutor(max_workers=3) as pool:
+            f_cx = pool.submit(
+                _hausdorff_to_curve, np.argwhere(contour_x).astype(np.float64), ma, mb, h,
+                to_curve=to_mesh, to_points=_NearCentres(contour_x),
+            )  # fmt: skip
+            f_cc = pool.submit(
+                _hausdorff_to_curve, np.argwhere(contour_c).astype(np.float64), ma, mb, h,
+                to_curve=to_mesh, to_points=_NearCentres(contour_c),
+            )  # fmt: skip
+            f_ip = pool.submit(
+                _hausdorff_curves, crack[:, 0], crack[:, 1], ma, mb, h, to_1=_NearCrack(x),
+                to_2=to_mesh,
+            )  # fmt: skip
+            f_ph = pool.submit(pixel_phase, mesh, lab, components=(comp, n_comp))
+            hd_c = max(f_cx.result(), f_cc.result())
+            hd_i = f_ip.result()
+            own, component, _ = f_ph.result()
+        key = f"{values[0]}|{values[1]}"
+        interfaces = {key: {"hausdorff_interpixel": hd_i, "hausdorff_contour": hd_c}}
+        if len(ma) == 0 and len(crack) == 0:
+            interfaces = {}
+    else:
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            f_ph = pool.submit(pixel_phase, mesh, lab, components=(comp, n_comp))
+            interfaces = _interface_distances(
+                R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h
+            )
+            own, component, _ = f_ph.result()
+        hd_i = max((v["hausdorff_interpixel"] for v in interfaces.values()), default=0.0)
+        hd_c = max((v["hausdorff_contour"] for v in interfaces.values()), default=0.0)
 
-    # --- topology and pixel agreement -----------------------------------------------------
-    img_topo = topology(x, connectivity=conn)
-    mesh_topo = _mesh_topology(mesh, comp, table)
-    match = img_topo == mesh_topo
-    disagree = np.zeros((H, W), bool)
-    for p, region in ((1, x), (0, ~x)):
-        cov = covered.get(p, np.zeros((H, W), bool))
-        disagree |= region & ~cov
-    # every image component maps to one mesh component of its phase, and back
-    for p, region, c in ((1, x, conn), (0, ~x, 3 - conn)):
-        lab, n = ndi.label(region, structure=ndi.generate_binary_structure(2, c))
-        if n == 0:
-            continue
-        mc = component.get(p)
-        if mc is None:
-            match = False
-            continue
-        sel = (lab > 0) & (mc >= 0)
-        key = np.unique(lab[sel].astype(np.int64) * (int(mc.max()) + 1) + mc[sel])
-        pairs = np.stack([key // (int(mc.max()) + 1), key % (int(mc.max()) + 1)], 1)
-        one_to_one = (
-            len(pairs) == n
-            and len(np.unique(pairs[:, 0])) == n
-            and len(np.unique(pairs[:, 1])) == n
-            and mesh_topo[p]["components"] == n
-        )
-        match = match and one_to_one
-    topo = {"image": img_topo, "mesh": mesh_topo, "match": bool(match)}
-    pixel_disagreement = float(disagree.mean())
+    # --- topology -------------------------------------------------------------------------
+    img_comp, n_img = _image_components(R, conn)
+    first = np.zeros(n_img, np.int64)
+    first[img_comp.ravel()] = R.ravel()
+    img_n = np.bincount(first, minlength=LL)
+    img_chi = _image_euler(R, LL, conn)
+    mfirst = np.zeros(n_comp, np.int64)
+    mfirst[comp] = rank_of_tri
+    mesh_n = np.bincount(mfirst, minlength=LL)
+    mesh_chi = _mesh_euler(mesh, rank_of_tri, LL, table)
+    img_topo = {
+        int(values[k]): {"components": int(img_n[k]), "holes": int(img_n[k] - img_chi[k])}
+        for k in range(L)
+    }
+    mesh_topo = {
+        int(values[k]): {"components": int(mesh_n[k]), "holes": int(mesh_n[k] - mesh_chi[k])}
+        for k in range(L)
+    }
+    differs = [v for v in img_topo if img_topo[v] != mesh_topo[v]]
+    # every image component maps to one mesh component of its label, and back
+    sel = component >= 0
+    pk = np.unique(img_comp[sel] * (n_comp + 1) + component[sel])
+    pairs = np.stack([pk // (n_comp + 1), pk % (n_comp + 1)], 1)
+    one_to_one = bool(
+        len(pairs) == n_img
+        and len(np.unique(pairs[:, 0])) == n_img
+        and len(np.unique(pairs[:, 1])) == n_comp
+        and n_comp == n_img
+    )
+    match = not differs and one_to_one and np.all(known)
+    topo = {
+        "image": img_topo,
+        "mesh": mesh_topo,
+        "match": bool(match),
+        "labels_differing": differs[:20],
+        "one_to_one": one_to_one,
+    }
 
+    # --- adjacency and junctions ------------------------------------------------------------
+    img_adj = np.unique(c_pair)
+    mesh_adj = np.unique(m_pair)
+    adj_match = bool(np.array_equal(img_adj, mesh_adj))
+
+    def named(codes):
+        return [[int(values[c // LL]), int(values[c % LL])] for c in codes if c % LL < L]
+
+    extra = np.setdiff1d(mesh_adj, img_adj)
+    missing = np.setdiff1d(img_adj, mesh_adj)
+    adjacency = {
+        "image_pairs": int(len(img_adj)),
+        "mesh_pairs": int(len(mesh_adj)),
+        "match": adj_match,
+        "missing_in_mesh": named(missing[:20]),
+        "extra_in_mesh": named(extra[:20]),
+    }
+    ji = _image_junctions(R)
+    jm = _mesh_junctions(mesh, rank_of_tri, LL)
+    d_im = cKDTree(jm).query(ji)[0] if len(jm) and len(ji) else np.full(len(ji), np.inf)
+    d_mi = cKDTree(ji).query(jm)[0] if len(jm) and len(ji) else np.full(len(jm), np.inf)
+    j_dist = float(max(d_im.max(initial=0.0), d_mi.max(initial=0.0)))
+    junctions = {
+        "image": int(len(ji)),
+        "mesh": int(len(jm)),
+        "max_distance": j_dist,
+        "match": bool(len(ji) == len(jm) and j_dist <= 1.0),
+    }
+
+    pixel_disagreement = float((~own).mean())
     checks = {
-        "hausdorff_contour_below_1px": hd_contour < 1.0,
-        "hausdorff_interpixel_at_most_1px": hd_interpixel <= 1.0,
+        "hausdorff_contour_below_1px": hd_c < 1.0,
+        "hausdorff_interpixel_at_most_1px": hd_i <= 1.0,
         "topology_kept": bool(match),
+        "adjacency_kept": adj_match,
+        "junctions_within_1px": junctions["match"],
         "conforming": conformity["ok"],
         "pixel_disagreement_at_most_0.5%": pixel_disagreement <= 0.005,
     }
@@ -697,11 +1030,83 @@ def fidelity_report(
         min_angle=min_angle,
         radius_ratio=radius_ratio,
         area=area,
-        hausdorff_contour=hd_contour,
-        hausdorff_interpixel=hd_interpixel,
+        hausdorff_contour=float(hd_c),
+        hausdorff_interpixel=float(hd_i),
         topology=topo,
         conformity=conformity,
         pixel_disagreement=pixel_disagreement,
         sample_step=float(h),
         checks=checks,
+        interfaces=interfaces,
+        adjacency=adjacency,
+        junctions=junctions,
+        n_labels=int(L),
+        pixels_in_other_label=int(np.count_nonzero(~own)),
     )
+
+
+def _interface_distances(R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h) -> dict:
+    """Per pair of labels: the two Hausdorff distances (upper bounds) of the mesh's interface."""
+    H, W = R.shape
+    L = LL - 1
+    to_mesh = _PairSegments(ma, mb, m_pair, (H, W))
+    crack_a, crack_b = crack[:, 0], crack[:, 1]
+    to_crack = _PairSegments(crack_a, crack_b, c_pair, (H, W))
+    # contour centres along each pair: the two pixels of every crack edge
+    cp = np.concatenate([c_pix[:, 0], c_pix[:, 1]])
+    cpair = np.concatenate([c_pair, c_pair])
+    key = np.unique((cp[:, 0] * W + cp[:, 1]) * (LL * LL) + cpair)
+    cpair = key % (LL * LL)
+    pix = key // (LL * LL)
+    centres = np.stack([pix // W, pix % W], 1).astype(np.float64)
+    crank = R[pix // W, pix % W].astype(np.int64)
+    pairs = np.unique(np.r_[m_pair, c_pair])
+    idx = {int(p): k for k, p in enumerate(pairs)}
+    n_p = len(pairs)
+    worst_i = np.zeros(n_p)
+    worst_c = np.zeros(n_p)
+
+    def slot(codes):
+        return np.searchsorted(pairs, codes)
+
+    def acc(w, codes, vals):
+        if len(vals):
+            np.maximum.at(w, slot(codes), vals)
+
+    # crack -> mesh and mesh -> crack
+    acc(worst_i, c_pair, _per_segment_sup(crack_a, crack_b,
+        lambda q, s: to_mesh(q, c_pair[s]), h))  # fmt: skip
+    acc(worst_i, m_pair, _per_segment_sup(ma, mb, lambda q, s: to_crack(q, m_pair[s]), h))
+    # centres -> mesh
+    if len(centres):
+        acc(worst_c, cpair, to_mesh(centres, cpair))
+    # mesh -> centres of both labels of the pair
+    lo_r, hi_r = m_pair // LL, m_pair % LL
+    slow = _PairPoints(centres, cpair * LL + crank) if len(centres) else None
+
+    def to_centres(q, s, own_r, other_r):
+        d = _pair_centre_distance(q, R, own_r[s], other_r[s])
+        far = d >= 1.0
+        if far.any() and slow is not None:
+            code = m_pair[s[far]] * LL + own_r[s[far]]
+            d[far] = slow(q[far], code)
+        return d
+
+    for own_r, other_r in ((lo_r, hi_r), (hi_r, lo_r)):
+        acc(worst_c, m_pair, _per_segment_sup(
+            ma, mb, lambda q, s, o=own_r, t=other_r: to_centres(q, s, o, t), h))  # fmt: skip
+    # a pair present on one side only has no match at all
+    only_mesh = np.setdiff1d(m_pair, c_pair)
+    only_img = np.setdiff1d(c_pair, m_pair)
+    for p in np.r_[only_mesh, only_img]:
+        worst_i[idx[int(p)]] = np.inf
+        worst_c[idx[int(p)]] = np.inf
+    out = {}
+    for k, p in enumerate(pairs):
+        a, b = int(p // LL), int(p % LL)
+        name = f"{values[a] if a < L else '?'}|{values[b] if b < L else '?'}"
+        out[name] = {
+            "hausdorff_interpixel": float(worst_i[k]),
+            "hausdorff_contour": float(worst_c[k]),
+        }
+    return out

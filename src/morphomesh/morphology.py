@@ -14,7 +14,17 @@ from scipy import ndimage as ndi
 
 from ._validate import as_mask, check_positive
 
-__all__ = ["ThinZones", "disk", "inner_gradient", "opening_disk", "outer_gradient", "thin_zones"]
+__all__ = [
+    "ThinZones",
+    "disk",
+    "inner_gradient",
+    "label_contour",
+    "label_erosion",
+    "label_thin_zones",
+    "opening_disk",
+    "outer_gradient",
+    "thin_zones",
+]
 
 _CROSS = ndi.generate_binary_structure(2, 1)
 _SQUARE = ndi.generate_binary_structure(2, 2)
@@ -143,4 +153,113 @@ def thin_zones(mask, radius: float = 2.0, *, contour=None) -> ThinZones:
     r = check_positive(radius, "radius")
     region = x & ~opening_disk(x, r)
     g = inner_gradient(x) if contour is None else np.asarray(contour, bool)
+    return ThinZones(region=region, contour=region & g, radius=r)
+
+
+# ---------------------------------------------------------------------------------------------
+# labelled images: every label at once
+# ---------------------------------------------------------------------------------------------
+
+
+def label_contour(ranks) -> np.ndarray:
+    """∂⁻ℓ for every label ℓ at once: the pixels sharing an edge with a pixel of another label.
+
+    The image border belongs to the domain, not to any contour. In a binary image this is
+    ∂⁻X ∪ ∂⁻(Xᶜ).
+
+    Parameters
+    ----------
+    ranks : (M, N) array_like of int
+        A label image (any integer values).
+
+    Returns
+    -------
+    contour : (M, N) ndarray of bool
+    """
+    R = np.asarray(ranks)
+    out = np.zeros(R.shape, bool)
+    dv = R[:-1, :] != R[1:, :]
+    dh = R[:, :-1] != R[:, 1:]
+    out[:-1, :] |= dv
+    out[1:, :] |= dv
+    out[:, :-1] |= dh
+    out[:, 1:] |= dh
+    return out
+
+
+def label_erosion(ranks, radius: float) -> np.ndarray:
+    """ε_B(r)(ℓ) for every label at once: the pixels whose disc of radius r holds only their
+    own label.
+
+    Small radii compare the minimum and maximum label over the disc; from r = 8 on, a
+    Euclidean distance transform per label, on the label's bounding box padded by r, makes the
+    cost proportional to the labels' sizes, not to r².
+    """
+    R = np.asarray(ranks)
+    r = check_positive(radius, "radius")
+    if r < 8:
+        fp = disk(r)
+        lo = ndi.minimum_filter(R, footprint=fp, mode="nearest")
+        hi = ndi.maximum_filter(R, footprint=fp, mode="nearest")
+        return lo == hi
+    pad = int(math.ceil(r)) + 1
+    out = np.zeros(R.shape, bool)
+    lab1 = R.astype(np.int64) + 1
+    H, W = R.shape
+    for k, sl in enumerate(ndi.find_objects(lab1)):
+        if sl is None:
+            continue
+        s0 = slice(max(sl[0].start - pad, 0), min(sl[0].stop + pad, H))
+        s1 = slice(max(sl[1].start - pad, 0), min(sl[1].stop + pad, W))
+        own = lab1[s0, s1] == k + 1
+        # beyond a crop side that is the image border the label continues (the border pixels
+        # are replicated); beyond any other side lies no pixel of the label within r
+        edge = (s0.start == 0, s0.stop == H, s1.start == 0, s1.stop == W)
+        o = np.pad(own, pad, mode="edge")
+        if not edge[0]:
+            o[:pad] = False
+        if not edge[1]:
+            o[-pad:] = False
+        if not edge[2]:
+            o[:, :pad] = False
+        if not edge[3]:
+            o[:, -pad:] = False
+        inner = ndi.distance_transform_edt(o)[pad:-pad, pad:-pad]
+        out[s0, s1] |= own & (inner > r)
+    return out
+
+
+def label_thin_zones(ranks, radius: float = 2.0, *, contour=None) -> ThinZones:
+    """P(ℓ) = ℓ \\ (ℓ ∘ B(r)) for every label at once, and P_g = P ∩ ∂⁻ℓ.
+
+    The opening of label ℓ is the union of the discs B(r) centred on its eroded pixels. Such a
+    disc lies inside ℓ, so a pixel of ℓ within r of an eroded pixel of *any* label is within r
+    of one of ℓ: one dilation of the eroded set of all labels gives every label's opening. In a
+    binary image this is P(X) ∪ P(Xᶜ), the same as `thin_zones` on X and on Xᶜ.
+
+    Parameters
+    ----------
+    ranks : (M, N) array_like of int
+    radius : float
+        r > 0, in pixels.
+    contour : (M, N) ndarray of bool, optional
+        `label_contour`, if already computed.
+
+    Returns
+    -------
+    ThinZones
+    """
+    R = np.asarray(ranks)
+    r = check_positive(radius, "radius")
+    pad = 2 * math.ceil(r) + 2
+    Rp = np.pad(R, pad, mode="edge")  # the image border is not a cut (as in `opening_disk`)
+    eroded = label_erosion(Rp, r)
+    if not eroded.any():
+        opened = np.zeros(R.shape, bool)
+    elif r < 8:
+        opened = ndi.binary_dilation(eroded, disk(r))[pad:-pad, pad:-pad]
+    else:
+        opened = (ndi.distance_transform_edt(~eroded) <= r)[pad:-pad, pad:-pad]
+    region = ~opened
+    g = label_contour(R) if contour is None else np.asarray(contour, bool)
     return ThinZones(region=region, contour=region & g, radius=r)

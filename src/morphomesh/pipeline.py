@@ -9,38 +9,39 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from ._validate import as_mask, check_connectivity, check_positive
-from .contour import ContourLoops, geodesic_loops
+from ._validate import as_labels, as_mask, check_connectivity, check_positive
+from .graph import BoundaryGraph, boundary_graph, label_order
 from .mesh import Mesh
 from .metrics import FidelityReport, fidelity_report
-from .morphology import ThinZones, inner_gradient, thin_zones
-from .points import InteriorPoints, interior_points
+from .morphology import ThinZones, label_contour, label_thin_zones
+from .points import InteriorPoints, label_interior_points
 from .pslg import PSLG, build_pslg
-from .skeleton import RemarkablePoints, remarkable_points, skeletons
+from .skeleton import RemarkablePoints, label_remarkable_points, label_skeletons
 from .triangulate import triangulate_pslg
 
-__all__ = ["STAGES", "MeshParams", "MeshResult", "StageError", "mesh_image", "mesh_image_steps"]
+__all__ = [
+    "STAGES",
+    "MeshParams",
+    "MeshResult",
+    "StageError",
+    "mesh_image",
+    "mesh_image_steps",
+    "mesh_labels",
+    "mesh_labels_steps",
+]
 
 #: The stages in order, as reported to the progress callback.
 STAGES = (
     "contour",
     "thin zones",
     "skeletons",
-    "loops",
+    "boundary graph",
     "remarkable points",
     "pslg",
     "interior points",
     "triangulation",
     "report",
 )
-
-
-def _side_by_side(f, g):
-    """``(f(), g())`` in two threads: the two phases' morphology (scipy.ndimage releases the
-    GIL), so both cores work."""
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        fg = pool.submit(g)
-        return f(), fg.result()
 
 
 @dataclass(frozen=True)
@@ -124,46 +125,63 @@ class MeshParams:
         return asdict(self)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MeshResult:
-    """Everything `mesh_image` computed, stage by stage.
+    """Everything `mesh_labels` (or `mesh_image`) computed, stage by stage.
 
     Attributes
     ----------
-    mask : (M, N) ndarray of bool
+    labels : (M, N) ndarray of int64
+        The label image meshed (0 and 1 for a binary mask).
+    mask : (M, N) ndarray of bool or None
+        X, for `mesh_image`; None for `mesh_labels`.
     params : MeshParams
-    contour, contour_complement : (M, N) ndarray of bool
-        ∂⁻X and ∂⁻(Xᶜ).
-    thin, thin_complement : ThinZones
-        P(X), P_g and the same for Xᶜ.
-    skeleton, skeleton_complement : (M, N) ndarray of bool
-        S(X) and S(Xᶜ), thinned within 2 × max_depth + 4 px of the contour (see `skeletons`):
-        every end point that can be remarkable lies there.
-    loops : ContourLoops
-    remarkable : RemarkablePoints
-    pslg : PSLG
-    interior : InteriorPoints
-    mesh : Mesh
+    contour : (M, N) ndarray of bool or None
+        ∂⁻ℓ of every label: the pixels sharing an edge with another label.
+    thin : ThinZones or None
+        P(ℓ) and P_g of every label.
+    skeleton, skeleton_complement : (M, N) ndarray of bool or None
+        The union over labels of S(ℓ) and of S(ℓᶜ), thinned within 2 × max_depth + 4 px of the
+        other labels (see `skeletons`): every end point that can be remarkable lies there.
+    graph : BoundaryGraph or None
+        The interfaces as chains between junctions (`loops` is the same object).
+    remarkable : RemarkablePoints or None
+    pslg : PSLG or None
+    interior : InteriorPoints or None
+    mesh : Mesh or None
     report : FidelityReport or None
     timings : dict
         Seconds per stage.
+
+    Fields after the stage given as ``until=`` are None.
     """
 
-    mask: np.ndarray
+    labels: np.ndarray
+    mask: np.ndarray | None
     params: MeshParams
-    contour: np.ndarray
-    contour_complement: np.ndarray
-    thin: ThinZones
-    thin_complement: ThinZones
-    skeleton: np.ndarray
-    skeleton_complement: np.ndarray
-    loops: ContourLoops
-    remarkable: RemarkablePoints
-    pslg: PSLG
-    interior: InteriorPoints
-    mesh: Mesh
+    contour: np.ndarray | None
+    thin: ThinZones | None
+    skeleton: np.ndarray | None
+    skeleton_complement: np.ndarray | None
+    graph: BoundaryGraph | None
+    remarkable: RemarkablePoints | None
+    pslg: PSLG | None
+    interior: InteriorPoints | None
+    mesh: Mesh | None
     report: FidelityReport | None
     timings: dict = field(default_factory=dict)
+
+    @property
+    def loops(self) -> BoundaryGraph | None:
+        """The boundary graph (closed chains are the article's contour loops)."""
+        return self.graph
+
+    def __repr__(self) -> str:
+        m = self.mesh
+        mesh = f"{m.n_triangles} triangles, {m.n_points} points" if m is not None else "no mesh"
+        rep = "" if self.report is None else f", report {'ok' if self.report.ok else 'FAILED'}"
+        n = len(np.unique(self.labels)) if self.labels is not None else 0
+        return f"MeshResult({self.labels.shape[0]}x{self.labels.shape[1]}, {n} labels, {mesh}{rep})"
 
 
 class StageError(Exception):
@@ -205,24 +223,42 @@ def mesh_image_steps(
     result are None. The napari stage widgets use it to show one stage at a time.
     """
     x = as_mask(mask, threshold=threshold)
+    return (yield from _steps(x.astype(np.int64), x, params, report, until, kwargs))
+
+
+def mesh_labels_steps(
+    labels,
+    *,
+    params: MeshParams | None = None,
+    report: bool = True,
+    until: str | None = None,
+    **kwargs,
+) -> Generator[tuple[str, float], None, MeshResult]:
+    """`mesh_labels` as a generator (see `mesh_image_steps`)."""
+    lab = as_labels(labels)
+    return (yield from _steps(lab, None, params, report, until, kwargs))
+
+
+def _steps(lab, x, params, report, until, kwargs):
+    """The stages of the one code path: a binary mask is the label image 0/1."""
     p = _resolve_params(params, kwargs)
     if until is not None and until not in STAGES:
         raise ValueError(f"until must be one of {STAGES}, got {until!r}")
-    last = STAGES.index(until) if until is not None else len(STAGES) - (0 if report else 1)
     names = (
-        STAGES[: last + 1]
+        STAGES[: STAGES.index(until) + 1]
         if until is not None
         else tuple(s for s in STAGES if report or s != "report")
     )
     n_stages = len(names)
     conn = p.connectivity
+    order = label_order(lab)
     timings: dict = {}
     done: dict = {}
     clock = [time.perf_counter()]
 
-    def run(name, fn, *a, **kw):
+    def run(name, fn):
         try:
-            out = fn(*a, **kw)
+            out = fn()
         except (ValueError, TypeError):
             raise
         except Exception as exc:  # name the stage that failed
@@ -232,107 +268,150 @@ def mesh_image_steps(
         clock[0] = now
         return out
 
-    def stages():
-        yield (
-            "contour",
-            lambda: dict(
-                zip(
-                    ("contour", "contour_complement"),
-                    _side_by_side(lambda: inner_gradient(x), lambda: inner_gradient(~x)),
-                    strict=True,
-                )
-            ),
-        )
-        yield (
-            "thin zones",
-            lambda: dict(
-                zip(
-                    ("thin", "thin_complement"),
-                    _side_by_side(
-                        lambda: thin_zones(x, p.thin_radius, contour=done["contour"]),
-                        lambda: thin_zones(~x, p.thin_radius, contour=done["contour_complement"]),
-                    ),
-                    strict=True,
-                )
-            ),
-        )
-        yield (
-            "skeletons",
-            lambda: dict(
-                zip(
-                    ("skeleton", "skeleton_complement"),
-                    skeletons(x, band=2 * p.max_depth + 4),
-                    strict=True,
-                )
-            ),
-        )
-        yield "loops", lambda: dict(loops=geodesic_loops(x, connectivity=conn))
-        yield (
-            "remarkable points",
-            lambda: dict(
-                remarkable=remarkable_points(
-                    x,
-                    connectivity=conn,
-                    max_depth=p.max_depth,
-                    loops=done["loops"],
-                    skeleton_pair=(done["skeleton"], done["skeleton_complement"]),
-                )
-            ),
-        )
-        yield (
-            "pslg",
-            lambda: dict(
-                pslg=build_pslg(
-                    done["loops"],
-                    remarkable=done["remarkable"],
-                    thin_contour=done["thin"].contour,
-                    thin_contour_complement=done["thin_complement"].contour,
-                    spacing=p.spacing,
-                    thin_factor=p.thin_factor,
-                    tolerance=p.tolerance,
-                    k_max=p.k_max,
-                )
-            ),
-        )
-        yield (
-            "interior points",
-            lambda: dict(
-                interior=interior_points(
-                    x,
-                    done["pslg"].vertices,
-                    done["pslg"].segments,
-                    spacing=p.interior_spacing,
-                    thin=done["thin"].region,
-                    thin_complement=done["thin_complement"].region,
-                    thin_factor=p.thin_factor,
-                    avoid_factor=p.avoid_factor,
-                    seed=p.seed,
-                )
-            ),
-        )
-        yield (
-            "triangulation",
-            lambda: dict(
-                mesh=triangulate_pslg(
-                    done["pslg"],
-                    done["interior"],
-                    min_angle=p.min_angle,
-                    default_phase=1 if x.all() else 0,
-                    smoothing=p.smoothing,
-                )
-            ),
-        )
-        yield "report", lambda: dict(report=fidelity_report(done["mesh"], x, connectivity=conn))
+    def contour():
+        return dict(contour=label_contour(order.ranks))
 
-    for k, (name, work) in enumerate(stages()):
-        if name not in names:
-            continue
+    def thin():
+        return dict(thin=label_thin_zones(order.ranks, p.thin_radius, contour=done["contour"]))
+
+    def skeletons():
+        found = label_skeletons(order, max_depth=p.max_depth)
+        done["_found"] = found
+        return dict(skeleton=found[0], skeleton_complement=found[1])
+
+    def graph():
+        return dict(graph=boundary_graph(lab, connectivity=conn, order=order))
+
+    def remarkable():
+        found = done.get("_found")
+        return dict(
+            remarkable=label_remarkable_points(
+                done["graph"], max_depth=p.max_depth, skeletons_found=found
+            )
+        )
+
+    def pslg():
+        return dict(
+            pslg=build_pslg(
+                done["graph"],
+                remarkable=done["remarkable"],
+                thin_contour=done["thin"].contour,
+                spacing=p.spacing,
+                thin_factor=p.thin_factor,
+                tolerance=p.tolerance,
+                k_max=p.k_max,
+            )
+        )
+
+    def interior():
+        return dict(
+            interior=label_interior_points(
+                order.ranks,
+                done["pslg"].vertices,
+                done["pslg"].segments,
+                values=order.values,
+                spacing=p.interior_spacing,
+                thin=done["thin"].region,
+                thin_factor=p.thin_factor,
+                avoid_factor=p.avoid_factor,
+                seed=p.seed,
+            )
+        )
+
+    def triangulation():
+        return dict(
+            mesh=triangulate_pslg(
+                done["pslg"],
+                done["interior"],
+                min_angle=p.min_angle,
+                default_phase=int(order.values[0]),
+                smoothing=p.smoothing,
+            )
+        )
+
+    def fidelity():
+        target = x if x is not None else lab
+        return dict(report=fidelity_report(done["mesh"], target, connectivity=conn))
+
+    table = {
+        "contour": contour,
+        "thin zones": thin,
+        "skeletons": skeletons,
+        "boundary graph": graph,
+        "remarkable points": remarkable,
+        "pslg": pslg,
+        "interior points": interior,
+        "triangulation": triangulation,
+        "report": fidelity,
+    }
+    for k, name in enumerate(names):
         yield name, k / n_stages
-        done.update(run(name, work))
+        done.update(run(name, table[name]))
+    done.pop("_found", None)
     timings["total"] = sum(timings.values())
     fields = {f: None for f in MeshResult.__dataclass_fields__}
-    fields.update(done, mask=x, params=p, timings=timings)
+    fields.update(done, labels=lab, mask=x, params=p, timings=timings)
     return MeshResult(**fields)
+
+
+def _drive(steps, progress) -> MeshResult:
+    while True:
+        try:
+            stage, fraction = next(steps)
+        except StopIteration as stop:
+            result = stop.value
+            break
+        if progress is not None:
+            progress(stage, fraction)
+    if progress is not None:
+        progress("done", 1.0)
+    return result
+
+
+def mesh_labels(
+    labels,
+    *,
+    params: MeshParams | None = None,
+    progress: Callable[[str, float], None] | None = None,
+    report: bool = True,
+    **kwargs,
+) -> MeshResult:
+    """Mesh a label image: every label its own region, one conforming mesh.
+
+    The interfaces between labels are chains that end at junctions (corners where three or
+    four labels meet, and where an interface meets the image border); each chain is simplified
+    once, within the tolerance of the inter-pixel boundary and under 1 px from the contour pixel
+    centres of both its labels, and shared by the two regions. A binary mask is the case of two
+    labels, and `mesh_image` is this function on it.
+
+    Parameters
+    ----------
+    labels : (M, N) array_like of int
+        Every distinct value is a region, 0 included (the background of an instance
+        segmentation is a region like any other); any integers (negative too).
+    params : MeshParams, optional
+        All parameters at once; keyword arguments (the fields of `MeshParams`) override them.
+        ``connectivity`` is the rule at two-label saddles (see `boundary_graph`).
+    progress : callable, optional
+        Called as ``progress(stage, fraction)`` as each stage starts and once with
+        ``("done", 1.0)``.
+    report : bool
+        Attach the fidelity report (per label: topology, adjacency, interfaces, junctions).
+
+    Returns
+    -------
+    MeshResult
+        ``result.mesh.phase`` holds the input's own label value under each triangle.
+
+    Examples
+    --------
+    >>> import numpy as np, morphomesh
+    >>> lab = np.zeros((30, 40), int); lab[5:25, 5:20] = 3; lab[5:25, 20:35] = 7
+    >>> result = morphomesh.mesh_labels(lab, seed=0)
+    >>> sorted(np.unique(result.mesh.phase).tolist()), result.report.ok
+    ([0, 3, 7], True)
+    """
+    return _drive(mesh_labels_steps(labels, params=params, report=report, **kwargs), progress)
 
 
 def mesh_image(
@@ -349,8 +428,9 @@ def mesh_image(
     Parameters
     ----------
     mask : (M, N) array_like
-        The segmentation: bool (X = True), integer labels (X = label > 0: instance labels are
-        accepted and merged until labelled meshing comes), or grey values with `threshold`.
+        The segmentation: bool (X = True), integer labels (X = label > 0: the labels are merged;
+        use `mesh_labels` to mesh each label as its own region), or grey values with
+        `threshold`.
     params : MeshParams, optional
         All parameters at once; keyword arguments (``spacing=8``, ``seed=1``, …, the fields of
         `MeshParams`) override them.
@@ -377,14 +457,4 @@ def mesh_image(
     (True, True)
     """
     steps = mesh_image_steps(mask, params=params, report=report, threshold=threshold, **kwargs)
-    while True:
-        try:
-            stage, fraction = next(steps)
-        except StopIteration as stop:
-            result = stop.value
-            break
-        if progress is not None:
-            progress(stage, fraction)
-    if progress is not None:
-        progress("done", 1.0)
-    return result
+    return _drive(steps, progress)

@@ -22,10 +22,16 @@ from ._geometry import cell_lists
 from ._geometry import sample_segments as _sample
 from ._validate import as_mask, check_positive
 
-__all__ = ["InteriorPoints", "hit_and_run", "interior_points", "sample_segments"]
+__all__ = [
+    "InteriorPoints",
+    "hit_and_run",
+    "interior_points",
+    "label_interior_points",
+    "sample_segments",
+]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class InteriorPoints:
     """Points spread inside each phase.
 
@@ -33,8 +39,8 @@ class InteriorPoints:
     ----------
     points : (P, 2) ndarray of float64
         (row, col) of each point.
-    phase : (P,) ndarray of int8
-        1 for a point of X, 0 for one of Xᶜ.
+    phase : (P,) ndarray of int
+        The label of the region each point lies in (1 for X, 0 for Xᶜ in a binary image).
     thin : (P,) ndarray of bool
         The point lies in a thin zone (and was placed at the denser spacing).
     stats : dict
@@ -70,6 +76,7 @@ def hit_and_run(
     max_batches: int = 400,
     max_tries: int = 4,
     margin: float = 0.0,
+    labels=None,
 ):
     """Repulsive points in `region` drawn by hit-and-run walks.
 
@@ -102,6 +109,9 @@ def hit_and_run(
         Walk only where the taxicab distance to the outside of `region` (the image border
         included) is at least this, in pixels. Points closer to the boundary would be refused
         by the repulsion from `avoid` anyway; leaving them out of the walk saves the draws.
+    labels : (M, N) array_like of int, optional
+        A label image: each walk stays in the label it starts in (hit-and-run in each region
+        of `region` with that label), so one process fills several regions at once.
 
     Returns
     -------
@@ -160,6 +170,8 @@ def hit_and_run(
         return X[i, j], i, j
 
     start = flat[rng.integers(0, len(flat), size=walkers)]
+    lab = None if labels is None else np.asarray(labels)
+    w_lab = None if lab is None else lab.ravel()[start][:, None]
     x = np.stack([start // W, start % W], 1).astype(np.float64)
     x += rng.uniform(-0.5, 0.5, size=x.shape)
     lo = np.array([-0.5, -0.5])
@@ -184,6 +196,8 @@ def hit_and_run(
         yi = np.clip(np.rint(y[..., 0]).astype(np.int64), 0, H - 1)
         yj = np.clip(np.rint(y[..., 1]).astype(np.int64), 0, W - 1)
         hit = X[yi, yj]
+        if lab is not None:
+            hit &= lab[yi, yj] == w_lab
         moved = hit.any(axis=1)
         first = np.argmax(hit, axis=1)
         x = np.where(moved[:, None], y[np.arange(walkers), first], x)
@@ -282,6 +296,105 @@ def _repulse(cand, r, tree, avoid_factor, theta, grid, cell, dr, dc, kept_pts, k
             drop = np.unique(np.maximum(a[close], b[close]))
             idx = np.delete(idx, drop)
     return idx
+
+
+def label_interior_points(
+    ranks,
+    vertices: np.ndarray,
+    segments: np.ndarray,
+    *,
+    values=None,
+    spacing: float = 12.0,
+    thin=None,
+    thin_factor: float = 2.0,
+    avoid_factor: float = 0.8,
+    seed=0,
+) -> InteriorPoints:
+    """Interior points of every label region, kept away from the PSLG.
+
+    Each walk stays in the label it starts in, so the process is hit-and-run in each region.
+    The labels are split in two groups (by the parity of their rank; in a binary image X and
+    Xᶜ) walked side by side in two threads, each group with its own repulsion grid and seed.
+    A point never needs to see the points of another region: both keep β·θ from the interface
+    between them, which puts them farther apart than θ.
+
+    Parameters
+    ----------
+    ranks : (M, N) array_like of int
+        The label ranks (see `label_order`).
+    vertices, segments : ndarray
+        The PSLG, which the points keep away from.
+    values : (L,) array_like of int, optional
+        Label value of each rank, for `InteriorPoints.phase` (default: the ranks).
+    spacing : float
+        θ, in pixels.
+    thin : (M, N) array_like of bool, optional
+        Thin zones of every label, filled at θ / `thin_factor`.
+    thin_factor : float
+        f >= 1.
+    avoid_factor : float
+        β: points stay β × the local spacing away from the PSLG.
+    seed : int
+        The same seed gives the same points, bit for bit.
+
+    Returns
+    -------
+    InteriorPoints
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from scipy import ndimage as ndi
+
+    from .morphology import label_contour
+
+    R = np.asarray(ranks)
+    theta = check_positive(spacing, "spacing")
+    beta = check_positive(avoid_factor, "avoid_factor")
+    f = check_positive(thin_factor, "thin_factor")
+    vals = np.arange(int(R.max()) + 1) if values is None else np.asarray(values, np.int64)
+    rng = np.random.default_rng(seed)
+    seeds = rng.integers(0, 2**63 - 1, size=2)
+    avoid = sample_segments(vertices, segments, 0.5 * beta * theta / f) if len(segments) else None
+    # taxicab distance to the nearest pixel of another label or outside the image
+    edge = label_contour(R)
+    edge[[0, -1], :] = True
+    edge[:, [0, -1]] = True
+    depth = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1
+    margin = beta * theta / f - 1.5
+    allowed = depth >= margin
+
+    def run(k):
+        group = (R % 2) == (1 - k)
+        return hit_and_run(
+            group & allowed,
+            spacing=theta,
+            seed=np.random.default_rng(seeds[k]),
+            thin=thin,
+            thin_factor=f,
+            avoid=avoid,
+            avoid_factor=beta,
+            labels=R,
+        )
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        outs = list(pool.map(run, (0, 1)))
+    pts, phases, thins, stats = [], [], [], {}
+    for k, (p, tf, st) in enumerate(outs):
+        pts.append(p)
+        if len(p):
+            i = np.clip(np.rint(p[:, 0]).astype(np.int64), 0, R.shape[0] - 1)
+            j = np.clip(np.rint(p[:, 1]).astype(np.int64), 0, R.shape[1] - 1)
+            phases.append(vals[R[i, j]])
+        else:
+            phases.append(np.zeros(0, np.int64))
+        thins.append(tf)
+        stats["odd ranks" if k == 0 else "even ranks"] = st
+    return InteriorPoints(
+        points=np.concatenate(pts),
+        phase=np.concatenate(phases).astype(np.int64),
+        thin=np.concatenate(thins),
+        stats=stats,
+    )
 
 
 def interior_points(

@@ -28,14 +28,14 @@ import numpy as np
 from ._accel import kernels
 from ._geometry import cross
 from ._validate import check_positive
-from .contour import ContourLoops
+from .graph import DIRECTIONS, BoundaryGraph
 from .mesh import INTERFACE
-from .skeleton import RemarkablePoints, _start_is_saddle
+from .skeleton import RemarkablePoints
 
 __all__ = ["PSLG", "build_pslg", "segment_intersections"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PSLG:
     """Planar straight-line graph of the phase boundary and of the image rectangle.
 
@@ -60,6 +60,14 @@ class PSLG:
         (M, N), the image shape.
     stats : dict
         What the construction did: candidate points, vertices, repairs.
+    segment_ranks : (S, 2) ndarray of int32
+        Ranks of the labels on the left and on the right of each interface segment (-1 for
+        border segments); `values` turns ranks into label values.
+    values : (L,) ndarray of int64
+        The label values by rank (see `label_order`).
+    junction : (V,) ndarray of bool
+        The vertex is a junction of the boundary graph (three or four labels, or an interface
+        meeting the image border).
     """
 
     vertices: np.ndarray
@@ -72,6 +80,21 @@ class PSLG:
     remarkable: np.ndarray
     shape: tuple
     stats: dict
+    segment_ranks: np.ndarray
+    values: np.ndarray
+    junction: np.ndarray
+
+    @property
+    def segment_labels(self) -> np.ndarray:
+        """(S, 2) label values on the left and right of each segment (interface segments)."""
+        out = self.values[np.maximum(self.segment_ranks, 0)]
+        return np.where(self.segment_ranks >= 0, out, 0)
+
+    def __repr__(self) -> str:
+        return (
+            f"PSLG({len(self.vertices)} vertices, {len(self.segments)} segments, "
+            f"{self.n_chains} chains, {int(self.junction.sum())} junctions, shape={self.shape})"
+        )
 
     @property
     def n_chains(self) -> int:
@@ -111,19 +134,18 @@ class _Dense:
 
 
 def _dense_points(
-    loops: ContourLoops,
-    thin_x: np.ndarray | None,
-    thin_c: np.ndarray | None,
+    graph: BoundaryGraph,
+    thin: np.ndarray | None,
     thin_factor: float,
     remarkable: RemarkablePoints | None,
     spacing: float | None = None,
 ) -> _Dense:
-    E = len(loops.start)
-    K = loops.n_chains
-    ce = loops.chain_edges
-    clen = np.diff(loops.chain_offsets)
+    E = graph.n_edges
+    K = graph.n_chains
+    ce = np.arange(E, dtype=np.int64)
+    clen = np.diff(graph.chain_offsets)
     cid = np.repeat(np.arange(K), clen)
-    pos_in_chain = np.arange(len(ce)) - loops.chain_offsets[cid]
+    pos_in_chain = np.arange(E) - graph.chain_offsets[cid]
 
     rem_kind = np.full(E, -1, np.int8)
     if remarkable is not None and len(remarkable):
@@ -131,30 +153,30 @@ def _dense_points(
     # closed chains start at their first remarkable point
     shift = np.zeros(K, np.int64)
     is_rem = rem_kind[ce] >= 0
-    closed = loops.chain_closed
+    closed = graph.chain_closed
     if is_rem.any():
         r_idx = np.flatnonzero(is_rem & closed[cid])
         if len(r_idx):
             rc = cid[r_idx]
             first = np.flatnonzero(np.r_[True, rc[1:] != rc[:-1]])
             shift[rc[first]] = pos_in_chain[r_idx[first]]
-    rot = loops.chain_offsets[cid] + (pos_in_chain + shift[cid]) % clen[cid]
+    rot = graph.chain_offsets[cid] + (pos_in_chain + shift[cid]) % np.maximum(clen[cid], 1)
     ce = ce[rot]
 
-    start_sad = _start_is_saddle(loops)[ce]
+    start_sad = graph.saddle_start[ce]
     has_b = ~start_sad  # every edge gives its midpoint too (corners alone: 11 % more vertices)
     cnt = 1 + has_b.astype(np.int64)
     # dense layout: per chain, the points of its edges then one closing point
-    per_chain = np.add.reduceat(cnt, loops.chain_offsets[:-1]) + 1 if K else np.zeros(0, int)
+    per_chain = np.add.reduceat(cnt, graph.chain_offsets[:-1]) + 1 if K else np.zeros(0, int)
     offsets = np.r_[0, np.cumsum(per_chain)].astype(np.int64)
     n = int(offsets[-1])
     excl = np.cumsum(cnt) - cnt  # exclusive cumsum, global
-    chain_excl = excl[loops.chain_offsets[:-1]] if K else np.zeros(0, int)
+    chain_excl = excl[graph.chain_offsets[:-1]] if K else np.zeros(0, int)
     a_idx = offsets[cid] + excl - chain_excl[cid]
     b_idx = a_idx + 1
 
-    s = loops.start[ce]
-    e = loops.end[ce]
+    s = graph.start[ce]
+    e = graph.end[ce]
     mid = 0.5 * (s + e)
     pos = np.zeros((n, 2))
     arc = np.zeros(n)
@@ -172,47 +194,41 @@ def _dense_points(
     # closing points
     last_idx = offsets[1:] - 1
     first_idx = offsets[:-1]
-    last_edge = ce[loops.chain_offsets[1:] - 1] if K else np.zeros(0, int)
-    pos[last_idx] = np.where(closed[:, None], pos[first_idx], loops.end[last_edge])
+    last_edge = ce[graph.chain_offsets[1:] - 1] if K else np.zeros(0, int)
+    pos[last_idx] = np.where(closed[:, None], pos[first_idx], graph.end[last_edge])
     arc[last_idx] = clen + np.where(closed, arc[first_idx], 0.0)
 
     # check points of each step m -> m+1
     chk = np.zeros((n, 3, 2))
     valid = edge_of >= 0
     ev = edge_of[valid]
-    chk[valid, 0] = loops.left[ev]
-    chk[valid, 1] = loops.right[ev]
+    chk[valid, 0] = graph.left[ev]
+    chk[valid, 1] = graph.right[ev]
     nxt = np.minimum(np.arange(n) + 1, n - 1)
-    cut = valid & is_mid & np.where(valid, loops.saddle_end[np.maximum(edge_of, 0)], False)
+    cut = valid & is_mid & np.where(valid, graph.saddle_end[np.maximum(edge_of, 0)], False)
     # a midpoint followed by the end corner of its own edge is not a cut
     chk[:, 2] = pos[nxt]
-    chk[cut, 2] = loops.end[edge_of[cut]]
+    chk[cut, 2] = graph.end[edge_of[cut]]
     chk[~valid] = pos[~valid, None, :]
-    # pixels bounded by two consecutive edges of their loop (corner pixels)
-    E_all = len(loops.start)
-    eidx = np.arange(E_all)
-    loop_first = np.repeat(loops.offsets[:-1], np.diff(loops.offsets))
-    loop_last = np.repeat(loops.offsets[1:] - 1, np.diff(loops.offsets))
-    e_next = np.where(eidx == loop_last, loop_first, eidx + 1)
-    e_prev = np.where(eidx == loop_first, loop_last, eidx - 1)
-    corner_e = np.zeros((E_all, 2), bool)
-    for c, side in ((0, loops.left), (1, loops.right)):
-        corner_e[:, c] = np.all(side == side[e_next], 1) | np.all(side == side[e_prev], 1)
+    # corner pixels: the side of the pixel across either end corner of its edge is a boundary
+    # too (another label or the image border), so the contour turns around the pixel there
     corner = np.zeros((n, 2), bool)
-    corner[valid] = corner_e[ev]
+    if len(ev):
+        Rp = np.pad(graph.ranks, 1, constant_values=-1)
+        step = DIRECTIONS[graph.direction[ev]]
+        for c, side in ((0, graph.left[ev]), (1, graph.right[ev])):
+            own = Rp[side[:, 0] + 1, side[:, 1] + 1]
+            ahead = Rp[side[:, 0] + 1 + step[:, 0], side[:, 1] + 1 + step[:, 1]]
+            behind = Rp[side[:, 0] + 1 - step[:, 0], side[:, 1] + 1 - step[:, 1]]
+            corner[valid, c] = (ahead != own) | (behind != own)
 
     chain_of = np.repeat(np.arange(K), per_chain)
     # thin-weighted arc length
     w = np.ones(n)
-    if thin_x is not None or thin_c is not None:
-        thin = np.zeros(len(ev), bool)
-        if thin_x is not None:
-            lp = loops.left[ev]
-            thin |= thin_x[lp[:, 0], lp[:, 1]]
-        if thin_c is not None:
-            rp = loops.right[ev]
-            thin |= thin_c[rp[:, 0], rp[:, 1]]
-        w[np.flatnonzero(valid)[thin]] = thin_factor
+    if thin is not None and len(ev):
+        lp, rp = graph.left[ev], graph.right[ev]
+        is_thin = thin[lp[:, 0], lp[:, 1]] | thin[rp[:, 0], rp[:, 1]]
+        w[np.flatnonzero(valid)[is_thin]] = thin_factor
     step = np.diff(arc, append=arc[-1] if n else 0.0) * w
     step[last_idx] = 0.0
     cum = np.cumsum(step) - step
@@ -629,11 +645,10 @@ def _border_vertices(shape, ends: np.ndarray, spacing: float):
 
 
 def build_pslg(
-    loops: ContourLoops,
+    graph: BoundaryGraph,
     *,
     remarkable: RemarkablePoints | None = None,
     thin_contour: np.ndarray | None = None,
-    thin_contour_complement: np.ndarray | None = None,
     spacing: float = 10.0,
     thin_factor: float = 2.0,
     tolerance: float = 0.9,
@@ -651,12 +666,13 @@ def build_pslg(
 
     Parameters
     ----------
-    loops : ContourLoops
-        The loops of X (from `geodesic_loops`).
+    graph : BoundaryGraph
+        The interfaces between labels (from `boundary_graph`). Junctions are fixed vertices.
     remarkable : RemarkablePoints, optional
         Fixed vertices (from `remarkable_points`).
-    thin_contour, thin_contour_complement : (M, N) ndarray of bool, optional
-        P_g(X) and P_g(Xᶜ): where the contour is sampled `thin_factor` times more densely.
+    thin_contour : (M, N) ndarray of bool, optional
+        P_g of every label (`label_thin_zones(...).contour`): where the contour is sampled
+        `thin_factor` times more densely (a step is thin if the pixel on either side is).
     spacing : float
         λ, the largest geodesic length of a segment, in pixels.
     thin_factor : float
@@ -693,22 +709,23 @@ def build_pslg(
     if k_max < 1:
         raise ValueError(f"k_max must be >= 1, got {k_max}")
     bsp = 2.0 * lam if border_spacing is None else check_positive(border_spacing, "border_spacing")
-    shape = tuple(loops.shape)
+    shape = tuple(graph.shape)
     stats: dict = {}
 
-    d = _dense_points(loops, thin_contour, thin_contour_complement, f, remarkable, lam)
+    d = _dense_points(graph, thin_contour, f, remarkable, lam)
     n = len(d.pos)
     stats["candidates"] = n
     if n:
         ends = np.concatenate(
             [d.pos[d.offsets[:-1]][~d.closed], d.pos[d.offsets[1:] - 1][~d.closed]]
         )
+        ends = ends[_on_rectangle(ends, shape)]
         valid = _reach(d, lam, tol, k_max)
     else:
         ends = np.zeros((0, 2))
         valid = np.zeros((0, 2), bool)
     fixed, fill, param, per = _border_vertices(shape, ends, bsp)
-    centre_rasters = _centre_rasters(loops) if n else None
+    chain_ranks = graph.chain_ranks
 
     # --- choose chords, check them exactly, reject the failures and choose again ------------
     # The sleeve proposes; each chosen chord is then checked exactly (distances and sides),
@@ -734,7 +751,7 @@ def build_pslg(
             ti, tj = i[todo], j[todo]
             worst = _chord_badness(d, ti, tj, tol)
             tbad = worst > 0
-            tbad |= _far_from_centres(d, ti, tj, centre_rasters) & ~tbad
+            tbad |= _far_from_centres(d, ti, tj, graph.ranks, chain_ranks) & ~tbad
             bad[todo] = tbad
             verified[ti[~tbad], (tj - ti)[~tbad]] = True
         verts, segs, kind, side, vid = _assemble(d, kept, i, j, fixed, fill, param, per, shape)
@@ -774,6 +791,16 @@ def build_pslg(
     rem = np.full(len(verts), -1, np.int8)
     is_rem = d.remarkable[kept] >= 0
     rem[vid[kept[is_rem]]] = d.remarkable[kept[is_rem]]
+    seg_ranks = np.full((len(segs), 2), -1, np.int32)
+    if len(i):
+        seg_ranks[: len(i)] = chain_ranks[d.chain_of[i]]
+    junction = np.zeros(len(verts), bool)
+    if len(graph.junctions):
+        key = np.rint(verts * 2).astype(np.int64)
+        jk = np.rint(graph.junctions * 2).astype(np.int64)
+        W2 = 2 * shape[1] + 4
+        junction = np.isin((key[:, 0] + 2) * W2 + key[:, 1] + 2, (jk[:, 0] + 2) * W2 + jk[:, 1] + 2)
+        junction &= np.isclose(verts * 2, np.rint(verts * 2)).all(1)
     return PSLG(
         vertices=verts,
         segments=segs,
@@ -785,6 +812,9 @@ def build_pslg(
         remarkable=rem,
         shape=shape,
         stats=stats,
+        segment_ranks=seg_ranks,
+        values=np.asarray(graph.values, np.int64),
+        junction=junction,
     )
 
 
@@ -797,31 +827,40 @@ def _consecutive(kept: np.ndarray, d: _Dense):
     return i[same], j[same]
 
 
-def _centre_rasters(loops: ContourLoops):
-    """(M, N) bool rasters of the contour pixels of X and of Xᶜ (pixels sharing an edge)."""
-    iface = ~loops.border
-    out = []
-    for side in (loops.left, loops.right):
-        r = np.zeros(loops.shape, bool)
-        r[side[iface, 0], side[iface, 1]] = True
-        out.append(r)
-    return tuple(out)
+def _on_rectangle(p: np.ndarray, shape) -> np.ndarray:
+    """(n,) the points lie on the image rectangle's sides."""
+    H, W = shape
+    return (p[:, 0] == -0.5) | (p[:, 0] == H - 0.5) | (p[:, 1] == -0.5) | (p[:, 1] == W - 0.5)
 
 
-def _near_centre_distance(pts: np.ndarray, raster: np.ndarray) -> np.ndarray:
-    """Distance from each point to the nearest pixel centre set in `raster`, capped at 1.
+def _pair_contour(ranks: np.ndarray, r, c, own, other) -> np.ndarray:
+    """Pixels (r, c), inside the image, of label `own` that share an edge with one of `other`:
+    the contour pixels of `own` along its interface with `other`."""
+    H, W = ranks.shape
+    ok = (r >= 0) & (r < H) & (c >= 0) & (c < W)
+    rc, cc = np.clip(r, 0, H - 1), np.clip(c, 0, W - 1)
+    hit = ok & (ranks[rc, cc] == own)
+    nb = np.zeros(len(r), bool)
+    for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+        r2, c2 = rc + dr, cc + dc
+        inside = (r2 >= 0) & (r2 < H) & (c2 >= 0) & (c2 < W)
+        nb |= inside & (ranks[np.clip(r2, 0, H - 1), np.clip(c2, 0, W - 1)] == other)
+    return hit & nb
+
+
+def _near_centre_distance(pts: np.ndarray, ranks: np.ndarray, own, other) -> np.ndarray:
+    """Distance from each point to the nearest contour pixel centre of label `own` along its
+    interface with `other` (per point), capped at 1.
 
     A centre closer than 1 px differs from the point by less than 1 in each coordinate, so it is
     one of the four integer points around it: four lookups replace a nearest-neighbour search.
     """
-    H, W = raster.shape
     f = np.floor(pts).astype(np.int64)
     best = np.ones(len(pts))
     for dr in (0, 1):
         for dc in (0, 1):
             r, c = f[:, 0] + dr, f[:, 1] + dc
-            ok = (r >= 0) & (r < H) & (c >= 0) & (c < W)
-            hit = ok & raster[np.clip(r, 0, H - 1), np.clip(c, 0, W - 1)]
+            hit = _pair_contour(ranks, r, c, own, other)
             er, ec = pts[:, 0] - r, pts[:, 1] - c
             dist = np.sqrt(er * er + ec * ec)
             best = np.where(hit, np.minimum(best, dist), best)
@@ -842,22 +881,26 @@ def _chord_samples(a: np.ndarray, b: np.ndarray, h: float):
     return pts, rep
 
 
-def _far_from_centres(d: _Dense, i, j, rasters, bound: float = 1.0) -> np.ndarray:
-    """Chords with a point 1 px or more from every contour pixel centre of a phase.
+def _far_from_centres(d: _Dense, i, j, ranks, chain_ranks, bound: float = 1.0) -> np.ndarray:
+    """Chords with a point 1 px or more from every contour pixel centre of one of its labels.
 
-    Distance to a point set is 1-Lipschitz along the chord, so a chord sampled every h with all
-    samples closer than ``1 - h/2`` is closer than 1 everywhere. A coarse pass (h = 1/4) clears
-    half the chords, h = 1/10 nearly all the rest, h = 1/25 decides.
+    The contour pixels of label a along chain (a, b) are the pixels of a sharing an edge with a
+    pixel of b. Distance to a point set is 1-Lipschitz along the chord, so a chord sampled every
+    h with all samples closer than ``1 - h/2`` is closer than 1 everywhere. A coarse pass
+    (h = 1/4) clears half the chords, h = 1/10 nearly all the rest, h = 1/25 decides.
     """
     far = np.zeros(len(i), bool)
     cand = np.flatnonzero(j - i > 1)  # a single step stays within 0.8 px of its own pixels
+    lab = chain_ranks[d.chain_of[i]] if len(i) else np.zeros((0, 2), np.int64)
     K = kernels(8 * len(cand))
     if K is not None:
         if len(cand):
             a, b = d.pos[i[cand]], d.pos[j[cand]]
             steps = np.asarray(_FAR_STEPS)
             out = np.zeros(len(cand), bool)
-            K["far"](a, b, rasters[0], rasters[1], steps, float(bound), out)
+            la = np.ascontiguousarray(lab[cand, 0], dtype=np.int64)
+            lb = np.ascontiguousarray(lab[cand, 1], dtype=np.int64)
+            K["far"](a, b, ranks, la, lb, steps, float(bound), out)
             far[cand] = out
         return far
     for h in _FAR_STEPS:
@@ -866,10 +909,9 @@ def _far_from_centres(d: _Dense, i, j, rasters, bound: float = 1.0) -> np.ndarra
         pts, rep = _chord_samples(d.pos[i[cand]], d.pos[j[cand]], h)
         starts = np.flatnonzero(np.r_[True, rep[1:] != rep[:-1]])  # samples come per chord
         worst = np.zeros(len(cand))
-        for raster in rasters:
-            worst = np.maximum(
-                worst, np.maximum.reduceat(_near_centre_distance(pts, raster), starts)
-            )
+        for own, other in ((0, 1), (1, 0)):
+            dist = _near_centre_distance(pts, ranks, lab[cand[rep], own], lab[cand[rep], other])
+            worst = np.maximum(worst, np.maximum.reduceat(dist, starts))
         unsure = worst > bound - 0.5 * h  # 1 (no centre within a pixel) is unsure too
         if h == _FAR_STEPS[-1]:
             far[cand[unsure]] = True
@@ -887,22 +929,35 @@ def _assemble(d: _Dense, kept, i, j, fixed, fill, param, per, shape):
         lasts = d.offsets[1:] - 1
         is_close[lasts[d.closed]] = True
     own = kept[~is_close[kept]]
-    vid[own] = np.arange(len(own))
+    open_last = d.offsets[1:][~d.closed] - 1 if n else np.zeros(0, np.int64)
+    open_first = d.offsets[:-1][~d.closed] if n else np.zeros(0, np.int64)
+    # the chains that end at one junction share its vertex
+    is_end = np.zeros(n, bool)
+    is_end[open_first] = True
+    is_end[open_last] = True
+    rep = np.arange(len(own))
+    e_own = np.flatnonzero(is_end[own])
+    if len(e_own):
+        key = np.rint(d.pos[own[e_own]] * 4).astype(np.int64)
+        _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        rep[e_own] = e_own[first[inv.ravel()]]
+    uniq, new_id = np.unique(rep, return_inverse=True)
+    vid[own] = new_id.ravel()
     if n:
         lasts = d.offsets[1:] - 1
         firsts = d.offsets[:-1]
         vid[lasts[d.closed]] = vid[firsts[d.closed]]
-    chain_pts = d.pos[own]
-    # open chain ends are on the border; they are the `fixed` border points after the corners
+    chain_pts = d.pos[own[uniq]]
+    # open chain ends on the rectangle are border points (the others are inner junctions)
     H, W = shape
-    open_last = d.offsets[1:][~d.closed] - 1 if n else np.zeros(0, np.int64)
-    open_first = d.offsets[:-1][~d.closed] if n else np.zeros(0, np.int64)
+    ends = np.unique(np.concatenate([vid[open_first], vid[open_last]]))
+    ends = ends[_on_rectangle(chain_pts[ends], shape)] if len(ends) else ends
     corners = fixed[:4]
-    n_chain = len(own)
+    n_chain = len(chain_pts)
     verts = np.concatenate([chain_pts, corners, fill])
     corner_ids = n_chain + np.arange(4)
     fill_ids = n_chain + 4 + np.arange(len(fill))
-    border_pts_ids = np.concatenate([vid[open_first], vid[open_last], corner_ids, fill_ids])
+    border_pts_ids = np.concatenate([ends, corner_ids, fill_ids])
     border_pts = verts[border_pts_ids]
     s = param(border_pts)
     order = np.lexsort((border_pts_ids, s))

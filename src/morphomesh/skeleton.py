@@ -16,6 +16,7 @@ from skimage.morphology import skeletonize
 
 from ._validate import as_mask, check_connectivity, check_positive
 from .contour import ContourLoops, geodesic_loops
+from .graph import BoundaryGraph, LabelOrder
 
 __all__ = [
     "CONCAVITY",
@@ -24,6 +25,8 @@ __all__ = [
     "KIND_NAMES",
     "RemarkablePoints",
     "end_points",
+    "label_remarkable_points",
+    "label_skeletons",
     "remarkable_points",
     "skeleton",
     "skeletons",
@@ -125,7 +128,7 @@ def end_points(skel) -> np.ndarray:
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RemarkablePoints:
     """Remarkable contour points with their kind.
 
@@ -138,13 +141,18 @@ class RemarkablePoints:
     kind : (K,) ndarray of int8
         0 convexity (from S(X)), 1 concavity, 2 cusp (both from S(Xᶜ)); see `KIND_NAMES`.
     edge : (K,) ndarray of int64
-        Index, in the contour loops, of the boundary edge that starts at `position`.
+        Index, in the contour loops (or the boundary graph), of the edge that starts at
+        `position`.
+    label : (K,) ndarray of int64, optional
+        The label whose skeletons gave the point; `kind` is relative to it (a convexity of
+        one label is a concavity of its neighbour). 1 (X) for a binary image.
     """
 
     position: np.ndarray
     origin: np.ndarray
     kind: np.ndarray
     edge: np.ndarray
+    label: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.kind)
@@ -291,6 +299,205 @@ def _opening_angle(loops: ContourLoops, edge: np.ndarray, window: int) -> np.nda
     after = loops.start[base + (pos + w) % n] - p
     # walking with X on the left, the complement is on the right: its wedge is the angle
     # swept clockwise on screen from `after` to `before`.
+    cross = after[:, 0] * before[:, 1] - after[:, 1] * before[:, 0]
+    dot = (after * before).sum(1)
+    ang = np.degrees(np.arctan2(cross, dot)) % 360.0
+    return 360.0 - ang
+
+
+# ---------------------------------------------------------------------------------------------
+# labelled images
+# ---------------------------------------------------------------------------------------------
+
+
+def _band_skeleton(region: np.ndarray, width: float) -> np.ndarray:
+    """Skeleton of the part of `region` at most `width` (chessboard) from its outside; beyond
+    the array counts as `region` (the image border is no boundary)."""
+    depth = ndi.distance_transform_cdt(np.pad(region, 1, constant_values=True), metric="chessboard")
+    return skeleton(region & (depth[1:-1, 1:-1] <= width))
+
+
+def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
+    """Skeleton end points of every label ℓ and of its complement, near ℓ's boundary.
+
+    Each label is thinned on its bounding box (`scipy.ndimage.find_objects`) padded by the
+    band, so the work is proportional to the labels' sizes, not to their number times the image.
+    Only the pixels within ``2 × max_depth + 4`` of the other labels are thinned (see
+    `skeletons`). With two labels the complement of one is the other: two skeletons suffice.
+
+    Returns
+    -------
+    skel, skel_complement : (M, N) ndarrays of bool
+        The union over labels of S(ℓ) and of S(ℓᶜ) (within the band of ℓ).
+    found : list of (rank, ends, tips, is_exo)
+        Per label: the end points (K, 2) int64, where their branches leave the set (K, 2),
+        and whether each comes from the complement's skeleton.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    R = order.ranks
+    H, W = R.shape
+    L = order.n_labels
+    depth = check_positive(max_depth, "max_depth")
+    band = 2 * depth + 4
+    skel = np.zeros((H, W), bool)
+    skel_c = np.zeros((H, W), bool)
+    found = []
+    if L < 2:
+        return skel, skel_c, found
+    if L == 2:
+        x = R == 1
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            sx, sc = pool.map(lambda region: _band_skeleton(region, band), (x, ~x))
+        skel |= sx | sc
+        skel_c |= sx | sc
+        ex, ec = np.argwhere(end_points(sx)), np.argwhere(end_points(sc))
+        tips = np.concatenate(
+            [_branch_tip(sx, x, ex, depth), _branch_tip(sc, ~x, ec, depth)]
+        )
+        ends = np.concatenate([ex, ec]).astype(np.int64)
+        is_exo = np.r_[np.zeros(len(ex), bool), np.ones(len(ec), bool)]
+        found.append((1, ends, tips, is_exo))
+        return skel, skel_c, found
+    margin = int(np.ceil(band + depth + 3))
+    slices = ndi.find_objects(R.astype(np.int64) + 1)
+
+    def one(k):
+        sl = slices[k]
+        if sl is None:
+            return None
+        s0 = slice(max(sl[0].start - margin, 0), min(sl[0].stop + margin, H))
+        s1 = slice(max(sl[1].start - margin, 0), min(sl[1].stop + margin, W))
+        own = R[s0, s1] == k
+        if own.all():
+            return None
+        sx = _band_skeleton(own, band)
+        sc = _band_skeleton(~own, band)
+        ex, ec = np.argwhere(end_points(sx)), np.argwhere(end_points(sc))
+        tips = np.concatenate([_branch_tip(sx, own, ex, depth), _branch_tip(sc, ~own, ec, depth)])
+        off = np.array([s0.start, s1.start])
+        ends = np.concatenate([ex, ec]).astype(np.int64) + off
+        is_exo = np.r_[np.zeros(len(ex), bool), np.ones(len(ec), bool)]
+        return k, (s0, s1), sx, sc, ends, tips + off, is_exo
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        outs = list(pool.map(one, range(L)))
+    for out in outs:
+        if out is None:
+            continue
+        k, (s0, s1), sx, sc, ends, tips, is_exo = out
+        skel[s0, s1] |= sx
+        skel_c[s0, s1] |= sc
+        found.append((k, ends, tips, is_exo))
+    return skel, skel_c, found
+
+
+def label_remarkable_points(
+    graph: BoundaryGraph,
+    *,
+    max_depth: float = 4.0,
+    cusp_angle: float = 60.0,
+    skeletons_found=None,
+) -> RemarkablePoints:
+    """Remarkable points of every label: skeleton end points of ℓ (convexities of ℓ) and of its
+    complement (concavities and cusps of ℓ) carried to the chains of ℓ's boundary.
+
+    Parameters
+    ----------
+    graph : BoundaryGraph
+    max_depth : float
+        End points farther than this from ℓ's boundary are dropped.
+    cusp_angle : float
+        A complement end point whose wedge opens by less than this (degrees) is a cusp.
+    skeletons_found : tuple, optional
+        The output of `label_skeletons`, if already computed.
+
+    Returns
+    -------
+    RemarkablePoints
+        ``kind`` is relative to ``label``, the label whose skeletons gave the point; sorted by
+        edge of the graph, one point per edge (the first found: labels by rank, convexities
+        first).
+    """
+    depth = check_positive(max_depth, "max_depth")
+    cusp = check_positive(cusp_angle, "cusp_angle")
+    if skeletons_found is None:
+        skeletons_found = label_skeletons(
+            LabelOrder(values=graph.values, ranks=graph.ranks), max_depth=depth
+        )
+    found = skeletons_found[2]
+    E = graph.n_edges
+    empty = RemarkablePoints(
+        position=np.zeros((0, 2)),
+        origin=np.zeros((0, 2), np.int64),
+        kind=np.zeros(0, np.int8),
+        edge=np.zeros(0, np.int64),
+        label=np.zeros(0, np.int64),
+    )
+    if E == 0 or not found:
+        return empty
+    cand = ~graph.saddle_start
+    # edges of each label's boundary (each edge is on the boundary of its two labels)
+    e_idx = np.flatnonzero(cand)
+    lab = np.concatenate([graph.left_rank[e_idx], graph.right_rank[e_idx]]).astype(np.int64)
+    eds = np.concatenate([e_idx, e_idx])
+    order = np.argsort(lab, kind="stable")
+    lab, eds = lab[order], eds[order]
+    bounds = np.searchsorted(lab, np.arange(len(graph.values) + 1))
+    origins, edges, exo, labs = [], [], [], []
+    for k, ends, tips, is_exo in found:
+        mine = eds[bounds[k] : bounds[k + 1]]
+        if len(mine) == 0 or len(ends) == 0:
+            continue
+        tree = cKDTree(graph.start[mine])
+        dist, nearest = tree.query(tips, distance_upper_bound=depth + 0.75)
+        ok = np.isfinite(dist)
+        origins.append(ends[ok])
+        edges.append(mine[nearest[ok]])
+        exo.append(is_exo[ok])
+        labs.append(np.full(int(ok.sum()), k, np.int64))
+    if not origins:
+        return empty
+    origin, edge = np.concatenate(origins), np.concatenate(edges)
+    is_exo, rank = np.concatenate(exo), np.concatenate(labs)
+    _, first = np.unique(edge, return_index=True)
+    origin, is_exo, edge, rank = origin[first], is_exo[first], edge[first], rank[first]
+    kind = np.where(is_exo, CONCAVITY, CONVEXITY).astype(np.int8)
+    if is_exo.any():
+        ie = np.flatnonzero(is_exo)
+        angle = _chain_opening_angle(graph, edge[ie], window=max(4, int(round(2 * depth))))
+        on_right = graph.right_rank[edge[ie]] == rank[ie]
+        angle = np.where(on_right, 360.0 - angle, angle)
+        kind[ie[angle < cusp]] = CUSP
+    return RemarkablePoints(
+        position=graph.start[edge].copy(),
+        origin=origin,
+        kind=kind,
+        edge=edge.astype(np.int64),
+        label=np.asarray(graph.values)[rank],
+    )
+
+
+def _chain_opening_angle(graph: BoundaryGraph, edge: np.ndarray, window: int) -> np.ndarray:
+    """Angle (degrees) of the wedge on the right of the chain at the start corner of each edge,
+    measured `window` edges along the chain on each side (clamped at an open chain's ends)."""
+    off = graph.chain_offsets
+    k = np.searchsorted(off, edge, side="right") - 1
+    base, n = off[k], off[k + 1] - off[k]
+    closed = graph.chain_closed[k]
+    pos = edge - base
+    w = np.minimum(window, np.maximum(n // 3, 1))
+    corners_b = np.where(closed, (pos - w) % n, np.maximum(pos - w, 0))
+    corners_a = np.where(closed, (pos + w) % n, np.minimum(pos + w, n))
+    p = graph.start[edge]
+
+    def corner(q):  # corner q of the chain: start of edge q, or the end of the last edge
+        at_end = q >= n
+        e = base + np.minimum(q, n - 1)
+        return np.where(at_end[:, None], graph.end[e], graph.start[e])
+
+    before = corner(corners_b) - p
+    after = corner(corners_a) - p
     cross = after[:, 0] * before[:, 1] - after[:, 1] * before[:, 0]
     dot = (after * before).sum(1)
     ang = np.degrees(np.arctan2(cross, dot)) % 360.0

@@ -50,7 +50,7 @@ def triangulate_pslg(
         Allow Triangle to split segments (``Y`` forbids it). Splitting keeps the boundary's
         geometry exact and only adds vertices on it.
     default_phase : int
-        Phase of the whole rectangle when there is no interface (an empty or full mask).
+        Label of the whole rectangle when there is no interface (an image of one label).
     smoothing : int
         Rounds of guarded Laplacian smoothing of the free vertices (interior points and
         Triangle's interior Steiner points), with the connectivity fixed. A vertex moves to
@@ -108,7 +108,8 @@ def triangulate_pslg(
     graph = coo_matrix((np.ones(len(tk)), (tk, nbr[tk, lk])), shape=(T, T))
     n_faces, face = connected_components(graph, directed=False)
 
-    # side of each interface segment: X lies on the left of a -> b (on screen)
+    # label of each face: the label on the side of its interface segments (their left label
+    # lies on the left of a -> b, on screen); every segment of a face must agree
     is_if = constrained & (seg_of >= 0)
     is_if[is_if] = pslg.kind[seg_of[is_if]] == INTERFACE
     ti, li = np.nonzero(is_if)
@@ -117,11 +118,14 @@ def triangulate_pslg(
     b = pslg.vertices[pslg.segments[s_idx, 1]]
     c = pts[tri[ti, li]]
     left = cross(b - a, c - a) > 0
-    vote = np.where(left, 1, 0)
-    face_phase = np.full(n_faces, -1, np.int64)
+    vote = np.where(left, pslg.segment_ranks[s_idx, 0], pslg.segment_ranks[s_idx, 1]).astype(
+        np.int64
+    )
+    n_ranks = len(pslg.values)
+    face_rank = np.full(n_faces, -1, np.int64)
     if len(ti):
         fx = face[ti]
-        lo = np.full(n_faces, 2, np.int64)
+        lo = np.full(n_faces, n_ranks, np.int64)
         hi = np.full(n_faces, -1, np.int64)
         np.minimum.at(lo, fx, vote)
         np.maximum.at(hi, fx, vote)
@@ -131,8 +135,9 @@ def triangulate_pslg(
                 "triangulation stage: a face of the PSLG lies on both sides of the interface "
                 "(the PSLG is not a set of simple disjoint curves)"
             )
-        face_phase[seen] = hi[seen]
-    face_phase[face_phase < 0] = int(default_phase)
+        face_rank[seen] = hi[seen]
+    values = np.asarray(pslg.values, np.int64)
+    face_phase = np.where(face_rank >= 0, values[np.maximum(face_rank, 0)], int(default_phase))
     phase = face_phase[face]
 
     # constrained edges of the mesh with the phase on each side

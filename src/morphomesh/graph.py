@@ -1,0 +1,430 @@
+"""Stage 4: the boundary graph of a label image, traced along the contour (article §2.5, Part 2).
+
+The inter-pixel (crack) edges between two different labels form chains that end at *junctions*:
+pixel corners where three or four labels meet, and corners where an interface meets the image
+border. A chain that meets no junction is a closed loop (the binary case: one loop per outer
+boundary and per hole). Each chain separates one pair of labels and is meshed once, shared by
+both. Walking a chain is the article's geodesic propagation along the contour: each step moves
+to the next contour edge, and the arc length is the geodesic distance from the chain's start.
+
+The walk is done for all chains at once: every edge gets its successor (the edge of the same
+pair of labels leaving its end corner) from a sorted lookup, and chains are read off by pointer
+jumping, with no per-pixel Python loop.
+
+Diagonal contacts (the rule, a function of the 2×2 block of pixels around a corner):
+
+* a two-label saddle ``a b / b a``: the label of higher *priority* joins through the corner with
+  ``connectivity=2`` (lower with ``connectivity=1``); the other is cut there. Priority orders the
+  labels by value with the background 0 lowest ("objects over background", then label order), so
+  a binary mask gives X 8-connected and Xᶜ 4-connected, as in Part 1.
+* a three-label saddle ``a b / c a``: the label on the diagonal, ``a``, always joins (``b`` and
+  ``c`` are different labels and cannot); ``b`` and ``c`` do not touch. The corner is no junction.
+* any other corner with three or four labels is a junction: no pixels join through it.
+
+Edges are directed with the label of higher priority on their left (on screen: rows down,
+columns right), so in a binary image X is on the left, as in `geodesic_loops`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import check_connectivity
+
+__all__ = ["BoundaryGraph", "LabelOrder", "boundary_graph", "label_order", "saddle_joins"]
+
+#: Unit steps (drow, dcol) of the four edge directions: east, south, west, north.
+DIRECTIONS = np.array([[0, 1], [1, 0], [0, -1], [-1, 0]], dtype=np.int64)
+
+
+@dataclass(frozen=True, eq=False)
+class LabelOrder:
+    """The labels of an image in priority order, and the image as ranks in that order.
+
+    Attributes
+    ----------
+    values : (L,) ndarray of int64
+        The label values; ``values[k]`` has rank k. The background 0, if present, comes first,
+        then the others by increasing value.
+    ranks : (M, N) ndarray of int32
+        The rank of each pixel's label.
+    """
+
+    values: np.ndarray
+    ranks: np.ndarray
+
+    @property
+    def n_labels(self) -> int:
+        return len(self.values)
+
+    def __repr__(self) -> str:
+        return f"LabelOrder({self.n_labels} labels, shape={self.ranks.shape})"
+
+
+def label_order(labels) -> LabelOrder:
+    """Rank the labels of an integer image: background 0 lowest, then by value."""
+    lab = np.asarray(labels)
+    values, inverse = np.unique(lab, return_inverse=True)
+    values = values.astype(np.int64)
+    ranks = inverse.reshape(lab.shape).astype(np.int32)
+    zero = np.flatnonzero(values == 0)
+    if len(zero) and zero[0] != 0:  # negative labels exist: move 0 to the front
+        z = int(zero[0])
+        perm = np.r_[z, np.arange(z), np.arange(z + 1, len(values))]
+        new_rank = np.empty(len(values), np.int32)
+        new_rank[perm] = np.arange(len(values), dtype=np.int32)
+        ranks = new_rank[ranks]
+        values = values[perm]
+    return LabelOrder(values=values, ranks=ranks)
+
+
+def saddle_joins(ranks: np.ndarray, connectivity: int = 2):
+    """Which diagonal pairs of pixels are joined through their common corner.
+
+    Parameters
+    ----------
+    ranks : (M, N) ndarray of int
+        Label ranks (see `label_order`): a higher rank has priority.
+    connectivity : {1, 2}
+
+    Returns
+    -------
+    main, anti : (M - 1, N - 1) ndarrays of bool
+        ``main[i, j]``: pixels (i, j) and (i + 1, j + 1) have the same label and join through
+        the corner between them; ``anti[i, j]``: pixels (i, j + 1) and (i + 1, j) do.
+    """
+    conn = check_connectivity(connectivity)
+    tl, tr = ranks[:-1, :-1], ranks[:-1, 1:]
+    bl, br = ranks[1:, :-1], ranks[1:, 1:]
+    d_main = (tl == br) & (tl != tr) & (tl != bl)
+    d_anti = (tr == bl) & (tr != tl) & (tr != br)
+    two = d_main & d_anti  # a b / b a: priority decides
+    if conn == 2:
+        main_wins = tl > tr
+    else:
+        main_wins = tl < tr
+    main = d_main & (~two | main_wins)
+    anti = d_anti & (~two | ~main_wins)
+    return main, anti
+
+
+@dataclass(frozen=True, eq=False)
+class BoundaryGraph:
+    """The interfaces between labels as chains of directed inter-pixel edges.
+
+    Edges are unit steps between pixel corners, stored chain after chain in walking order.
+    Coordinates are (row, col) with pixel centres on integers, so corners have half-integer
+    coordinates. Each edge has the label of higher priority on its left (on screen).
+
+    Attributes
+    ----------
+    shape : tuple of int
+        (M, N), the image shape.
+    connectivity : int
+        1 or 2, the rule at two-label saddles.
+    values : (L,) ndarray of int64
+        Label values by rank (see `label_order`).
+    start, end : (E, 2) ndarray of float64
+        The corners each edge joins.
+    direction : (E,) ndarray of int8
+        0 east, 1 south, 2 west, 3 north.
+    left, right : (E, 2) ndarray of int64
+        The pixel on each side.
+    left_rank, right_rank : (E,) ndarray of int32
+        The ranks of their labels (``left_rank > right_rank``).
+    saddle_end : (E,) ndarray of bool
+        The edge's end corner is a saddle the chain passes (the label joined there is bridged).
+    chain_offsets : (K + 1,) ndarray of int64
+        Chain k holds edges ``chain_offsets[k]:chain_offsets[k + 1]``.
+    chain_closed : (K,) ndarray of bool
+        The chain is a closed loop (it meets no junction and not the image border).
+    junctions : (J, 2) ndarray of float64
+        The corners where open chains end: three or four labels meet, or an interface meets
+        the image border.
+    junction_border : (J,) ndarray of bool
+        The junction lies on the image border.
+    ranks : (M, N) ndarray of int32
+        The rank of each pixel's label.
+    """
+
+    shape: tuple
+    connectivity: int
+    values: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    direction: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    left_rank: np.ndarray
+    right_rank: np.ndarray
+    saddle_end: np.ndarray
+    chain_offsets: np.ndarray
+    chain_closed: np.ndarray
+    junctions: np.ndarray
+    junction_border: np.ndarray
+    ranks: np.ndarray
+
+    @property
+    def n_chains(self) -> int:
+        return len(self.chain_offsets) - 1
+
+    @property
+    def n_edges(self) -> int:
+        return len(self.start)
+
+    @property
+    def chain_of(self) -> np.ndarray:
+        """(E,) chain index of each edge."""
+        return np.repeat(np.arange(self.n_chains), np.diff(self.chain_offsets))
+
+    @property
+    def chain_ranks(self) -> np.ndarray:
+        """(K, 2) ranks of the left and right labels of each chain."""
+        first = self.chain_offsets[:-1]
+        return np.stack([self.left_rank[first], self.right_rank[first]], 1)
+
+    @property
+    def chain_labels(self) -> np.ndarray:
+        """(K, 2) label values on the left and right of each chain."""
+        return self.values[self.chain_ranks]
+
+    @property
+    def saddle_start(self) -> np.ndarray:
+        """(E,) the edge starts at a saddle corner (its predecessor in the chain ends there)."""
+        E = self.n_edges
+        if E == 0:
+            return np.zeros(0, bool)
+        prev = np.arange(E) - 1
+        first = self.chain_offsets[:-1]
+        last = self.chain_offsets[1:] - 1
+        prev[first] = last
+        out = self.saddle_end[prev]
+        out[first[~self.chain_closed]] = False
+        return out
+
+    def chain(self, k: int) -> np.ndarray:
+        """(n + 1, 2) corners of chain k in walking order (a closed chain repeats its start)."""
+        a, b = self.chain_offsets[k], self.chain_offsets[k + 1]
+        return np.concatenate([self.start[a:b], self.end[b - 1 : b]])
+
+    def chains(self) -> list[np.ndarray]:
+        return [self.chain(k) for k in range(self.n_chains)]
+
+    def __repr__(self) -> str:
+        return (
+            f"BoundaryGraph({self.n_chains} chains ({int(self.chain_closed.sum())} closed), "
+            f"{self.n_edges} edges, {len(self.junctions)} junctions, {len(self.values)} labels, "
+            f"shape={self.shape})"
+        )
+
+
+def _pointer_labels(succ: np.ndarray) -> np.ndarray:
+    """Smallest index on each cycle of the permutation `succ` (pointer jumping)."""
+    label = np.arange(len(succ), dtype=np.int64)
+    jump = succ.copy()
+    while True:
+        new = np.minimum(label, label[jump])
+        if np.array_equal(new, new[succ]):
+            return new
+        label = new
+        jump = jump[jump]
+
+
+def _rank_from_root(pred: np.ndarray):
+    """For every element of the forest of lists given by `pred` (-1 at a list's head): its head
+    and its distance from it, by pointer jumping. Elements on cycles get head -1."""
+    n = len(pred)
+    idx = np.arange(n, dtype=np.int64)
+    anc = np.where(pred < 0, idx, pred)
+    dist = np.where(pred < 0, 0, 1).astype(np.int64)
+    for _ in range(max(1, int(np.ceil(np.log2(max(n, 2))))) + 1):
+        dist = dist + np.where(pred[anc] < 0, 0, dist[anc])
+        anc = anc[anc]
+    on_list = pred[anc] < 0
+    return np.where(on_list, anc, -1), dist
+
+
+def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = None):
+    """Trace the interfaces between the labels of an image as chains between junctions.
+
+    Parameters
+    ----------
+    labels : (M, N) array_like of int
+        Every distinct value is a region (0 included). A boolean mask is the two labels
+        False (0) and True (1).
+    connectivity : {1, 2}
+        The rule at two-label saddles: 2 joins the label of higher priority (X in a binary
+        image), 1 the other.
+    order : LabelOrder, optional
+        The labels' ranks, if already computed.
+
+    Returns
+    -------
+    BoundaryGraph
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lab = np.zeros((6, 6), int); lab[1:5, 1:3] = 1; lab[1:5, 3:5] = 2
+    >>> g = boundary_graph(lab)
+    >>> g.n_chains, len(g.junctions)   # 0|1, 0|2 and 1|2 meet at two triple corners
+    (3, 2)
+    """
+    conn = check_connectivity(connectivity)
+    lo = label_order(labels) if order is None else order
+    R = lo.ranks
+    H, W = R.shape
+    P = np.pad(R, 1, constant_values=-1)
+    C = W + 3  # corners per row of the padded corner lattice
+
+    # --- directed crack edges between two labels, the higher rank on the left ---------------
+    a, b = P[:-1, :], P[1:, :]  # pixel above, pixel below a horizontal edge
+    inside = (a >= 0) & (b >= 0) & (a != b)
+    i, j = np.nonzero(inside & (a > b))  # east: the label above is on the left
+    e_r, e_c, e_L, e_R = i + 1, j, np.stack([i, j], 1), np.stack([i + 1, j], 1)
+    i, j = np.nonzero(inside & (a < b))  # west
+    w_r, w_c, w_L, w_R = i + 1, j + 1, np.stack([i + 1, j], 1), np.stack([i, j], 1)
+    a, b = P[:, :-1], P[:, 1:]  # pixel left, pixel right of a vertical edge
+    inside = (a >= 0) & (b >= 0) & (a != b)
+    i, j = np.nonzero(inside & (b > a))  # south: the label on the right of the screen is left
+    s_r, s_c, s_L, s_R = i, j + 1, np.stack([i, j + 1], 1), np.stack([i, j], 1)
+    i, j = np.nonzero(inside & (b < a))  # north
+    n_r, n_c, n_L, n_R = i + 1, j + 1, np.stack([i, j], 1), np.stack([i, j + 1], 1)
+
+    counts = [len(e_r), len(s_r), len(w_r), len(n_r)]
+    sr = np.concatenate([e_r, s_r, w_r, n_r]).astype(np.int64)
+    sc = np.concatenate([e_c, s_c, w_c, n_c]).astype(np.int64)
+    dirs = np.repeat(np.arange(4, dtype=np.int8), counts)
+    left = np.concatenate([e_L, s_L, w_L, n_L]).astype(np.int64).reshape(-1, 2)
+    right = np.concatenate([e_R, s_R, w_R, n_R]).astype(np.int64).reshape(-1, 2)
+    E = len(sr)
+    lr = P[left[:, 0], left[:, 1]].astype(np.int32)
+    rr = P[right[:, 0], right[:, 1]].astype(np.int32)
+    if E == 0:
+        z2, zi = np.zeros((0, 2)), np.zeros((0, 2), np.int64)
+        return BoundaryGraph(
+            shape=(H, W), connectivity=conn, values=lo.values, start=z2, end=z2.copy(),
+            direction=np.zeros(0, np.int8), left=zi, right=zi.copy(),
+            left_rank=np.zeros(0, np.int32), right_rank=np.zeros(0, np.int32),
+            saddle_end=np.zeros(0, bool), chain_offsets=np.zeros(1, np.int64),
+            chain_closed=np.zeros(0, bool), junctions=z2.copy(), junction_border=np.zeros(0, bool),
+            ranks=R,
+        )  # fmt: skip
+    er = sr + DIRECTIONS[dirs, 0]
+    ec = sc + DIRECTIONS[dirs, 1]
+    start_id = sr * C + sc
+    end_id = er * C + ec
+    _, pair = np.unique(lr.astype(np.int64) * (len(lo.values) + 1) + rr, return_inverse=True)
+    pair = pair.ravel().astype(np.int64)
+    n_pair = int(pair.max()) + 1
+
+    # --- saddles the chains pass (two- and three-label saddles) -------------------------------
+    tl, tr, bl, br = P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]
+    sad2 = (tl == br) & (tr == bl) & (tl != tr) & (tl >= 0) & (tr >= 0)
+    d_main = (tl == br) & (tl != tr) & (tl != bl) & (tl >= 0) & (tr >= 0) & (bl >= 0)
+    d_anti = (tr == bl) & (tr != tl) & (tr != br) & (tr >= 0) & (tl >= 0) & (br >= 0)
+    sad = d_main | d_anti  # corner (r, c) of the padded lattice <-> block rows r-1..r
+    saddle_grid = np.zeros((H + 3, W + 3), bool)
+    saddle_grid[1:-1, 1:-1] = sad
+    two_grid = np.zeros((H + 3, W + 3), bool)
+    two_grid[1:-1, 1:-1] = sad2
+    saddle_end = saddle_grid.ravel()[end_id]
+
+    # --- successor: the edge of the same pair leaving the end corner --------------------------
+    key_out = start_id * n_pair + pair
+    order = np.argsort(key_out, kind="stable")
+    ks = key_out[order]
+    want = end_id * n_pair + pair
+    pos = np.searchsorted(ks, want)
+    pos_c = np.minimum(pos, E - 1)
+    found = ks[pos_c] == want
+    succ = np.where(found, order[pos_c], -1)
+    # two-label saddles: two edges of the pair leave the corner; the rule picks the turn
+    at_two = two_grid.ravel()[end_id] & found
+    if at_two.any():
+        e_in = np.flatnonzero(at_two)
+        hi_joins = conn == 2  # the left label (higher rank) joins
+        turn = 1 if hi_joins else 3  # right turn keeps the left label's diagonal pixels together
+        kd = start_id * 4 + dirs
+        od = np.argsort(kd, kind="stable")
+        kds = kd[od]
+        w2 = end_id[e_in] * 4 + (dirs[e_in].astype(np.int64) + turn) % 4
+        p2 = np.minimum(np.searchsorted(kds, w2), E - 1)
+        ok = kds[p2] == w2
+        succ[e_in[ok]] = od[p2[ok]]
+
+    # --- chains: open lists from an edge with no predecessor, closed cycles ---------------------
+    pred = np.full(E, -1, np.int64)
+    has = succ >= 0
+    pred[succ[has]] = np.flatnonzero(has)
+    head, dist = _rank_from_root(pred)
+    on_cycle = head < 0
+    key = head.copy()
+    rank = dist.copy()
+    if on_cycle.any():
+        cyc = np.flatnonzero(on_cycle)
+        local = np.full(E, -1, np.int64)
+        local[cyc] = np.arange(len(cyc))
+        s_loc = local[succ[cyc]]
+        lab_c = _pointer_labels(s_loc)
+        is_start = lab_c == np.arange(len(cyc))
+        d_c = _list_distance(s_loc, is_start)
+        length = np.bincount(lab_c, minlength=len(cyc))
+        key[cyc] = cyc[lab_c]
+        rank[cyc] = (length[lab_c] - 1 - d_c) % np.maximum(length[lab_c], 1)
+    order = np.lexsort((rank, key))
+    key_sorted = key[order]
+    starts_pos = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
+    chain_offsets = np.r_[starts_pos, E].astype(np.int64)
+    chain_closed = on_cycle[order[starts_pos]]
+
+    start = np.stack([sr[order] - 1.5, sc[order] - 1.5], 1)
+    end = np.stack([er[order] - 1.5, ec[order] - 1.5], 1)
+    first_open = chain_offsets[:-1][~chain_closed]
+    last_open = chain_offsets[1:][~chain_closed] - 1
+    ends = np.concatenate([start[first_open], end[last_open]])
+    if len(ends):
+        junctions = np.unique(ends, axis=0)
+    else:
+        junctions = np.zeros((0, 2))
+    jb = (
+        (junctions[:, 0] == -0.5)
+        | (junctions[:, 0] == H - 0.5)
+        | (junctions[:, 1] == -0.5)
+        | (junctions[:, 1] == W - 0.5)
+    )
+    return BoundaryGraph(
+        shape=(H, W),
+        connectivity=conn,
+        values=lo.values,
+        start=start,
+        end=end,
+        direction=dirs[order],
+        left=left[order] - 1,
+        right=right[order] - 1,
+        left_rank=lr[order],
+        right_rank=rr[order],
+        saddle_end=saddle_end[order],
+        chain_offsets=chain_offsets,
+        chain_closed=chain_closed,
+        junctions=junctions,
+        junction_border=jb,
+        ranks=R,
+    )
+
+
+def _list_distance(succ: np.ndarray, is_start: np.ndarray) -> np.ndarray:
+    """Steps from each element of a cycle to the element before its cycle's start."""
+    n = len(succ)
+    idx = np.arange(n, dtype=np.int64)
+    last = is_start[succ]
+    nxt = np.where(last, idx, succ)
+    dist = np.where(last, 0, 1).astype(np.int64)
+    while True:
+        done = nxt[nxt] == nxt
+        dist = dist + dist[nxt]
+        nxt = nxt[nxt]
+        if done.all():
+            return dist
