@@ -8,6 +8,7 @@ from skimage.morphology import skeletonize
 import morphomesh
 from morphomesh import _accel
 from morphomesh import pslg as pg
+from morphomesh.pipeline import mesh_labels
 
 pytest.importorskip("numba")
 
@@ -31,9 +32,8 @@ def _masks():
 @pytest.mark.parametrize("name,mask", list(_masks()), ids=[n for n, _ in _masks()])
 def test_kernels_match_numpy(name, mask):
     res = morphomesh.mesh_image(mask, report=False, until="remarkable points")
-    d = pg._dense_points(
-        res.loops, res.thin.contour, res.thin_complement.contour, 2.0, res.remarkable
-    )
+    # one thin-contour raster for every label (X's and Xᶜ's thin contours at once)
+    d = pg._dense_points(res.graph, res.thin.contour, 2.0, res.remarkable)
     for spacing, tol in ((10.0, 0.9), (4.0, 0.99), (25.0, 0.75)):
         fast = pg._reach(d, spacing, tol, 3.0)
         with _accel.numpy_only():
@@ -53,21 +53,48 @@ def test_same_mesh_with_and_without_kernels():
     np.testing.assert_array_equal(fast.phase, slow.phase)
 
 
-def test_far_check_kernel_matches_numpy():
-    res = morphomesh.mesh_image(morphomesh.article_shape(), report=False, until="remarkable points")
-    d = pg._dense_points(
-        res.loops, res.thin.contour, res.thin_complement.contour, 2.0, res.remarkable
-    )
-    rasters = pg._centre_rasters(res.loops)
+def _three_labels():
+    """A label image with triple junctions: a disc cut in two labels, on the background."""
+    r, c = np.mgrid[0:120, 0:140]
+    lab = np.zeros((120, 140), np.int64)
+    inside = np.hypot(r - 61.3, c - 70.6) < 48
+    lab[inside] = 3
+    lab[inside & (c + 0.4 * r > 95)] = 7
+    lab[np.hypot(r - 30, c - 30) < 12] = 5  # a disc of its own, touching nothing
+    return lab
+
+
+@pytest.mark.parametrize("labelled", [False, True], ids=["binary", "labels"])
+def test_far_check_kernel_matches_numpy(labelled):
+    if labelled:
+        res = mesh_labels(_three_labels(), report=False, until="remarkable points")
+    else:
+        res = morphomesh.mesh_image(
+            morphomesh.article_shape(), report=False, until="remarkable points"
+        )
+    g = res.graph
+    d = pg._dense_points(g, res.thin.contour, 2.0, res.remarkable)
+    ranks, chain_ranks = g.ranks, g.chain_ranks
+    if labelled:  # several pairs of labels, so the kernel's per-chord labels matter
+        assert len({tuple(p) for p in chain_ranks.tolist()}) >= 3
     rng = np.random.default_rng(0)
     n = len(d.pos)
     i = rng.integers(0, n - 30, 4000)
     j = i + rng.integers(1, 30, 4000)
-    fast = pg._far_from_centres(d, i, j, rasters)
+    fast = pg._far_from_centres(d, i, j, ranks, chain_ranks)
     with _accel.numpy_only():
-        slow = pg._far_from_centres(d, i, j, rasters)
+        slow = pg._far_from_centres(d, i, j, ranks, chain_ranks)
     assert 0 < slow.sum() < len(slow)  # both answers occur
     np.testing.assert_array_equal(fast, slow)
+    # the chord's own pair of labels decides: the same chords checked against swapped pairs
+    # (the centres of the other labels) give another answer, in both versions alike
+    if labelled:
+        other = np.roll(chain_ranks, 1, axis=0)
+        fast2 = pg._far_from_centres(d, i, j, ranks, other)
+        with _accel.numpy_only():
+            slow2 = pg._far_from_centres(d, i, j, ranks, other)
+        np.testing.assert_array_equal(fast2, slow2)
+        assert not np.array_equal(slow2, slow)
 
 
 def test_smoothing_kernel_matches_numpy():
@@ -85,16 +112,18 @@ def test_smoothing_kernel_matches_numpy():
 
 @pytest.mark.parametrize("name,mask", list(_masks())[:4], ids=[n for n, _ in list(_masks())[:4]])
 def test_repulsion_kernel_matches_numpy(name, mask):
-    from morphomesh.points import interior_points
+    from morphomesh.points import label_interior_points
 
     res = morphomesh.mesh_image(mask, report=False, until="pslg")
-    kw = dict(spacing=6.0, thin=res.thin.region, thin_complement=res.thin_complement.region, seed=3)
-    fast = interior_points(mask, res.pslg.vertices, res.pslg.segments, **kw)
+    g = res.graph
+    kw = dict(values=g.values, spacing=6.0, thin=res.thin.region, seed=3)
+    fast = label_interior_points(g.ranks, res.pslg.vertices, res.pslg.segments, **kw)
     with _accel.numpy_only():
-        slow = interior_points(mask, res.pslg.vertices, res.pslg.segments, **kw)
+        slow = label_interior_points(g.ranks, res.pslg.vertices, res.pslg.segments, **kw)
     assert len(fast) > 10
     np.testing.assert_array_equal(fast.points, slow.points)
     np.testing.assert_array_equal(fast.thin, slow.thin)
+    np.testing.assert_array_equal(fast.phase, slow.phase)
 
 
 def test_small_inputs_do_not_need_numba():

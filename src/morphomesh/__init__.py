@@ -9,23 +9,45 @@ boundary.
 >>> import morphomesh
 >>> result = morphomesh.mesh_image(morphomesh.load_sample("article"), seed=0)
 >>> result.mesh.points, result.mesh.triangles, result.mesh.phase  # doctest: +SKIP
+>>> labels = morphomesh.load_sample("grains")   # every label its own region
+>>> result = morphomesh.mesh_labels(labels, seed=0)  # doctest: +SKIP
 
 This package imports neither napari nor Qt; the plugin lives in ``morphomesh._napari``.
 """
 
 from .contour import ContourLoops, geodesic_loops
+from .graph import BoundaryGraph, LabelOrder, boundary_graph, label_order
 from .io import read_mesh, to_meshio, write_mesh
 from .mesh import Mesh
 from .metrics import FidelityReport, fidelity_report, phase_boundary, topology
-from .morphology import ThinZones, inner_gradient, opening_disk, outer_gradient, thin_zones
-from .pipeline import STAGES, MeshParams, MeshResult, StageError, mesh_image, mesh_image_steps
-from .points import InteriorPoints, hit_and_run, interior_points
+from .morphology import (
+    ThinZones,
+    inner_gradient,
+    label_contour,
+    label_thin_zones,
+    opening_disk,
+    outer_gradient,
+    thin_zones,
+)
+from .pipeline import (
+    STAGES,
+    MeshParams,
+    MeshResult,
+    StageError,
+    mesh_image,
+    mesh_image_steps,
+    mesh_labels,
+    mesh_labels_steps,
+)
+from .points import InteriorPoints, hit_and_run, interior_points, label_interior_points
 from .pslg import PSLG, build_pslg, segment_intersections
 from .samples import article_shape, load_sample, synthetic_micrograph
 from .skeleton import (
     KIND_NAMES,
     RemarkablePoints,
     end_points,
+    label_remarkable_points,
+    label_skeletons,
     remarkable_points,
     skeleton,
     skeletons,
@@ -35,6 +57,17 @@ from .triangulate import triangulate_pslg
 __version__ = "0.1.0"
 
 __all__ = [
+    "BoundaryGraph",
+    "LabelOrder",
+    "boundary_graph",
+    "label_contour",
+    "label_interior_points",
+    "label_order",
+    "label_remarkable_points",
+    "label_skeletons",
+    "label_thin_zones",
+    "mesh_labels",
+    "mesh_labels_steps",
     "KIND_NAMES",
     "PSLG",
     "STAGES",

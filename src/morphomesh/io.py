@@ -86,10 +86,26 @@ def _check_pixel_size(pixel_size) -> float:
     return s
 
 
+def _label_name(p: int) -> str:
+    """Default name of label p: ``label_7``, ``label_m3`` for -3 (a word every format takes)."""
+    return f"label_{p}" if p >= 0 else f"label_m{-p}"
+
+
+def _label_value(name: str):
+    """The label value a default name stands for, or None."""
+    if not name.startswith("label_"):
+        return None
+    v = name[6:]
+    neg = v.startswith("m")
+    v = v[1:] if neg else v
+    return (-int(v) if neg else int(v)) if v.isdigit() else None
+
+
 def _names(mesh: Mesh, phase_names: dict | None) -> dict[int, str]:
     phases = [int(p) for p in np.unique(mesh.phase)]
-    default = {0: "complement", 1: "object"}
-    names = {p: default.get(p, f"phase_{p}") for p in phases}
+    binary = set(phases) <= {0, 1}
+    default = {0: "complement", 1: "object"} if binary else {}
+    names = {p: default.get(p, _label_name(p)) for p in phases}
     if phase_names:
         for k, v in phase_names.items():
             if not str(v).strip() or any(c.isspace() for c in str(v)):
@@ -100,16 +116,32 @@ def _names(mesh: Mesh, phase_names: dict | None) -> dict[int, str]:
     return names
 
 
-def _edge_sets(mesh: Mesh, names: dict[int, str]):
-    """(name, edges) for every interface between two phases and every side of the image."""
+def _edge_sets(mesh: Mesh, names: dict[int, str], custom: bool = False):
+    """(name, edges) for every interface between two labels and every side of the image.
+
+    One interface is ``interface``; several are ``interface_<a>_<b>`` after the label values
+    (or after the names given for them).
+    """
     out = []
     iface = mesh.edge_kind == INTERFACE
     if iface.any():
         pp = np.sort(mesh.edge_phase[iface], axis=1)
-        keys = np.unique(pp, axis=0)
-        for a, b in keys:
-            sel = np.flatnonzero(iface)[np.all(pp == (a, b), axis=1)]
-            label = "interface" if len(keys) == 1 else f"interface_{names[a]}_{names[b]}"
+        keys, inv = np.unique(pp, axis=0, return_inverse=True)
+        inv = inv.ravel()
+        order = np.argsort(inv, kind="stable")
+        bounds = np.searchsorted(inv[order], np.arange(len(keys) + 1))
+        idx = np.flatnonzero(iface)
+        binary = set(names) <= {0, 1}
+        for k, (a, b) in enumerate(keys):
+            sel = idx[order[bounds[k] : bounds[k + 1]]]
+            if len(keys) == 1:
+                label = "interface"
+            elif custom or binary:
+                label = f"interface_{names.get(int(a), a)}_{names.get(int(b), b)}"
+            else:
+                label = "interface_" + "_".join(
+                    (str(v) if v >= 0 else f"m{-v}") for v in (int(a), int(b))
+                )
             out.append((label, mesh.edges[sel]))
     for code in (3, 1, 2, 0):  # left, right, bottom, top
         sel = (mesh.edge_kind == BORDER) & (mesh.edge_side == code)
@@ -118,9 +150,15 @@ def _edge_sets(mesh: Mesh, names: dict[int, str]):
     return out
 
 
-def _tag_of_set(name: str, k: int) -> int:
-    """Physical tag (and Medit reference) of an edge set: 100 + side, or 200 + k."""
-    return 100 + SIDE_NAMES.index(name) if name in SIDE_NAMES else 200 + k
+def _set_base(n_labels: int) -> int:
+    """Tags of the edge sets start here: 100 (sides 100-103, interfaces 200 + k), or the next
+    power of ten above the label tags when there are 100 labels or more."""
+    return 100 if n_labels < 100 else 10 ** (len(str(n_labels)) + 1)
+
+
+def _tag_of_set(name: str, k: int, base: int = 100) -> int:
+    """Physical tag (and Medit reference) of an edge set: base + side, or 2·base + k."""
+    return base + SIDE_NAMES.index(name) if name in SIDE_NAMES else 2 * base + k
 
 
 def to_meshio(
@@ -133,10 +171,13 @@ def to_meshio(
 ):
     """The mesh as a `meshio.Mesh` in physical coordinates, with phases and edge sets named.
 
-    Triangles come in one block per phase, then one line block per edge set. Tags (Gmsh
-    physical tags, Medit references) are phase + 1 for triangles, 100 + side for the image
-    sides (0 top, 1 right, 2 bottom, 3 left) and 200 + k for the k-th interface; cell data
-    ``phase`` and ``side`` say the same for formats without names.
+    Triangles come in one block per label, then one line block per edge set. Tags (Gmsh
+    physical tags, Medit references) are k + 1 for the k-th label by value (phase + 1 for a
+    binary mesh), 100 + side for the image sides (0 top, 1 right, 2 bottom, 3 left) and
+    200 + k for the k-th interface (1000 + side and 2000 + k from 100 labels on, and so on);
+    cell data ``phase`` (the label value) and ``side`` say the same for formats without
+    names. Labels are named from `phase_names` (a mapping label -> name), else
+    ``complement``/``object`` for a binary mesh and ``label_<value>`` otherwise.
     """
     import meshio
 
@@ -144,19 +185,20 @@ def to_meshio(
     H, _ = mesh.shape
     xy = np.c_[(mesh.points[:, 1] + 0.5) * s, (H - mesh.points[:, 0] - 0.5) * s]
     names = _names(mesh, phase_names)
-    sets = _edge_sets(mesh, names)
+    sets = _edge_sets(mesh, names, custom=bool(phase_names))
+    base = _set_base(len(names))
     blocks, tags, phase_cd, side_cd = [], [], [], []
     field_data = {}
-    for p, name in names.items():
+    for k, (p, name) in enumerate(sorted(names.items())):
         tri = mesh.triangles[mesh.phase == p]
         blocks.append(("triangle", tri))
-        tags.append(p + 1)
+        tags.append(k + 1)  # the k-th label (by value) gets tag k + 1: 0/1 -> 1/2
         phase_cd.append(np.full(len(tri), p))
         side_cd.append(np.full(len(tri), -2))
-        field_data[name] = np.array([p + 1, 2])
+        field_data[name] = np.array([k + 1, 2])
     n_iface = 0
     for name, edges in sets:
-        tag = _tag_of_set(name, n_iface)
+        tag = _tag_of_set(name, n_iface, base)
         n_iface += name not in SIDE_NAMES
         blocks.append(("line", edges))
         tags.append(tag)
@@ -164,7 +206,7 @@ def to_meshio(
         side_cd.append(np.full(len(edges), SIDE_NAMES.index(name) if name in SIDE_NAMES else -1))
         field_data[name] = np.array([tag, 1])
     n_blocks = len(blocks)
-    all_names = list(names.values()) + [nm for nm, _ in sets]
+    all_names = [names[p] for p in sorted(names)] + [nm for nm, _ in sets]
     cell_sets = {
         nm: [np.arange(len(blocks[k][1])) if k == j else np.zeros(0, int) for k in range(n_blocks)]
         for j, nm in enumerate(all_names)
@@ -355,6 +397,17 @@ def read_mesh(path, *, pixel_size: float = 1.0, phase_names: dict | None = None)
         m.cell_data.get("gmsh:physical") or m.cell_data.get("medit:ref") or m.cell_data.get("tag")
     )
     label_of = {v: k for k, v in {0: "complement", 1: "object", **(phase_names or {})}.items()}
+    # tag -> label value, from the names the file carries (Gmsh, XDMF/VTU field data)
+    value_of_tag = {}
+    for name, data in (m.field_data or {}).items():
+        data = np.asarray(data).ravel()
+        if len(data) >= 2 and int(data[1]) == 2:
+            v = label_of.get(name, _label_value(name))
+            if v is not None:
+                value_of_tag[int(data[0])] = int(v)
+    phase_cd = m.cell_data.get("phase")
+    n_named = len([1 for b in m.cells if b.type == "triangle"])
+    base = _set_base(n_named)
     set_of_block = {}
     for name, blocks in (m.cell_sets or {}).items():
         for k, b in enumerate(blocks):
@@ -367,20 +420,27 @@ def read_mesh(path, *, pixel_size: float = 1.0, phase_names: dict | None = None)
             tag = np.asarray(tags[k]).ravel().astype(np.int64)
         else:  # Abaqus: the named sets
             name = set_of_block.get(k, "")
-            t = (
-                label_of[name] + 1
-                if name in label_of
-                else 100 + SIDE_NAMES.index(name)
-                if name in SIDE_NAMES
-                else 200
-            )
-            tag = np.full(n, t)
+            v = label_of.get(name, _label_value(name))
+            if block.type == "triangle" and v is not None:
+                t = -1
+                tag = None
+                phase.append(np.full(n, int(v)))
+            else:
+                t = base + SIDE_NAMES.index(name) if name in SIDE_NAMES else 2 * base
+                tag = np.full(n, t)
         if block.type == "triangle":
             tris.append(block.data)
-            phase.append(tag - 1)
+            if tag is None:
+                pass
+            elif phase_cd is not None:
+                phase.append(np.asarray(phase_cd[k]).ravel().astype(np.int64))
+            elif value_of_tag:
+                phase.append(np.vectorize(lambda t: value_of_tag.get(int(t), int(t) - 1))(tag))
+            else:
+                phase.append(tag - 1)
         elif block.type == "line":
             edges.append(block.data)
-            sides.append(np.where((tag >= 100) & (tag < 104), tag - 100, -1))
+            sides.append(np.where((tag >= base) & (tag < base + 4), tag - base, -1))
     e = np.concatenate(edges).astype(np.int64) if edges else np.zeros((0, 2), np.int64)
     side = np.concatenate(sides).astype(np.int8) if sides else np.zeros(0, np.int8)
     return Mesh(

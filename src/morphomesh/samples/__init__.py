@@ -3,10 +3,20 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage as ndi
 
 from .._validate import check_positive
 
-__all__ = ["SAMPLES", "article_shape", "load_sample", "synthetic_micrograph"]
+__all__ = [
+    "LABEL_SAMPLES",
+    "SAMPLES",
+    "article_shape",
+    "grain_map",
+    "load_sample",
+    "nuclei",
+    "synthetic_micrograph",
+    "three_phase",
+]
 
 
 def article_shape() -> np.ndarray:
@@ -132,14 +142,67 @@ def synthetic_micrograph(
     return X
 
 
+def grain_map(shape=(256, 256), *, n_grains: int = 120, seed: int = 0) -> np.ndarray:
+    """A grain map: a Voronoi tessellation of `n_grains` random seeds with slightly rough
+    boundaries, labels 1..n (no background), like an EBSD or watershed segmentation."""
+    H, W = shape
+    rng = np.random.default_rng(seed)
+    seeds = np.zeros((H, W), np.int32)
+    pts = rng.integers(0, [H, W], size=(n_grains, 2))
+    seeds[pts[:, 0], pts[:, 1]] = np.arange(1, n_grains + 1)
+    rough = ndi.gaussian_filter(rng.standard_normal((H, W)), 1.5)
+    _, (ir, ic) = ndi.distance_transform_edt(seeds == 0, return_indices=True)
+    lab = seeds[ir, ic]
+    # a rough boundary: each pixel near a grain boundary may take a neighbour's label
+    shift = np.clip(np.rint(rough * 2), -1, 1).astype(int)
+    r2 = np.clip(np.arange(H)[:, None] + shift, 0, H - 1)
+    c2 = np.clip(np.arange(W)[None, :] + shift, 0, W - 1)
+    return lab[r2, c2].astype(np.int32)
+
+
+def nuclei(shape=(256, 256), *, seed: int = 2) -> np.ndarray:
+    """An instance segmentation of touching nuclei: blobs split by a distance-transform
+    watershed, background 0, objects 1..n, many of them touching."""
+    from skimage.data import binary_blobs
+    from skimage.segmentation import watershed
+
+    H, W = shape
+    blobs = binary_blobs(length=max(H, W), blob_size_fraction=0.08, volume_fraction=0.35,
+                         rng=seed)[:H, :W]  # fmt: skip
+    dist = ndi.distance_transform_edt(blobs)
+    peaks = (dist == ndi.maximum_filter(dist, size=9)) & (dist > 3)
+    markers, _ = ndi.label(peaks)
+    return watershed(-dist, markers, mask=blobs).astype(np.int32)
+
+
+def three_phase(shape=(240, 320), *, seed: int = 1) -> np.ndarray:
+    """A three-phase material (labels 0, 1, 2): a smooth random grey field segmented into
+    three classes by multi-Otsu thresholds, as from a grey micrograph."""
+    from skimage.filters import threshold_multiotsu
+
+    rng = np.random.default_rng(seed)
+    grey = ndi.gaussian_filter(rng.standard_normal(shape), 6.0)
+    grey += 0.02 * ndi.gaussian_filter(rng.standard_normal(shape), 1.0)
+    t = threshold_multiotsu(grey, classes=3)
+    return np.digitize(grey, t).astype(np.int32)
+
+
 SAMPLES = {
     "article": article_shape,
     "micrograph": synthetic_micrograph,
+    "grains": grain_map,
+    "nuclei": nuclei,
+    "phases": three_phase,
 }
+
+#: The samples that are label images (the others are binary masks).
+LABEL_SAMPLES = ("grains", "nuclei", "phases")
 
 
 def load_sample(name: str) -> np.ndarray:
-    """Return a sample mask by name: one of `SAMPLES` ('article', 'micrograph')."""
+    """Return a sample by name: one of `SAMPLES`. 'article' and 'micrograph' are binary masks;
+    'grains' (a grain map), 'nuclei' (touching instance labels) and 'phases' (a three-phase
+    material) are label images for `mesh_labels`."""
     try:
         return SAMPLES[name]()
     except KeyError:
