@@ -2,9 +2,12 @@ import numpy as np
 import pytest
 
 import morphomesh
-from morphomesh import build_pslg, geodesic_loops, remarkable_points, segment_intersections
+from morphomesh import build_pslg, segment_intersections
 from morphomesh._geometry import sample_segments
+from morphomesh.graph import boundary_graph, label_order
 from morphomesh.metrics import _crack_segments, hausdorff
+from morphomesh.morphology import label_thin_zones
+from morphomesh.skeleton import label_remarkable_points, label_skeletons
 
 from .conftest import disc, ring
 
@@ -21,19 +24,34 @@ def test_segment_intersections_known_cases():
     assert len(segment_intersections(P, [[0, 4], [0, 6]])) == 1
 
 
+def _remarkable(x, graph):
+    found = label_skeletons(label_order(x), max_depth=4.0)
+    return label_remarkable_points(graph, max_depth=4.0, skeletons_found=found)
+
+
 def _pslg(x, **kw):
-    loops = geodesic_loops(x)
-    return loops, build_pslg(loops, remarkable=remarkable_points(x, loops=loops), **kw)
+    graph = boundary_graph(x, connectivity=2)
+    return graph, build_pslg(graph, remarkable=_remarkable(x, graph), **kw)
 
 
-@pytest.mark.parametrize("make", [disc, ring])
+def three_labels(shape=(70, 80)):
+    """A disc cut in two labels (3 and 7) on the background 0: two triple junctions."""
+    x = disc(shape, (34.4, 40.3), 26.0).astype(np.int64) * 3
+    r, c = np.mgrid[0 : shape[0], 0 : shape[1]]
+    x[(x == 3) & (c + 0.3 * r > 48)] = 7
+    return x
+
+
+@pytest.mark.parametrize("make", [disc, ring, three_labels])
 def test_pslg_is_simple_and_faithful(make):
     x = make()
     loops, g = _pslg(x, spacing=10)
     assert len(segment_intersections(g.vertices, g.segments)) == 0
-    # every vertex has degree 2, except chain ends on the border (3)
+    # every vertex has degree 2, except chain ends on the border and triple junctions (3)
     deg = np.bincount(g.segments.ravel(), minlength=len(g.vertices))
     assert set(deg.tolist()) <= {2, 3}
+    assert (deg == 3).sum() == (2 if make is three_labels else 0)
+    assert (deg[g.junction] == 3).all()
     # the interface lies within the tolerance of the inter-pixel boundary
     crack = _crack_segments(x)
     s = g.interface_segments
@@ -41,7 +59,7 @@ def test_pslg_is_simple_and_faithful(make):
     cpts, _ = sample_segments(crack[:, 0], crack[:, 1], 0.05)
     assert hausdorff(cpts, lpts, lipschitz=0.05) <= 0.9 + 0.05
     # far fewer vertices than boundary pixels
-    assert len(s) < 0.4 * len(loops.start)
+    assert len(s) < 0.4 * loops.n_edges
 
 
 def test_remarkable_points_are_vertices():
@@ -49,7 +67,8 @@ def test_remarkable_points_are_vertices():
     ang = np.arctan2(r - 50, c - 50)
     x = np.hypot(r - 50, c - 50) < 22 + 18 * (0.5 + 0.5 * np.cos(5 * ang)) ** 4
     loops, g = _pslg(x)
-    rp = remarkable_points(x, loops=loops)
+    rp = _remarkable(x, loops)
+    assert len(rp) >= 5  # the five arms' convexities at least
     vset = {tuple(v) for v in g.vertices}
     assert all(tuple(p) in vset for p in rp.position)
     assert (g.remarkable >= 0).sum() == len(rp)
@@ -63,7 +82,8 @@ def test_segments_respect_k_and_spacing():
     L = np.hypot(*(v[s[:, 1]] - v[s[:, 0]]).T)
     assert L.max() <= 8 + 1e-9  # Euclidean <= geodesic <= λ
     # the geodesic length of each chord, from the dense loop: count boundary edges between
-    loop = loops.loop(0)
+    assert loops.n_chains == 1 and loops.chain_closed[0]
+    loop = loops.chain(0)[:-1]  # the closed chain's corners (its start is not repeated)
     arc_pos = {tuple(p): k for k, p in enumerate(loop)}
     mids = 0.5 * (loops.start + loops.end)
     for k, p in enumerate(mids):
@@ -75,13 +95,13 @@ def test_segments_respect_k_and_spacing():
     assert np.all(geo <= 8 + 1e-9)
 
 
-def test_thin_contour_is_sampled_denser():
-    x = np.zeros((30, 90), bool)
-    x[10:13, 5:85] = True  # a 3-px strip: all thin at r = 2
-    loops = geodesic_loops(x)
-    from morphomesh import thin_zones
-
-    tz = thin_zones(x, 2)
+@pytest.mark.parametrize("phase", [True, False], ids=["thin X", "thin gap"])
+def test_thin_contour_is_sampled_denser(phase):
+    x = np.full((30, 90), not phase)
+    x[10:13, 5:85] = phase  # a 3-px strip (of X, or a gap in X): all thin at r = 2
+    loops = boundary_graph(x)
+    tz = label_thin_zones(label_order(x).ranks, 2)
+    assert tz.contour[[10, 12], 5:85].all()  # every label's thin contour, in one raster
     plain = build_pslg(loops, spacing=20)
     dense = build_pslg(loops, spacing=20, thin_contour=tz.contour, thin_factor=2)
     assert len(dense.interface_segments) > 1.5 * len(plain.interface_segments)
@@ -101,7 +121,7 @@ def test_border_is_closed_with_four_sides():
 
 
 def test_bad_arguments():
-    loops = geodesic_loops(disc())
+    loops = boundary_graph(disc())
     with pytest.raises(ValueError, match="tolerance"):
         build_pslg(loops, tolerance=0.5)
     with pytest.raises(ValueError, match="thin_factor"):
@@ -178,7 +198,7 @@ def test_long_smooth_loops_are_cut_into_bounded_sections():
 
     mask = disc((420, 420), (209.6, 210.3), 190.0)  # few remarkable points, a long loop
     res = morphomesh.mesh_image(mask, seed=0)
-    d = _dense_points(res.loops, None, None, 2.0, res.remarkable)
+    d = _dense_points(res.graph, None, 2.0, res.remarkable)
     gaps = np.diff(np.flatnonzero(d.mandatory))
     assert gaps.max() <= _MAX_SECTION
     assert len(d.pos) > 4 * _MAX_SECTION  # the cut happened

@@ -32,6 +32,7 @@ SUMMARY_FIELDS = (
     "triangles_per_pixel",
     "hausdorff_contour",
     "hausdorff_interpixel",
+    "labels",
     "topology_kept",
     "min_angle_p5",
     "seconds",
@@ -93,22 +94,27 @@ def _n_planes(path: Path) -> int:
     return 1
 
 
-def _read(item: BatchItem, threshold):
+def _read(item: BatchItem, threshold, labels: bool = False):
+    from ._validate import as_labels
     from .cli import image_to_mask, read_image
 
     if item.plane is None:
-        return read_image(item.path, threshold)
+        return read_image(item.path, threshold, labels=labels)
     import tifffile
 
     plane = tifffile.imread(item.path)[item.plane]
+    if labels:
+        return as_labels(plane, name=f"{item.path} plane {item.plane}")
     return image_to_mask(plane, threshold, f"{item.path} plane {item.plane}")
 
 
 def _mesh_one(
     item: BatchItem, outdir: str, suffix: str, threshold, pixel_size, phase_names, params
 ) -> dict:
-    """One task: never raises, returns a summary row."""
-    from . import mesh_image
+    """One task: never raises, returns a summary row. `threshold` is (threshold, labels)."""
+    from . import mesh_image, mesh_labels
+
+    threshold, labels = threshold if isinstance(threshold, tuple) else (threshold, False)
 
     t0 = time.perf_counter()
     row = {
@@ -119,8 +125,8 @@ def _mesh_one(
         "error": "",
     }
     try:
-        mask = _read(item, threshold)
-        res = mesh_image(mask, **params)
+        mask = _read(item, threshold, labels)
+        res = (mesh_labels if labels else mesh_image)(mask, **params)
         out = Path(outdir) / f"{item.name}{suffix}"
         write_mesh(out, res.mesh, pixel_size=pixel_size, phase_names=phase_names)
         rep_path = Path(outdir) / f"{item.name}.json"
@@ -134,6 +140,7 @@ def _mesh_one(
             triangles_per_pixel=round(rep.triangles_per_pixel, 6),
             hausdorff_contour=round(rep.hausdorff_contour, 4),
             hausdorff_interpixel=round(rep.hausdorff_interpixel, 4),
+            labels=rep.n_labels,
             topology_kept=bool(rep.topology["match"]),
             min_angle_p5=round(rep.min_angle["p5"], 2),
         )
@@ -155,6 +162,7 @@ def batch_mesh(
     scheduler: str | None = None,
     workers: int | None = None,
     threshold: str | None = None,
+    labels: bool = False,
     pixel_size: float = 1.0,
     phase_names: dict | None = None,
     progress=None,
@@ -175,6 +183,8 @@ def batch_mesh(
         tasks run in local processes.
     workers : int, optional
         Local processes (default: the number of cores).
+    labels : bool
+        The images are label images: mesh every label as its own region (`mesh_labels`).
     threshold : str, optional
         For grey images: a value or ``"otsu"``.
     pixel_size : float
@@ -201,7 +211,7 @@ def batch_mesh(
     out.mkdir(parents=True, exist_ok=True)
     if not os.access(out, os.W_OK):
         raise OSError(f"cannot write to {out}")
-    args = (str(out), suffix, threshold, pixel_size, phase_names, params)
+    args = (str(out), suffix, (threshold, bool(labels)), pixel_size, phase_names, params)
     if scheduler:
         from distributed import Client, as_completed
 

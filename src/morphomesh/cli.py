@@ -14,10 +14,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import STAGES, mesh_image
-from ._validate import as_mask
+from . import STAGES, mesh_image, mesh_labels
+from ._validate import as_labels, as_mask
 from .io import FORMATS, atomic_output, atomic_write_text, write_mesh
-from .samples import SAMPLES, load_sample
+from .samples import LABEL_SAMPLES, SAMPLES, load_sample
 
 
 class UserError(Exception):
@@ -38,8 +38,9 @@ def _progress_bar(stream):
     return show
 
 
-def read_image(path: str, threshold: str | None):
-    """A 2D mask from a PNG or TIFF file: labels > 0, or a grey image thresholded."""
+def read_image(path: str, threshold: str | None, labels: bool = False):
+    """A 2D mask from a PNG or TIFF file (binary, or a grey image thresholded), or with
+    `labels` the label image itself."""
     import numpy as np
 
     p = Path(path)
@@ -51,6 +52,13 @@ def read_image(path: str, threshold: str | None):
         img = np.asarray(skio.imread(str(p)))
     except Exception as exc:  # unreadable or unknown format
         raise UserError(f"cannot read {path} as an image ({exc})") from None
+    if labels:
+        if img.ndim != 2:
+            raise UserError(f"{path} has shape {img.shape}: a 2D label image is needed")
+        try:
+            return as_labels(img, name=path)
+        except (ValueError, TypeError) as exc:
+            raise UserError(str(exc)) from None
     if img.ndim == 3 and img.shape[-1] in (3, 4) and p.suffix.lower() not in (".tif", ".tiff"):
         from skimage.color import rgb2gray
 
@@ -72,10 +80,15 @@ def image_to_mask(img, threshold: str | None, label: str):
         raise UserError(f"{label} has shape {img.shape}: a 2D image is needed")
     values = np.unique(img)
     if threshold is None:
-        if img.dtype == bool or img.dtype.kind in "iu" and len(values) <= 16:
+        if img.dtype == bool or set(values.tolist()) <= {0, 1}:
             return img > 0
-        if set(values.tolist()) <= {0, 1}:
-            return img > 0
+        if img.dtype.kind in "iu" and len(values) == 2 and values[0] == 0:
+            return img > 0  # 0/255 and similar binary images
+        if img.dtype.kind in "iu":
+            raise UserError(
+                f"{label} holds {len(values)} integer values: mesh each label as its own region "
+                "with --labels, or make a mask with --threshold VALUE (X = image > VALUE)"
+            )
         raise UserError(f"{label} is a grey image: give --threshold VALUE or --threshold otsu")
     try:
         return as_mask(img, name=label, threshold=threshold)
@@ -84,7 +97,7 @@ def image_to_mask(img, threshold: str | None, label: str):
 
 
 def write_overlay(path: Path, mask, mesh) -> None:
-    """A PNG of the mesh over the image, phases coloured."""
+    """A PNG of the mesh over the image, phases (or labels) coloured."""
     try:
         import matplotlib
 
@@ -92,15 +105,23 @@ def write_overlay(path: Path, mask, mesh) -> None:
         import matplotlib.pyplot as plt
     except ImportError:
         raise UserError("--overlay needs matplotlib: pip install matplotlib") from None
+    import numpy as np
+
     H, W = mask.shape
     fig, ax = plt.subplots(figsize=(8, 8 * H / W), dpi=120)
     ax.imshow(mask, cmap="gray", extent=(-0.5, W - 0.5, H - 0.5, -0.5), interpolation="nearest")
-    cmap = matplotlib.colors.ListedColormap(["#b3c2d9", "#f59a59"])
+    phases = np.unique(mesh.phase)
+    if len(phases) <= 2 and set(phases.tolist()) <= {0, 1}:
+        cmap = matplotlib.colors.ListedColormap(["#b3c2d9", "#f59a59"])
+        colour = (mesh.phase > 0).astype(float)
+    else:
+        cmap = plt.get_cmap("tab20")
+        colour = (np.searchsorted(phases, mesh.phase) % 20) / 19.0
     ax.tripcolor(
         mesh.points[:, 1],
         mesh.points[:, 0],
         mesh.triangles,
-        facecolors=(mesh.phase > 0).astype(float),
+        facecolors=colour,
         cmap=cmap,
         alpha=0.55,
         edgecolors="k",
@@ -122,8 +143,15 @@ def _common_options(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--pixel-size", type=float, default=1.0, help="pixel size s (default 1)")
     ap.add_argument(
         "--phase-names",
-        default="complement,object",
-        help="names of phases 0 and 1 in the file (default complement,object)",
+        default=None,
+        help="names in the file: 'A,B' for phases 0 and 1 of a binary image (default "
+        "complement,object), or VALUE=NAME,... for labels (default label_VALUE)",
+    )
+    ap.add_argument(
+        "--labels",
+        action="store_true",
+        help="the image is a label image (uint8/uint16/int32 PNG or TIFF): mesh every label as "
+        "its own region",
     )
     ap.add_argument("--spacing", type=float, help="contour spacing λ (px)")
     ap.add_argument("--interior-spacing", type=float, help="interior spacing θ (px)")
@@ -141,11 +169,25 @@ def _mesh_params(args) -> dict:
     return params
 
 
-def _phase_names(args) -> dict:
-    names = [n.strip() for n in args.phase_names.split(",")]
-    if len(names) != 2:
-        raise UserError(f"--phase-names takes two names, got {args.phase_names!r}")
-    return {0: names[0], 1: names[1]}
+def _phase_names(args) -> dict | None:
+    """``--phase-names a,b`` (binary: Xᶜ, X) or ``VALUE=NAME,...`` (labels)."""
+    if args.phase_names is None:
+        return None
+    items = [n.strip() for n in args.phase_names.split(",")]
+    if all("=" in n for n in items):
+        out = {}
+        for n in items:
+            k, v = n.split("=", 1)
+            try:
+                out[int(k)] = v.strip()
+            except ValueError:
+                raise UserError(f"--phase-names: {k!r} is not a label value") from None
+        return out
+    if len(items) != 2:
+        raise UserError(
+            f"--phase-names takes two names (binary) or VALUE=NAME pairs, got {args.phase_names!r}"
+        )
+    return {0: items[0], 1: items[1]}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -154,7 +196,9 @@ def _parser() -> argparse.ArgumentParser:
         description="Mesh a segmented 2D image by morphological constrained Delaunay "
         "triangulation, export it for a finite-element solver and report its fidelity.",
     )
-    ap.add_argument("image", nargs="?", help="PNG or TIFF segmentation (labels > 0 are X)")
+    ap.add_argument(
+        "image", nargs="?", help="PNG or TIFF segmentation (binary; a label image with --labels)"
+    )
     ap.add_argument("-o", "--output", help=f"mesh file to write ({', '.join(FORMATS)})")
     ap.add_argument(
         "--sample",
@@ -205,6 +249,7 @@ def _run_batch(argv) -> int:
         scheduler=args.scheduler,
         workers=args.workers,
         threshold=args.threshold,
+        labels=args.labels,
         pixel_size=args.pixel_size,
         phase_names=phase_names,
         progress=show,
@@ -248,15 +293,18 @@ def _run(args) -> int:
             f"use one of {', '.join(FORMATS)}"
         )
     phase_names = _phase_names(args)
+    as_label_image = args.labels
     if args.image:
-        mask = read_image(args.image, args.threshold)
+        mask = read_image(args.image, args.threshold, labels=args.labels)
         label = args.image
     else:
         name = args.sample or "article"
         mask = load_sample(name)
         label = f"sample '{name}'"
+        as_label_image = as_label_image or name in LABEL_SAMPLES
     progress = None if args.quiet else _progress_bar(sys.stderr)
-    result = mesh_image(mask, progress=progress, **_mesh_params(args))
+    mesh = mesh_labels if as_label_image else mesh_image
+    result = mesh(mask, progress=progress, **_mesh_params(args))
     rep = result.report
     if args.output:
         write_mesh(
