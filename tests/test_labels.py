@@ -496,8 +496,10 @@ def test_binary_labels_are_mesh_image():
 
 
 def test_same_seed_same_mesh():
-    lab = grains((90, 110), n=40, seed=5)
-    a = mesh_labels(lab, seed=3, report=False).mesh
+    lab = grains((120, 140), n=12, seed=5)
+    run = mesh_labels(lab, seed=3, report=False)
+    assert len(run.interior) > 0  # grains large enough for the hit-and-run points
+    a = run.mesh
     b = mesh_labels(lab, seed=3, report=False).mesh
     assert np.array_equal(a.points, b.points)
     assert np.array_equal(a.triangles, b.triangles)
@@ -535,7 +537,7 @@ def test_two_label_saddle_follows_priority(block, background, joined, connectivi
     winner = joined[connectivity]
     loser = ({int(v) for v in np.ravel(block)} - {winner}).pop()
     topo = result.report.topology["mesh"]
-    assert topo[winner]["components"] == (1 if winner != background else 1)
+    assert topo[winner]["components"] == 1
     if loser != background:
         assert topo[loser]["components"] == 2
     assert mesh_components(result.mesh)[winner] == 1

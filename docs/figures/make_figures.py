@@ -70,14 +70,16 @@ def method():
     ax.imshow(x, cmap="gray", extent=ext, interpolation="nearest")
     ax.set_title("(a) the binary image X")
     ax = axes[0, 1]
-    lab = r.contour.astype(int) + 2 * r.contour_complement
+    # r.contour is every label's contour: split it into ∂⁻X (label 1) and ∂⁻Xᶜ (label 0)
+    inside = r.labels.astype(bool)
+    lab = (r.contour & inside).astype(int) + 2 * (r.contour & ~inside)
     ax.imshow(
         np.ma.masked_equal(lab, 0),
         cmap=matplotlib.colors.ListedColormap(["#d62728", "#1f77b4"]),
         extent=ext,
         interpolation="nearest",
     )
-    tz = np.ma.masked_equal(r.thin.region.astype(int) + 2 * r.thin_complement.region, 0)
+    tz = np.ma.masked_equal((r.thin.region & inside).astype(int) + 2 * (r.thin.region & ~inside), 0)
     ax.imshow(
         tz,
         cmap=matplotlib.colors.ListedColormap(["#2ca02c", "#ff7f0e"]),

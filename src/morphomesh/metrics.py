@@ -14,14 +14,13 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy import ndimage as ndi
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ._accel import kernels
-from ._geometry import cell_lists, cross, sample_segments
-from ._validate import as_mask, check_connectivity
+from ._geometry import cell_lists, sample_segments
+from ._validate import check_connectivity
 from .mesh import Mesh
 from .morphology import inner_gradient
 
@@ -675,7 +674,11 @@ def _image_euler(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
     d_main = (tl == br) & (tl != tr) & (tl != bl)
     d_anti = (tr == bl) & (tr != tl) & (tr != br)
     main, anti = saddle_joins(R, connectivity)
-    V = V + np.bincount(tl[d_main & ~main], minlength=L) + np.bincount(tr[d_anti & ~anti], minlength=L)
+    V = (
+        V
+        + np.bincount(tl[d_main & ~main], minlength=L)
+        + np.bincount(tr[d_anti & ~anti], minlength=L)
+    )
     return V - E + F
 
 

@@ -352,9 +352,7 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
         skel |= sx | sc
         skel_c |= sx | sc
         ex, ec = np.argwhere(end_points(sx)), np.argwhere(end_points(sc))
-        tips = np.concatenate(
-            [_branch_tip(sx, x, ex, depth), _branch_tip(sc, ~x, ec, depth)]
-        )
+        tips = np.concatenate([_branch_tip(sx, x, ex, depth), _branch_tip(sc, ~x, ec, depth)])
         ends = np.concatenate([ex, ec]).astype(np.int64)
         is_exo = np.r_[np.zeros(len(ex), bool), np.ones(len(ec), bool)]
         found.append((1, ends, tips, is_exo))

@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import as_mask
+from .._validate import as_labels, as_mask
 from ..skeleton import KIND_NAMES
+
+#: The two ways to read a Labels layer.
+EACH_LABEL, FOREGROUND = "each label", "foreground vs background"
 
 #: Colours of the remarkable point kinds, as in the article's Figure 4.
 KIND_COLOURS = {"convexity": "red", "concavity": "green", "cusp": "blue"}
@@ -65,30 +68,74 @@ def mask_from_layer(layer, *, threshold: float | None = None) -> np.ndarray:
     )
 
 
+def segmentation_from_layer(layer, *, mode: str = EACH_LABEL, threshold: float | None = None):
+    """The array to mesh and whether it is a label image.
+
+    A Labels layer is labels: with `mode` ``"each label"`` (the default) every label is its own
+    region (`mesh_labels`); with ``"foreground vs background"`` it is the mask label > 0. An
+    Image layer is a mask (binary, or grey with a threshold; see `mask_from_layer`).
+
+    Returns
+    -------
+    data : (M, N) ndarray (int64 labels or bool mask)
+    is_labels : bool
+    """
+    if mode not in (EACH_LABEL, FOREGROUND):
+        raise ValueError(f"mode must be {EACH_LABEL!r} or {FOREGROUND!r}, got {mode!r}")
+    if type(layer).__name__ == "Labels" and mode == EACH_LABEL:
+        mask_from_layer(layer)  # the same checks (2D, kind) and messages
+        return as_labels(np.asarray(layer.data), name=f"layer '{layer.name}'"), True
+    return mask_from_layer(layer, threshold=threshold), False
+
+
+def label_colours(layer, values) -> np.ndarray:
+    """(L, 4) RGBA of each label value as the Labels layer draws it (its own colours)."""
+    values = np.asarray(values)
+    get = getattr(layer, "get_color", None)
+    out = np.zeros((len(values), 4))
+    for k, v in enumerate(values):
+        c = get(int(v)) if get is not None else None
+        out[k] = c if c is not None else (0.5, 0.5, 0.5, 1.0)
+        if out[k, 3] == 0:  # the background is transparent in the layer: grey in the mesh
+            out[k] = (0.70, 0.76, 0.85, 1.0)
+    return out
+
+
 def _meta(base: str, suffix: str, meta: dict, **extra) -> dict:
     return {"name": f"{base} {suffix}", **meta, **extra}
 
 
-def contour_tuple(contour, contour_complement, base: str, meta: dict):
-    """Labels: ∂⁻X = 1, ∂⁻(Xᶜ) = 2."""
-    data = contour.astype(np.uint8) + 2 * contour_complement.astype(np.uint8)
+def contour_tuple(contour, labels, base: str, meta: dict):
+    """Labels: each contour pixel ∂⁻ℓ holds 1 + the rank of its label (0 off the contour); in
+    a binary image ∂⁻(Xᶜ) = 1 and ∂⁻X = 2."""
+    lab = np.asarray(labels)
+    _, rank = np.unique(lab, return_inverse=True)
+    data = np.where(contour, rank.reshape(lab.shape) + 1, 0).astype(np.int32)
     return (data, _meta(base, "contour", meta), "labels")
 
 
-def thin_tuple(thin, thin_complement, base: str, meta: dict):
-    """Labels: P(X) = 1, P(Xᶜ) (narrow gaps) = 2, their contour parts 3 and 4."""
+def thin_tuple(thin, base: str, meta: dict):
+    """Labels: the thin zones P(ℓ) of every label = 1, their contour part P_g = 2."""
     data = np.zeros(thin.region.shape, np.uint8)
     data[thin.region] = 1
-    data[thin_complement.region] = 2
-    data[thin.contour] = 3
-    data[thin_complement.contour] = 4
+    data[thin.contour] = 2
     return (data, _meta(base, "thin zones", meta), "labels")
 
 
 def skeleton_tuple(skel, skel_complement, base: str, meta: dict):
-    """Labels: S(X) = 1, S(Xᶜ) = 2."""
+    """Labels: S(ℓ) of every label = 1, S(ℓᶜ) near ℓ = 2 (both where they meet: 3)."""
     data = skel.astype(np.uint8) + 2 * skel_complement.astype(np.uint8)
     return (data, _meta(base, "skeletons", meta), "labels")
+
+
+def junction_tuple(pslg, base: str, meta: dict):
+    """Points: the junctions of the boundary graph (three or four labels, or an interface
+    meeting the image border), fixed vertices of the PSLG."""
+    return (
+        pslg.vertices[pslg.junction].copy(),
+        _meta(base, "junctions", meta, face_color="magenta", size=3.0, border_width=0.0),
+        "points",
+    )
 
 
 def remarkable_tuple(remarkable, base: str, meta: dict):
@@ -155,8 +202,23 @@ def interior_tuple(interior, base: str, meta: dict):
     )
 
 
-def mesh_surface_tuple(mesh, base: str, meta: dict):
-    """Surface: vertices repeated per triangle so each triangle takes its phase's colour.
+def _phase_colours(mesh, colours) -> np.ndarray:
+    """(T, 4) RGBA per triangle: from `colours` (label value -> RGBA, e.g. a Labels layer's)
+    or the binary phase colours, or a fixed cycle for many labels."""
+    values, idx = np.unique(mesh.phase, return_inverse=True)
+    idx = idx.ravel()
+    if colours is not None:
+        table = np.array([colours[int(v)] for v in values], dtype=float).reshape(-1, 4)
+    elif set(values.tolist()) <= {0, 1}:
+        table = PHASE_COLOURS[values]
+    else:
+        rng = np.random.default_rng(0)
+        table = np.c_[rng.uniform(0.25, 0.95, (len(values), 3)), np.ones(len(values))]
+    return table[idx]
+
+
+def mesh_surface_tuple(mesh, base: str, meta: dict, colours=None):
+    """Surface: vertices repeated per triangle so each triangle takes its label's colour.
 
     A Surface layer draws 100 000 triangles in a fraction of a second, where a Shapes layer of
     polygons takes seconds for a few thousand; the wireframe shows the edges.
@@ -164,14 +226,14 @@ def mesh_surface_tuple(mesh, base: str, meta: dict):
     T = mesh.n_triangles
     verts = mesh.points[mesh.triangles].reshape(-1, 2)
     faces = np.arange(3 * T, dtype=np.int64).reshape(T, 3)
-    colours = np.repeat(PHASE_COLOURS[np.clip(mesh.phase, 0, 1)], 3, axis=0)
+    rgba = np.repeat(_phase_colours(mesh, colours), 3, axis=0)
     return (
         (verts, faces),
         _meta(
             base,
             "mesh",
             meta,
-            vertex_colors=colours,
+            vertex_colors=rgba,
             wireframe={"visible": True, "color": "black", "width": 0.5},
             opacity=0.8,
             metadata={"morphomesh_mesh": mesh},
@@ -194,7 +256,7 @@ def mesh_from_layer_data(data, meta: dict):
     return mesh, float(scale[0])
 
 
-def mesh_shapes_tuple(mesh, base: str, meta: dict):
+def mesh_shapes_tuple(mesh, base: str, meta: dict, colours=None):
     """Shapes: one polygon per triangle (selectable, editable); for small meshes only."""
     if mesh.n_triangles > MAX_SHAPES_TRIANGLES:
         raise ValueError(
@@ -202,7 +264,7 @@ def mesh_shapes_tuple(mesh, base: str, meta: dict):
             f"{MAX_SHAPES_TRIANGLES}); use the Surface layer"
         )
     polys = list(mesh.points[mesh.triangles])
-    colours = PHASE_COLOURS[np.clip(mesh.phase, 0, 1)]
+    face = _phase_colours(mesh, colours)
     return (
         polys,
         _meta(
@@ -210,7 +272,7 @@ def mesh_shapes_tuple(mesh, base: str, meta: dict):
             "mesh triangles",
             meta,
             shape_type="polygon",
-            face_color=colours,
+            face_color=face,
             edge_color="black",
             edge_width=0.1,
             features={"phase": mesh.phase.astype(int)},
@@ -219,17 +281,21 @@ def mesh_shapes_tuple(mesh, base: str, meta: dict):
     )
 
 
-def result_tuples(result, base: str, meta: dict, *, with_shapes: bool = False):
-    """Every stage of a `MeshResult` as layer-data tuples, in drawing order."""
+def result_tuples(
+    result, base: str, meta: dict, *, with_shapes: bool = False, colours=None
+) -> list:
+    """Every stage of a `MeshResult` as layer-data tuples, in drawing order. `colours` maps
+    label values to RGBA (a Labels layer's own colours) for the mesh."""
     out = [
-        contour_tuple(result.contour, result.contour_complement, base, meta),
-        thin_tuple(result.thin, result.thin_complement, base, meta),
+        contour_tuple(result.contour, result.labels, base, meta),
+        thin_tuple(result.thin, base, meta),
         skeleton_tuple(result.skeleton, result.skeleton_complement, base, meta),
-        mesh_surface_tuple(result.mesh, base, meta),
+        mesh_surface_tuple(result.mesh, base, meta, colours),
         *pslg_tuples(result.pslg, base, meta),
         interior_tuple(result.interior, base, meta),
         remarkable_tuple(result.remarkable, base, meta),
+        junction_tuple(result.pslg, base, meta),
     ]
     if with_shapes and result.mesh.n_triangles <= MAX_SHAPES_TRIANGLES:
-        out.append(mesh_shapes_tuple(result.mesh, base, meta))
+        out.append(mesh_shapes_tuple(result.mesh, base, meta, colours))
     return out

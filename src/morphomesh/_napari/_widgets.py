@@ -1,8 +1,9 @@
 """napari widgets: one per morphological stage, and the whole pipeline off the GUI thread.
 
-Each stage widget is a thin magicgui function: it reads the chosen layer into a mask, runs the
-core up to that stage (`morphomesh.mesh_image_steps(..., until=stage)`) and returns layer-data
-tuples with names derived from the input layer, so a re-run updates the same layers. Every
+Each stage widget is a thin magicgui function: it reads the chosen layer (a Labels layer label
+by label, or as foreground vs background; an Image layer thresholded), runs the core up to that
+stage (`morphomesh.mesh_labels_steps` or `mesh_image_steps` with ``until=stage``) and returns
+layer-data tuples with names derived from the input layer, so a re-run updates the same layers. Every
 layer inherits the input's scale and translate. No algorithm lives here.
 
 Annotations are real types (no ``from __future__ import annotations``): magicgui reads them at
@@ -10,6 +11,7 @@ run time.
 """
 
 import napari
+import numpy as np
 from magicgui import magic_factory
 from magicgui.widgets import (
     CheckBox,
@@ -27,23 +29,32 @@ from napari.layers import Layer
 from napari.types import LayerDataTuple
 from napari.utils.notifications import show_error, show_info
 
-from .. import MeshParams, mesh_image_steps
-from ..morphology import inner_gradient, outer_gradient
+from .. import MeshParams, mesh_image_steps, mesh_labels_steps
+from ..morphology import inner_gradient, label_contour, outer_gradient
 from ..skeleton import skeleton
 from . import _convert as cv
 
 _DEFAULTS = MeshParams()
-_CONNECTIVITY = {"X 8-connected (complement 4)": 2, "X 4-connected (complement 8)": 1}
+_CONNECTIVITY = {
+    "objects 8-connected (background 4)": 2,
+    "objects 4-connected (background 8)": 1,
+}
+_MODES = [cv.EACH_LABEL, cv.FOREGROUND]
 
 
-def _mask(layer: Layer, otsu: bool, threshold: float):
+def _segmentation(layer: Layer, otsu: bool, threshold: float, mode: str = cv.EACH_LABEL):
     if layer is None:
         raise ValueError("choose a segmentation layer (Labels) or an Image layer")
-    return cv.mask_from_layer(layer, threshold=None if otsu else threshold)
+    return cv.segmentation_from_layer(layer, mode=mode, threshold=None if otsu else threshold)
 
 
-def _run_until(layer, stage, otsu, threshold, **params):
-    gen = mesh_image_steps(_mask(layer, otsu, threshold), until=stage, report=False, **params)
+def _steps(data, is_labels, **kw):
+    return (mesh_labels_steps if is_labels else mesh_image_steps)(data, **kw)
+
+
+def _run_until(layer, stage, otsu, threshold, mode=cv.EACH_LABEL, **params):
+    data, is_labels = _segmentation(layer, otsu, threshold, mode)
+    gen = _steps(data, is_labels, until=stage, report=False, **params)
     while True:
         try:
             next(gen)
@@ -51,14 +62,17 @@ def _run_until(layer, stage, otsu, threshold, **params):
             return stop.value
 
 
-@magic_factory(call_button="Contour", footprint={"choices": ["cross", "square"]})
+@magic_factory(
+    call_button="Contour", footprint={"choices": ["cross", "square"]}, mode={"choices": _MODES}
+)
 def contour_widget(
     layer: Layer,
     footprint: str = "cross",
+    mode: str = cv.EACH_LABEL,
     otsu: bool = True,
     threshold: float = 0.5,
 ) -> LayerDataTuple:
-    """Inner gradient ∂⁻X = X \\ ε_B(X) and ∂⁻(Xᶜ), as a Labels layer (1 and 2).
+    """Inner gradient ∂⁻ℓ of every label (binary: ∂⁻(Xᶜ) = 1, ∂⁻X = 2), as a Labels layer.
 
     Parameters
     ----------
@@ -72,14 +86,21 @@ def contour_widget(
     threshold : float
         For a grey Image layer when Otsu is off: X = image > threshold.
     """
-    x = _mask(layer, otsu, threshold)
+    data, is_labels = _segmentation(layer, otsu, threshold, mode)
     meta = cv.layer_meta(layer)
-    return cv.contour_tuple(
-        inner_gradient(x, footprint=footprint),
-        outer_gradient(x, footprint=footprint),
-        layer.name,
-        meta,
-    )
+    if is_labels and footprint == "cross":
+        contour = label_contour(data)
+    elif is_labels:
+        from scipy import ndimage as ndi
+
+        contour = ndi.minimum_filter(data, 3, mode="nearest") != ndi.maximum_filter(
+            data, 3, mode="nearest"
+        )
+    else:
+        contour = inner_gradient(data, footprint=footprint) | outer_gradient(
+            data, footprint=footprint
+        )
+    return cv.contour_tuple(contour, data, layer.name, meta)
 
 
 @magic_factory(call_button="Thin zones", radius={"min": 0.5, "max": 50.0, "step": 0.5})
@@ -103,7 +124,7 @@ def thin_zones_widget(
         For a grey Image layer when Otsu is off: X = image > threshold.
     """
     res = _run_until(layer, "thin zones", otsu, threshold, thin_radius=radius)
-    return cv.thin_tuple(res.thin, res.thin_complement, layer.name, cv.layer_meta(layer))
+    return cv.thin_tuple(res.thin, layer.name, cv.layer_meta(layer))
 
 
 @magic_factory(call_button="Skeletons")
@@ -119,8 +140,13 @@ def skeletons_widget(layer: Layer, otsu: bool = True, threshold: float = 0.5) ->
     threshold : float
         For a grey Image layer when Otsu is off: X = image > threshold.
     """
-    x = _mask(layer, otsu, threshold)
-    return cv.skeleton_tuple(skeleton(x), skeleton(~x), layer.name, cv.layer_meta(layer))
+    data, is_labels = _segmentation(layer, otsu, threshold)
+    if is_labels:
+        res = _run_until(layer, "skeletons", otsu, threshold)
+        return cv.skeleton_tuple(
+            res.skeleton, res.skeleton_complement, layer.name, cv.layer_meta(layer)
+        )
+    return cv.skeleton_tuple(skeleton(data), skeleton(~data), layer.name, cv.layer_meta(layer))
 
 
 @magic_factory(
@@ -130,7 +156,7 @@ def skeletons_widget(layer: Layer, otsu: bool = True, threshold: float = 0.5) ->
 )
 def remarkable_points_widget(
     layer: Layer,
-    connectivity: str = "X 8-connected (complement 4)",
+    connectivity: str = "objects 8-connected (background 4)",
     max_depth: float = _DEFAULTS.max_depth,
     otsu: bool = True,
     threshold: float = 0.5,
@@ -173,7 +199,7 @@ def pslg_widget(
     thin_radius: float = _DEFAULTS.thin_radius,
     thin_factor: float = _DEFAULTS.thin_factor,
     tolerance: float = _DEFAULTS.tolerance,
-    connectivity: str = "X 8-connected (complement 4)",
+    connectivity: str = "objects 8-connected (background 4)",
     otsu: bool = True,
     threshold: float = 0.5,
 ) -> list[LayerDataTuple]:
@@ -209,7 +235,11 @@ def pslg_widget(
         tolerance=tolerance,
         connectivity=_CONNECTIVITY[connectivity],
     )
-    return cv.pslg_tuples(res.pslg, layer.name, cv.layer_meta(layer))
+    meta = cv.layer_meta(layer)
+    return [
+        *cv.pslg_tuples(res.pslg, layer.name, meta),
+        cv.junction_tuple(res.pslg, layer.name, meta),
+    ]
 
 
 @magic_factory(call_button="Interior points", interior_spacing={"min": 1.0, "max": 500.0})
@@ -297,10 +327,19 @@ def triangulation_widget(
         seed=seed,
     )
     meta = cv.layer_meta(layer)
-    out = [cv.mesh_surface_tuple(res.mesh, layer.name, meta)]
+    colours = _colours(layer, res.mesh)
+    out = [cv.mesh_surface_tuple(res.mesh, layer.name, meta, colours)]
     if as_shapes:
-        out.append(cv.mesh_shapes_tuple(res.mesh, layer.name, meta))
+        out.append(cv.mesh_shapes_tuple(res.mesh, layer.name, meta, colours))
     return out
+
+
+def _colours(layer, mesh):
+    """A Labels layer's own colours for the mesh's labels (None for binary or Image layers)."""
+    values = np.unique(mesh.phase)
+    if type(layer).__name__ != "Labels" or set(values.tolist()) <= {0, 1}:
+        return None
+    return dict(zip(values.tolist(), cv.label_colours(layer, values), strict=True))
 
 
 def replace_layers(viewer: napari.Viewer, tuples) -> list[Layer]:
@@ -367,6 +406,13 @@ class MeshWidget(Container):
         self._connectivity = ComboBox(
             choices=list(_CONNECTIVITY), label="connectivity", tooltip=_tooltip("connectivity")
         )
+        self._mode = ComboBox(
+            choices=_MODES,
+            value=cv.EACH_LABEL,
+            label="labels",
+            tooltip="a Labels layer: mesh each label as its own region, or foreground "
+            "(label > 0) vs background",
+        )
         self._otsu = CheckBox(value=True, label="otsu (grey images)")
         self._threshold = FloatSpinBox(value=0.5, min=-1e9, max=1e9, label="threshold")
         self._shapes = CheckBox(value=False, label="triangles as shapes")
@@ -381,6 +427,7 @@ class MeshWidget(Container):
                 self._layer,
                 *self._params.values(),
                 self._connectivity,
+                self._mode,
                 self._otsu,
                 self._threshold,
                 self._shapes,
@@ -391,8 +438,15 @@ class MeshWidget(Container):
             ]
         )
         self._button.changed.connect(self.run)
+        self._layer.changed.connect(self._on_layer)
+        self._on_layer()
         viewer.layers.events.inserted.connect(self._layer.reset_choices)
         viewer.layers.events.removed.connect(self._layer.reset_choices)
+
+    def _on_layer(self, *_):
+        """Otsu is for grey Image layers: off for a Labels layer."""
+        layer = self._layer.value
+        self._otsu.value = type(layer).__name__ != "Labels"
 
     def params(self) -> MeshParams:
         """The parameters as set in the widget."""
@@ -406,7 +460,9 @@ class MeshWidget(Container):
 
         layer = self._layer.value
         try:
-            mask = _mask(layer, self._otsu.value, self._threshold.value)
+            data, is_labels = _segmentation(
+                layer, self._otsu.value, self._threshold.value, self._mode.value
+            )
             params = self.params()
         except (ValueError, TypeError) as exc:
             self._fail(exc)
@@ -417,9 +473,10 @@ class MeshWidget(Container):
         self._progress.value = 0
         self._report.value = ""
         self.running = True
+        self._layer_obj = layer
         self.worker = create_worker(
-            mesh_image_steps,
-            mask,
+            mesh_labels_steps if is_labels else mesh_image_steps,
+            data,
             params=params,
             _connect={
                 "yielded": self._on_progress,
@@ -439,7 +496,13 @@ class MeshWidget(Container):
         self.result = result
         replace_layers(
             self._viewer,
-            cv.result_tuples(result, self._base, self._meta, with_shapes=self._shapes.value),
+            cv.result_tuples(
+                result,
+                self._base,
+                self._meta,
+                with_shapes=self._shapes.value,
+                colours=_colours(self._layer_obj, result.mesh),
+            ),
         )
         self._progress.value = 100
         self._stage.value = "done"
