@@ -3,8 +3,8 @@
 Each stage widget is a thin magicgui function: it reads the chosen layer (a Labels layer label
 by label, or as foreground vs background; an Image layer thresholded), runs the core up to that
 stage (`morphomesh.mesh_labels_steps` or `mesh_image_steps` with ``until=stage``) and returns
-layer-data tuples with names derived from the input layer, so a re-run updates the same layers. Every
-layer inherits the input's scale and translate. No algorithm lives here.
+layer-data tuples with names derived from the input layer, so a re-run updates the same
+layers. Every layer inherits the input's scale and translate. No algorithm lives here.
 
 Annotations are real types (no ``from __future__ import annotations``): magicgui reads them at
 run time.
