@@ -34,6 +34,15 @@ contributions:
     - id: morphomesh.sample_micrograph
       python_name: morphomesh._napari._sample_data:micrograph_sample
       title: Micrograph-like segmentation (binary)
+    - id: morphomesh.sample_nuclei
+      python_name: morphomesh._napari._sample_data:nuclei_sample
+      title: Touching nuclei (labels)
+    - id: morphomesh.sample_grains
+      python_name: morphomesh._napari._sample_data:grains_sample
+      title: Grain map (labels)
+    - id: morphomesh.sample_phases
+      python_name: morphomesh._napari._sample_data:phases_sample
+      title: Three-phase material (labels)
     - id: morphomesh.sample_coins
       python_name: morphomesh._napari._sample_data:coins_sample
       title: Coins (scikit-image) and their segmentation
@@ -91,6 +100,15 @@ contributions:
     - command: morphomesh.sample_micrograph
       key: micrograph
       display_name: Micrograph-like segmentation (morphomesh)
+    - command: morphomesh.sample_nuclei
+      key: nuclei
+      display_name: Touching nuclei, labels (morphomesh)
+    - command: morphomesh.sample_grains
+      key: grains
+      display_name: Grain map, labels (morphomesh)
+    - command: morphomesh.sample_phases
+      key: phases
+      display_name: Three-phase material, labels (morphomesh)
     - command: morphomesh.sample_coins
       key: coins
       display_name: Coins and segmentation (morphomesh)

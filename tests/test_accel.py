@@ -86,13 +86,15 @@ def test_far_check_kernel_matches_numpy(labelled):
         slow = pg._far_from_centres(d, i, j, ranks, chain_ranks)
     assert 0 < slow.sum() < len(slow)  # both answers occur
     np.testing.assert_array_equal(fast, slow)
-    # the chord's own pair of labels decides: the same chords checked against swapped pairs
-    # (the centres of the other labels) give another answer, in both versions alike
+    # the contour pixels are those of one label along its interface with the other: with the
+    # right label of each chain replaced by another one, other pixels count, in both alike
     if labelled:
-        other = np.roll(chain_ranks, 1, axis=0)
-        fast2 = pg._far_from_centres(d, i, j, ranks, other)
+        L = len(g.values)
+        pairs = chain_ranks.copy()
+        pairs[:, 1] = (pairs[:, 1] + rng.integers(1, L, len(pairs))) % L
+        fast2 = pg._far_from_centres(d, i, j, ranks, pairs)
         with _accel.numpy_only():
-            slow2 = pg._far_from_centres(d, i, j, ranks, other)
+            slow2 = pg._far_from_centres(d, i, j, ranks, pairs)
         np.testing.assert_array_equal(fast2, slow2)
         assert not np.array_equal(slow2, slow)
 

@@ -50,8 +50,9 @@ def test_pslg_is_simple_and_faithful(make):
     # every vertex has degree 2, except chain ends on the border and triple junctions (3)
     deg = np.bincount(g.segments.ravel(), minlength=len(g.vertices))
     assert set(deg.tolist()) <= {2, 3}
-    assert (deg == 3).sum() == (2 if make is three_labels else 0)
-    assert (deg[g.junction] == 3).all()
+    n_junctions = 2 if make is three_labels else 0
+    assert g.junction.sum() == n_junctions == len(loops.junctions)
+    assert (deg[g.junction] == 3).all() and (deg == 3).sum() == n_junctions
     # the interface lies within the tolerance of the inter-pixel boundary
     crack = _crack_segments(x)
     s = g.interface_segments

@@ -38,8 +38,12 @@ def test_samples_open(make_napari_viewer):
     viewer = make_napari_viewer()
     viewer.open_sample("morphomesh", "article")
     viewer.open_sample("morphomesh", "coins")
+    viewer.open_sample("morphomesh", "nuclei")
+    viewer.open_sample("morphomesh", "grains")
     names = [layer.name for layer in viewer.layers]
     assert "article shape" in names and "coins segmentation" in names
+    assert "nuclei" in names and "grains" in names
+    assert len(np.unique(viewer.layers["grains"].data)) > 100
 
 
 def _check_meta(new, layer):
@@ -53,8 +57,9 @@ def test_contour_widget_matches_the_core(viewer_with_sample):
     widget(layer)
     out = viewer.layers["seg contour"]
     assert type(out).__name__ == "Labels"
-    assert np.array_equal(out.data == 1, morphomesh.inner_gradient(mask))
-    assert np.array_equal(out.data == 2, morphomesh.outer_gradient(mask))
+    # each contour pixel holds 1 + the rank of its label: Xᶜ 1, X 2
+    assert np.array_equal(out.data == 2, morphomesh.inner_gradient(mask))
+    assert np.array_equal(out.data == 1, morphomesh.outer_gradient(mask))
     _check_meta(out, layer)
     widget(layer)  # a re-run updates the same layer
     assert [lyr.name for lyr in viewer.layers].count("seg contour") == 1
@@ -63,12 +68,14 @@ def test_contour_widget_matches_the_core(viewer_with_sample):
 def test_thin_and_skeleton_widgets(viewer_with_sample):
     viewer, layer, mask = viewer_with_sample
     w.thin_zones_widget()(layer, radius=2.0)
-    tz = morphomesh.thin_zones(mask, 2.0)
+    tz, tzc = morphomesh.thin_zones(mask, 2.0), morphomesh.thin_zones(~mask, 2.0)
     data = viewer.layers["seg thin zones"].data
-    assert np.array_equal(np.isin(data, (1, 3)), tz.region)
+    assert np.array_equal(data > 0, tz.region | tzc.region)
+    assert np.array_equal(data == 2, tz.contour | tzc.contour)
     w.skeletons_widget()(layer)
     sk = viewer.layers["seg skeletons"].data
     assert np.array_equal(sk == 1, morphomesh.skeleton(mask))
+    assert np.array_equal(sk == 2, morphomesh.skeleton(~mask))
 
 
 def test_remarkable_points_are_coloured_by_kind(viewer_with_sample):
@@ -76,8 +83,9 @@ def test_remarkable_points_are_coloured_by_kind(viewer_with_sample):
     w.remarkable_points_widget()(layer)
     pts = viewer.layers["seg remarkable points"]
     assert type(pts).__name__ == "Points"
-    rp = morphomesh.remarkable_points(mask)
+    rp = morphomesh.mesh_image(mask, report=False, until="remarkable points").remarkable
     assert np.allclose(pts.data, rp.position)
+    assert len(rp) > 10
     kinds = np.asarray(pts.features["kind"])
     red = np.array([1.0, 0.0, 0.0, 1.0])
     for k, colour in zip(kinds, pts.face_color, strict=True):
@@ -105,6 +113,43 @@ def test_pslg_interior_and_triangulation_widgets(viewer_with_sample):
     tri_shapes = viewer.layers["seg mesh triangles"]
     assert len(tri_shapes.data) == ref.mesh.n_triangles
     _check_meta(surf, layer)
+
+
+def test_labels_layer_is_meshed_label_by_label(make_napari_viewer, qtbot):
+    """A scripted session: the manifest's widget on the active Labels layer, then run()."""
+    viewer = make_napari_viewer()
+    labels = morphomesh.load_sample("nuclei")[:128, :128]
+    layer = viewer.add_labels(labels, name="nuclei")
+    dock, widget = viewer.window.add_plugin_dock_widget("morphomesh", "Mesh segmentation")
+    widget._layer.value = layer
+    assert widget._otsu.value is False  # Otsu is for grey images
+    assert widget.run() is not None
+    qtbot.waitUntil(lambda: not widget.running, timeout=120_000)
+    res = widget.result
+    assert res.report.ok
+    assert set(np.unique(res.mesh.phase)) == set(np.unique(labels))
+    # the mesh takes the Labels layer's own colours
+    surf = viewer.layers["nuclei mesh"]
+    t = int(np.flatnonzero(res.mesh.phase == np.unique(labels)[1])[0])
+    assert np.allclose(surf.vertex_colors[3 * t], layer.get_color(int(np.unique(labels)[1])))
+    junctions = viewer.layers["nuclei junctions"]
+    assert len(junctions.data) == int(res.pslg.junction.sum()) > 0
+    # foreground vs background merges the labels again
+    widget._mode.value = cv.FOREGROUND
+    widget.run()
+    qtbot.waitUntil(lambda: not widget.running, timeout=120_000)
+    assert set(np.unique(widget.result.mesh.phase)) == {0, 1}
+
+
+def test_stage_widgets_accept_labels(make_napari_viewer):
+    viewer = make_napari_viewer()
+    labels = morphomesh.load_sample("phases")[:100, :120]
+    layer = viewer.add_labels(labels, name="ph")
+    w.pslg_widget()(layer)
+    ref = morphomesh.mesh_labels(labels, report=False)
+    assert np.allclose(viewer.layers["ph PSLG vertices"].data, ref.pslg.vertices)
+    w.triangulation_widget()(layer)
+    assert len(viewer.layers["ph mesh"].data[1]) == ref.mesh.n_triangles
 
 
 def test_image_layer_needs_2d_and_is_thresholded(make_napari_viewer):
@@ -164,6 +209,7 @@ def test_errors_reach_the_user(viewer_with_sample, qtbot, monkeypatch):
         raise morphomesh.StageError("stage 'pslg' failed: boom")
 
     monkeypatch.setattr(w, "mesh_image_steps", broken)
+    monkeypatch.setattr(w, "mesh_labels_steps", broken)
     widget._layer.value = layer
     assert widget.run() is not None
     qtbot.waitUntil(lambda: not widget.running, timeout=60_000)

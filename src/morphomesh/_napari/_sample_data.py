@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..samples import article_shape, synthetic_micrograph
+from ..samples import article_shape, grain_map, nuclei, synthetic_micrograph, three_phase
 
 
 def article_sample():
@@ -33,3 +33,18 @@ def coins_sample():
         (img, {"name": "coins"}, "image"),
         (seg.astype(np.uint8), {"name": "coins segmentation"}, "labels"),
     ]
+
+
+def nuclei_sample():
+    """Touching nuclei as an instance segmentation (Labels: 0 background, 1..n nuclei)."""
+    return [(nuclei(), {"name": "nuclei"}, "labels")]
+
+
+def grains_sample():
+    """A grain map of 120 grains, no background (Labels)."""
+    return [(grain_map(), {"name": "grains"}, "labels")]
+
+
+def phases_sample():
+    """A three-phase material, labels 0, 1, 2 (a multi-Otsu segmentation)."""
+    return [(three_phase(), {"name": "three phases"}, "labels")]

@@ -141,6 +141,9 @@ def skeletons_widget(layer: Layer, otsu: bool = True, threshold: float = 0.5) ->
         For a grey Image layer when Otsu is off: X = image > threshold.
     """
     data, is_labels = _segmentation(layer, otsu, threshold)
+    values = np.unique(data) if is_labels else None
+    if is_labels and len(values) == 2:  # two labels: the higher is X
+        data, is_labels = data == values[1], False
     if is_labels:
         res = _run_until(layer, "skeletons", otsu, threshold)
         return cv.skeleton_tuple(
