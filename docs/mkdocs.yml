@@ -12,6 +12,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - The method: method.md
+  - Labelled images: labels.md
   - Parameters: parameters.md
   - Formats and solvers: formats.md
   - Benchmarks: benchmarks.md

@@ -32,3 +32,11 @@ def test_figure_scripts_run(tmp_path, figure):
     )
     assert out.returncode == 0, out.stderr
     assert len(list(tmp_path.glob("*.png"))) == 1
+
+
+def test_labels_example_gives_a_bounded_conductivity(capsys):
+    pytest.importorskip("skfem")
+    ns = runpy.run_path(str(DOCS / "examples" / "labels_conduction.py"))
+    k = ns["main"]()
+    assert 1.0 < k < 20.0
+    assert "effective conductivity" in capsys.readouterr().out
