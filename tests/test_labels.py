@@ -412,9 +412,9 @@ def instances():
     from skimage.feature import peak_local_max
     from skimage.segmentation import watershed
 
-    x = binary_blobs(160, blob_size_fraction=0.2, volume_fraction=0.45, rng=2)
+    x = binary_blobs(256, blob_size_fraction=0.1, volume_fraction=0.5, rng=2)
     dist = ndi.distance_transform_edt(x)
-    peaks = peak_local_max(dist, min_distance=7, labels=ndi.label(x)[0])
+    peaks = peak_local_max(dist, min_distance=5, labels=ndi.label(x)[0])
     markers = np.zeros(x.shape, np.int64)
     markers[tuple(peaks.T)] = np.arange(1, len(peaks) + 1)
     return watershed(-dist, markers, mask=x).astype(np.int64)
@@ -467,6 +467,13 @@ def test_label_images_are_meshed_faithfully(name):
     assert_faithful(result, lab)
     assert result.mask is None
     assert np.array_equal(result.labels, lab)
+
+
+def test_mesh_labels_is_the_package_function():
+    import morphomesh
+
+    if hasattr(morphomesh, "mesh_labels"):
+        assert morphomesh.mesh_labels is mesh_labels
 
 
 def test_the_cases_are_what_they_claim():

@@ -32,11 +32,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import check_connectivity
+from .contour import _list_rank, _pointer_labels
 
 __all__ = ["BoundaryGraph", "LabelOrder", "boundary_graph", "label_order", "saddle_joins"]
 
-#: Unit steps (drow, dcol) of the four edge directions: east, south, west, north.
-DIRECTIONS = np.array([[0, 1], [1, 0], [0, -1], [-1, 0]], dtype=np.int64)
+from .contour import DIRECTIONS  # noqa: E402  (east, south, west, north)
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,18 +220,6 @@ class BoundaryGraph:
         )
 
 
-def _pointer_labels(succ: np.ndarray) -> np.ndarray:
-    """Smallest index on each cycle of the permutation `succ` (pointer jumping)."""
-    label = np.arange(len(succ), dtype=np.int64)
-    jump = succ.copy()
-    while True:
-        new = np.minimum(label, label[jump])
-        if np.array_equal(new, new[succ]):
-            return new
-        label = new
-        jump = jump[jump]
-
-
 def _rank_from_root(pred: np.ndarray):
     """For every element of the forest of lists given by `pred` (-1 at a list's head): its head
     and its distance from it, by pointer jumping. Elements on cycles get head -1."""
@@ -370,7 +358,7 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
         s_loc = local[succ[cyc]]
         lab_c = _pointer_labels(s_loc)
         is_start = lab_c == np.arange(len(cyc))
-        d_c = _list_distance(s_loc, is_start)
+        d_c, _ = _list_rank(s_loc, is_start)
         length = np.bincount(lab_c, minlength=len(cyc))
         key[cyc] = cyc[lab_c]
         rank[cyc] = (length[lab_c] - 1 - d_c) % np.maximum(length[lab_c], 1)
@@ -413,18 +401,3 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
         junction_border=jb,
         ranks=R,
     )
-
-
-def _list_distance(succ: np.ndarray, is_start: np.ndarray) -> np.ndarray:
-    """Steps from each element of a cycle to the element before its cycle's start."""
-    n = len(succ)
-    idx = np.arange(n, dtype=np.int64)
-    last = is_start[succ]
-    nxt = np.where(last, idx, succ)
-    dist = np.where(last, 0, 1).astype(np.int64)
-    while True:
-        done = nxt[nxt] == nxt
-        dist = dist + dist[nxt]
-        nxt = nxt[nxt]
-        if done.all():
-            return dist

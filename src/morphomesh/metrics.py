@@ -264,6 +264,23 @@ class _NearSegments:
         c = np.clip(np.floor(q[:, 1] + 0.5).astype(np.int64), -1, self.gw - 2)
         return (r + 1) * self.gw + (c + 1)
 
+    def listed(self, q: np.ndarray, out: np.ndarray, keep=None) -> None:
+        """Fill `out` with the exact distance to the segments listed at each point's pixel
+        (those with ``keep(segment, point)`` only, if given), inf where none is listed."""
+        cell = self._cells(q)
+        lo, hi = self.starts[cell], self.starts[cell + 1]
+        cnt = hi - lo
+        has = np.flatnonzero(cnt > 0)
+        if len(has):
+            c = cnt[has]
+            rep = np.repeat(np.arange(len(has)), c)
+            pos = np.arange(len(rep)) - np.repeat(np.cumsum(c) - c, c) + lo[has][rep]
+            s = self.seg[pos]
+            d = _exact_segment_distance(q[has][rep], self.a[s], self.b[s])
+            if keep is not None:
+                d = np.where(keep(s, has[rep]), d, np.inf)
+            out[has] = np.minimum.reduceat(d, np.r_[0, np.cumsum(c)[:-1]])
+
     def __call__(self, q: np.ndarray) -> np.ndarray:
         out = np.full(len(q), np.inf)
         if len(self.a) == 0 or len(q) == 0:
@@ -272,17 +289,7 @@ class _NearSegments:
         if K is not None:
             K["near_segments"](q, self.a, self.b, self.starts, self.seg, self._cells(q), out)
         else:
-            cell = self._cells(q)
-            lo, hi = self.starts[cell], self.starts[cell + 1]
-            cnt = hi - lo
-            has = np.flatnonzero(cnt > 0)
-            if len(has):
-                c = cnt[has]
-                rep = np.repeat(np.arange(len(has)), c)
-                pos = np.arange(len(rep)) - np.repeat(np.cumsum(c) - c, c) + lo[has][rep]
-                s = self.seg[pos]
-                d = _exact_segment_distance(q[has][rep], self.a[s], self.b[s])
-                out[has] = np.minimum.reduceat(d, np.r_[0, np.cumsum(c)[:-1]])
+            self.listed(q, out)
         far = out >= 1.0
         if far.any():
             if self._slow is None:
@@ -475,21 +482,9 @@ class _PairSegments:
 
     def __call__(self, q: np.ndarray, qpair: np.ndarray) -> np.ndarray:
         out = np.full(len(q), np.inf)
-        nz = self.near
         if len(self.a) == 0 or len(q) == 0:
             return out
-        cell = nz._cells(q)
-        lo, hi = nz.starts[cell], nz.starts[cell + 1]
-        cnt = hi - lo
-        has = np.flatnonzero(cnt > 0)
-        if len(has):
-            c = cnt[has]
-            rep = np.repeat(np.arange(len(has)), c)
-            pos = np.arange(len(rep)) - np.repeat(np.cumsum(c) - c, c) + lo[has][rep]
-            sg = nz.seg[pos]
-            d = _exact_segment_distance(q[has][rep], self.a[sg], self.b[sg])
-            d = np.where(self.pair[sg] == qpair[has][rep], d, np.inf)
-            out[has] = np.minimum.reduceat(d, np.r_[0, np.cumsum(c)[:-1]])
+        self.near.listed(q, out, keep=lambda s, i: self.pair[s] == qpair[i])
         far = out >= 1.0
         if far.any():
             if self._slow is None:

@@ -403,14 +403,14 @@ def interior_points(
     segments: np.ndarray,
     *,
     spacing: float = 12.0,
-    spacing_complement: float | None = None,
     thin=None,
     thin_complement=None,
     thin_factor: float = 2.0,
     avoid_factor: float = 0.8,
     seed=0,
 ) -> InteriorPoints:
-    """Interior points of X and of Xᶜ, kept away from the PSLG.
+    """Interior points of X and of Xᶜ, kept away from the PSLG: `label_interior_points` on the
+    labels 0 (Xᶜ) and 1 (X).
 
     Parameters
     ----------
@@ -419,9 +419,7 @@ def interior_points(
     vertices, segments : ndarray
         The PSLG (see `build_pslg`), which the points keep away from.
     spacing : float
-        θ in X, in pixels.
-    spacing_complement : float, optional
-        θ in Xᶜ (default: the same as X).
+        θ, in pixels.
     thin, thin_complement : (M, N) array_like of bool, optional
         P(X) and P(Xᶜ), filled at θ / `thin_factor`.
     thin_factor : float
@@ -434,48 +432,20 @@ def interior_points(
     Returns
     -------
     InteriorPoints
+        ``phase`` is 1 in X, 0 in Xᶜ.
     """
     X = as_mask(mask)
-    theta = check_positive(spacing, "spacing")
-    theta_c = (
-        theta
-        if spacing_complement is None
-        else check_positive(spacing_complement, "spacing_complement")
-    )
-    beta = check_positive(avoid_factor, "avoid_factor")
-    rng = np.random.default_rng(seed)
-    seeds = rng.integers(0, 2**63 - 1, size=2)
-    r_min = min(theta, theta_c) / thin_factor
-    avoid = sample_segments(vertices, segments, 0.5 * beta * r_min) if len(segments) else None
-    pts, phases, thins, stats = [], [], [], {}
-    jobs = ((1, X, theta, thin, seeds[0]), (0, ~X, theta_c, thin_complement, seeds[1]))
-
-    def run(job):
-        ph, region, th, t_thin, s = job
-        return hit_and_run(
-            region,
-            spacing=th,
-            seed=np.random.default_rng(s),
-            thin=t_thin,
-            thin_factor=thin_factor,
-            avoid=avoid,
-            avoid_factor=beta,
-            margin=beta * th / thin_factor - 1.5,
-        )
-
-    # the two phases are independent walks with their own seeds: run them side by side
-    from concurrent.futures import ThreadPoolExecutor
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        outs = list(pool.map(run, jobs))
-    for (ph, *_), (p, tf, st) in zip(jobs, outs, strict=True):
-        pts.append(p)
-        phases.append(np.full(len(p), ph, np.int8))
-        thins.append(tf)
-        stats["X" if ph else "Xc"] = st
-    return InteriorPoints(
-        points=np.concatenate(pts),
-        phase=np.concatenate(phases),
-        thin=np.concatenate(thins),
-        stats=stats,
+    thin_all = None
+    for t in (thin, thin_complement):
+        if t is not None:
+            thin_all = as_mask(t, name="thin") if thin_all is None else thin_all | as_mask(t)
+    return label_interior_points(
+        X.astype(np.int32),
+        vertices,
+        segments,
+        spacing=spacing,
+        thin=thin_all,
+        thin_factor=thin_factor,
+        avoid_factor=avoid_factor,
+        seed=seed,
     )
