@@ -30,9 +30,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ._validate import check_connectivity
-from .contour import _list_rank, _pointer_labels
 
 __all__ = ["BoundaryGraph", "LabelOrder", "boundary_graph", "label_order", "saddle_joins"]
 
@@ -66,9 +67,19 @@ class LabelOrder:
 def label_order(labels) -> LabelOrder:
     """Rank the labels of an integer image: background 0 lowest, then by value."""
     lab = np.asarray(labels)
-    values, inverse = np.unique(lab, return_inverse=True)
-    values = values.astype(np.int64)
-    ranks = inverse.reshape(lab.shape).astype(np.int32)
+    if lab.dtype == bool:
+        lab = lab.view(np.uint8)
+    lo_v, hi_v = (int(lab.min()), int(lab.max())) if lab.size else (0, 0)
+    if hi_v - lo_v <= max(4 * lab.size, 1 << 16):  # a lookup table: O(N), no sort
+        present = np.bincount((lab.ravel() - lo_v).astype(np.int64), minlength=hi_v - lo_v + 1)
+        values = np.flatnonzero(present).astype(np.int64) + lo_v
+        lut = np.zeros(hi_v - lo_v + 1, np.int32)
+        lut[values - lo_v] = np.arange(len(values), dtype=np.int32)
+        ranks = lut[lab - lo_v] if lo_v else lut[lab]
+    else:
+        values, inverse = np.unique(lab, return_inverse=True)
+        values = values.astype(np.int64)
+        ranks = inverse.reshape(lab.shape).astype(np.int32)
     zero = np.flatnonzero(values == 0)
     if len(zero) and zero[0] != 0:  # negative labels exist: move 0 to the front
         z = int(zero[0])
@@ -220,18 +231,20 @@ class BoundaryGraph:
         )
 
 
-def _rank_from_root(pred: np.ndarray):
-    """For every element of the forest of lists given by `pred` (-1 at a list's head): its head
-    and its distance from it, by pointer jumping. Elements on cycles get head -1."""
-    n = len(pred)
+def _run_rank(perm: np.ndarray, is_start: np.ndarray):
+    """In the permutation `perm` cut before every start: for each element, the steps to the
+    last element of its run and that last element (pointer jumping)."""
+    n = len(perm)
     idx = np.arange(n, dtype=np.int64)
-    anc = np.where(pred < 0, idx, pred)
-    dist = np.where(pred < 0, 0, 1).astype(np.int64)
-    for _ in range(max(1, int(np.ceil(np.log2(max(n, 2))))) + 1):
-        dist = dist + np.where(pred[anc] < 0, 0, dist[anc])
-        anc = anc[anc]
-    on_list = pred[anc] < 0
-    return np.where(on_list, anc, -1), dist
+    last = is_start[perm]
+    nxt = np.where(last, idx, perm)
+    dist = np.where(last, 0, 1).astype(np.int64)
+    while True:
+        done = nxt[nxt] == nxt
+        dist = dist + dist[nxt]
+        nxt = nxt[nxt]
+        if done.all():
+            return dist, nxt
 
 
 def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = None):
@@ -264,21 +277,27 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
     lo = label_order(labels) if order is None else order
     R = lo.ranks
     H, W = R.shape
-    P = np.pad(R, 1, constant_values=-1)
     C = W + 3  # corners per row of the padded corner lattice
 
     # --- directed crack edges between two labels, the higher rank on the left ---------------
-    a, b = P[:-1, :], P[1:, :]  # pixel above, pixel below a horizontal edge
-    inside = (a >= 0) & (b >= 0) & (a != b)
-    i, j = np.nonzero(inside & (a > b))  # east: the label above is on the left
+    # (coordinates in the padded lattice: pixel (i, j) of the image is (i + 1, j + 1))
+    a, b = R[:-1, :], R[1:, :]  # pixel above, pixel below a horizontal edge
+    hx = a != b
+    gt = a > b
+    i, j = np.nonzero(hx & gt)  # east: the label above is on the left
+    i, j = i + 1, j + 1
     e_r, e_c, e_L, e_R = i + 1, j, np.stack([i, j], 1), np.stack([i + 1, j], 1)
-    i, j = np.nonzero(inside & (a < b))  # west
+    i, j = np.nonzero(hx & ~gt)  # west
+    i, j = i + 1, j + 1
     w_r, w_c, w_L, w_R = i + 1, j + 1, np.stack([i + 1, j], 1), np.stack([i, j], 1)
-    a, b = P[:, :-1], P[:, 1:]  # pixel left, pixel right of a vertical edge
-    inside = (a >= 0) & (b >= 0) & (a != b)
-    i, j = np.nonzero(inside & (b > a))  # south: the label on the right of the screen is left
+    a, b = R[:, :-1], R[:, 1:]  # pixel left, pixel right of a vertical edge
+    vx = a != b
+    gt = b > a
+    i, j = np.nonzero(vx & gt)  # south: the label on the right of the screen is left
+    i, j = i + 1, j + 1
     s_r, s_c, s_L, s_R = i, j + 1, np.stack([i, j + 1], 1), np.stack([i, j], 1)
-    i, j = np.nonzero(inside & (b < a))  # north
+    i, j = np.nonzero(vx & ~gt)  # north
+    i, j = i + 1, j + 1
     n_r, n_c, n_L, n_R = i + 1, j + 1, np.stack([i, j], 1), np.stack([i, j + 1], 1)
 
     counts = [len(e_r), len(s_r), len(w_r), len(n_r)]
@@ -288,8 +307,8 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
     left = np.concatenate([e_L, s_L, w_L, n_L]).astype(np.int64).reshape(-1, 2)
     right = np.concatenate([e_R, s_R, w_R, n_R]).astype(np.int64).reshape(-1, 2)
     E = len(sr)
-    lr = P[left[:, 0], left[:, 1]].astype(np.int32)
-    rr = P[right[:, 0], right[:, 1]].astype(np.int32)
+    lr = R[left[:, 0] - 1, left[:, 1] - 1].astype(np.int32)
+    rr = R[right[:, 0] - 1, right[:, 1] - 1].astype(np.int32)
     if E == 0:
         z2, zi = np.zeros((0, 2)), np.zeros((0, 2), np.int64)
         return BoundaryGraph(
@@ -304,20 +323,25 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
     ec = sc + DIRECTIONS[dirs, 1]
     start_id = sr * C + sc
     end_id = er * C + ec
-    _, pair = np.unique(lr.astype(np.int64) * (len(lo.values) + 1) + rr, return_inverse=True)
-    pair = pair.ravel().astype(np.int64)
-    n_pair = int(pair.max()) + 1
+    L = len(lo.values)
+    pair = lr.astype(np.int64) * L + rr
+    n_pair = L * L
+    if (H + 3) * (W + 3) * n_pair >= 2**62:  # too many labels for a direct key: renumber
+        _, pair = np.unique(pair, return_inverse=True)
+        pair = pair.ravel().astype(np.int64)
+        n_pair = int(pair.max()) + 1
 
     # --- saddles the chains pass (two- and three-label saddles) -------------------------------
-    tl, tr, bl, br = P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]
-    sad2 = (tl == br) & (tr == bl) & (tl != tr) & (tl >= 0) & (tr >= 0)
-    d_main = (tl == br) & (tl != tr) & (tl != bl) & (tl >= 0) & (tr >= 0) & (bl >= 0)
-    d_anti = (tr == bl) & (tr != tl) & (tr != br) & (tr >= 0) & (tl >= 0) & (br >= 0)
-    sad = d_main | d_anti  # corner (r, c) of the padded lattice <-> block rows r-1..r
+    # a saddle has a crack edge on all four sides of its corner: test only those corners
     saddle_grid = np.zeros((H + 3, W + 3), bool)
-    saddle_grid[1:-1, 1:-1] = sad
     two_grid = np.zeros((H + 3, W + 3), bool)
-    two_grid[1:-1, 1:-1] = sad2
+    ci, cj = np.nonzero(hx[:, :-1] & hx[:, 1:] & vx[:-1, :] & vx[1:, :])
+    if len(ci):
+        tl, tr, bl, br = R[ci, cj], R[ci, cj + 1], R[ci + 1, cj], R[ci + 1, cj + 1]
+        d_main = tl == br
+        d_anti = tr == bl
+        saddle_grid[ci + 2, cj + 2] = d_main | d_anti  # corner (i + 1/2, j + 1/2) of the image
+        two_grid[ci + 2, cj + 2] = d_main & d_anti
     saddle_end = saddle_grid.ravel()[end_id]
 
     # --- successor: the edge of the same pair leaving the end corner --------------------------
@@ -344,29 +368,37 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
         succ[e_in[ok]] = od[p2[ok]]
 
     # --- chains: open lists from an edge with no predecessor, closed cycles ---------------------
+    # Each open list's tail is linked to some head, so that `succ` is a permutation; the lists
+    # are then the runs between consecutive heads, ranked by pointer jumping. Cycles with no
+    # head start at their smallest edge.
     pred = np.full(E, -1, np.int64)
     has = succ >= 0
     pred[succ[has]] = np.flatnonzero(has)
-    head, dist = _rank_from_root(pred)
-    on_cycle = head < 0
-    key = head.copy()
-    rank = dist.copy()
-    if on_cycle.any():
-        cyc = np.flatnonzero(on_cycle)
-        local = np.full(E, -1, np.int64)
-        local[cyc] = np.arange(len(cyc))
-        s_loc = local[succ[cyc]]
-        lab_c = _pointer_labels(s_loc)
-        is_start = lab_c == np.arange(len(cyc))
-        d_c, _ = _list_rank(s_loc, is_start)
-        length = np.bincount(lab_c, minlength=len(cyc))
-        key[cyc] = cyc[lab_c]
-        rank[cyc] = (length[lab_c] - 1 - d_c) % np.maximum(length[lab_c], 1)
+    heads = np.flatnonzero(pred < 0)
+    tails = np.flatnonzero(~has)
+    perm = succ.copy()
+    perm[tails] = heads  # as many tails as heads; any pairing gives runs between heads
+    is_start = np.zeros(E, bool)
+    is_start[heads] = True
+    # the chains as connected components of the successor graph: those with a head are open
+    e_from = np.flatnonzero(has)
+    g = coo_matrix((np.ones(len(e_from), np.int8), (e_from, succ[e_from])), shape=(E, E))
+    n_comp, comp = connected_components(g, directed=True, connection="weak")
+    open_comp = np.zeros(n_comp, bool)
+    open_comp[comp[heads]] = True
+    on_path = open_comp[comp]
+    first = np.full(n_comp, E, np.int64)
+    np.minimum.at(first, comp, np.arange(E, dtype=np.int64))
+    is_start[first[~open_comp]] = True  # a closed chain starts at its smallest edge
+    dist, last = _run_rank(perm, is_start)
+    key = last
+    length = np.bincount(key, minlength=E)
+    rank = length[key] - 1 - dist
     order = np.lexsort((rank, key))
     key_sorted = key[order]
     starts_pos = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
     chain_offsets = np.r_[starts_pos, E].astype(np.int64)
-    chain_closed = on_cycle[order[starts_pos]]
+    chain_closed = ~on_path[order[starts_pos]]
 
     start = np.stack([sr[order] - 1.5, sc[order] - 1.5], 1)
     end = np.stack([er[order] - 1.5, ec[order] - 1.5], 1)

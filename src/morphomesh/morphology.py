@@ -199,9 +199,12 @@ def label_erosion(ranks, radius: float) -> np.ndarray:
     r = check_positive(radius, "radius")
     if r < 8:
         fp = disk(r)
-        lo = ndi.minimum_filter(R, footprint=fp, mode="nearest")
-        hi = ndi.maximum_filter(R, footprint=fp, mode="nearest")
-        return lo == hi
+        if R.size and R.max() - R.min() <= 1:  # two labels: two binary erosions
+            x = R > R.min()
+            return ndi.binary_erosion(x, fp, border_value=1) | ndi.binary_erosion(
+                ~x, fp, border_value=1
+            )
+        return ~_differs_within(R, fp)
     pad = int(math.ceil(r)) + 1
     out = np.zeros(R.shape, bool)
     lab1 = R.astype(np.int64) + 1
@@ -226,6 +229,29 @@ def label_erosion(ranks, radius: float) -> np.ndarray:
             o[:, -pad:] = False
         inner = ndi.distance_transform_edt(o)[pad:-pad, pad:-pad]
         out[s0, s1] |= own & (inner > r)
+    return out
+
+
+def _differs_within(R: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """(M, N) bool: some pixel within the footprint (centred) has another label; beyond the
+    image the border pixels are replicated. One comparison per pair of opposite offsets."""
+    k = fp.shape[0] // 2
+    H, W = R.shape
+    out = np.zeros((H, W), bool)
+    for dr, dc in zip(*np.nonzero(fp), strict=True):
+        dr, dc = int(dr) - k, int(dc) - k
+        if (dr, dc) <= (0, 0):  # each pair once: (dr, dc) and (-dr, -dc)
+            continue
+        # p = (i, j) against q = (i + dr, j + dc), q clamped into the image
+        if dr >= H or abs(dc) >= W:
+            continue
+        a = R[: H - dr, max(0, -dc) : W - max(0, dc)]
+        b = R[dr:, max(0, dc) : W - max(0, -dc) if dc < 0 else W]
+        d = a != b
+        out[: H - dr, max(0, -dc) : W - max(0, dc)] |= d
+        out[dr:, max(0, dc) : W - max(0, -dc) if dc < 0 else W] |= d
+    # offsets reaching beyond the border compare with the replicated border pixel, which is a
+    # nearer pixel of the image: already counted by a shorter offset of the disc
     return out
 
 

@@ -17,6 +17,7 @@ from skimage.morphology import skeletonize
 from ._validate import as_mask, check_connectivity, check_positive
 from .contour import ContourLoops, geodesic_loops
 from .graph import BoundaryGraph, LabelOrder
+from .morphology import _differs_within
 
 __all__ = [
     "CONCAVITY",
@@ -99,7 +100,7 @@ def skeleton(mask) -> np.ndarray:
     return skeletonize(x)
 
 
-def end_points(skel) -> np.ndarray:
+def end_points(skel, *, labels=None) -> np.ndarray:
     """End points of a skeleton by hit-or-miss: pixels with at most one skeleton neighbour.
 
     The union of the hit-or-miss transforms by the eight end-point configurations (centre set,
@@ -110,6 +111,9 @@ def end_points(skel) -> np.ndarray:
     Parameters
     ----------
     skel : (M, N) array_like of bool
+    labels : (M, N) array_like of int, optional
+        With the skeletons of several labels in one image: only neighbours of the same label
+        count.
 
     Returns
     -------
@@ -120,8 +124,12 @@ def end_points(skel) -> np.ndarray:
     r, c = np.nonzero(s)
     p = np.pad(s, 1)
     count = np.zeros(len(r), np.int64)
+    lab = None if labels is None else np.pad(np.asarray(labels), 1)
     for dr, dc in zip(*np.nonzero(_NEIGHBOURS), strict=True):
-        count += p[r + dr, c + dc]
+        hit = p[r + dr, c + dc]
+        if lab is not None:
+            hit = hit & (lab[r + dr, c + dc] == lab[r + 1, c + 1])
+        count += hit
     out = np.zeros_like(s)
     end = count <= 1
     out[r[end], c[end]] = True
@@ -243,12 +251,14 @@ def remarkable_points(
     )
 
 
-def _branch_tip(skel: np.ndarray, region: np.ndarray, ends: np.ndarray, depth: float):
+def _branch_tip(skel: np.ndarray, region, ends: np.ndarray, depth: float, *, ranks=None):
     """Follow each skeleton branch past its end point to where it leaves `region`.
 
     The branch direction is from the centroid of the skeleton pixels within 2 px of the end
     point to the end point; the tip is the first point along that ray outside `region` (at
-    most `depth` + 1 px away), or the end point itself if the ray stays inside.
+    most `depth` + 1 px away), or the end point itself if the ray stays inside. With `ranks`
+    (a label image) the set of each end point is its own label, and only that label's
+    skeleton pixels count.
     """
     if len(ends) == 0:
         return np.zeros((0, 2))
@@ -258,6 +268,9 @@ def _branch_tip(skel: np.ndarray, region: np.ndarray, ends: np.ndarray, depth: f
     ok = (nb[..., 0] >= 0) & (nb[..., 0] < H) & (nb[..., 1] >= 0) & (nb[..., 1] < W)
     nbc = np.clip(nb, 0, [H - 1, W - 1])
     on = ok & skel[nbc[..., 0], nbc[..., 1]]
+    if ranks is not None:
+        own = ranks[ends[:, 0], ends[:, 1]]
+        on &= ranks[nbc[..., 0], nbc[..., 1]] == own[:, None]
     cnt = on.sum(1)
     centroid = (nb * on[..., None]).sum(1) / np.maximum(cnt, 1)[:, None]
     u = ends - centroid
@@ -269,7 +282,10 @@ def _branch_tip(skel: np.ndarray, region: np.ndarray, ends: np.ndarray, depth: f
     pi = np.rint(pts).astype(np.int64)
     inside_img = (pi[..., 0] >= 0) & (pi[..., 0] < H) & (pi[..., 1] >= 0) & (pi[..., 1] < W)
     pic = np.clip(pi, 0, [H - 1, W - 1])
-    out = ~region[pic[..., 0], pic[..., 1]] & inside_img
+    if ranks is not None:
+        out = (ranks[pic[..., 0], pic[..., 1]] != own[:, None]) & inside_img
+    else:
+        out = ~region[pic[..., 0], pic[..., 1]] & inside_img
     first = np.argmax(out, axis=1)
     found = out.any(1) & has_dir
     tip = ends.astype(np.float64).copy()
@@ -318,17 +334,23 @@ def _band_skeleton(region: np.ndarray, width: float) -> np.ndarray:
 
 
 def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
-    """Skeleton end points of every label ℓ and of its complement, near ℓ's boundary.
+    """Skeleton end points of every label, near its boundary: the remarkable points.
 
-    Each label is thinned on its bounding box (`scipy.ndimage.find_objects`) padded by the
-    band, so the work is proportional to the labels' sizes, not to their number times the image.
-    Only the pixels within ``2 × max_depth + 4`` of the other labels are thinned (see
-    `skeletons`). With two labels the complement of one is the other: two skeletons suffice.
+    The end points of S(ℓ) mark the convexities of ℓ. Those of the exoskeleton S(ℓᶜ) mark its
+    concavities and cusps; near ℓ's boundary, ℓᶜ is the neighbour across the interface, so a
+    concavity of ℓ is a convexity of that neighbour, found by the neighbour's own skeleton.
+    Where two neighbours share a concavity of ℓ they meet at a junction inside it, which is a
+    fixed vertex of the PSLG anyway. So one skeleton per label suffices (with two labels this is
+    exactly S(X) and S(Xᶜ)), and each label is thinned on its own bounding box
+    (`scipy.ndimage.find_objects`): the work is proportional to the labels' sizes, not to their
+    number times the image (thinning costs in proportion to the array it scans). Only the pixels
+    within ``2 × max_depth + 4`` of another label are thinned (see `skeletons`).
 
     Returns
     -------
     skel, skel_complement : (M, N) ndarrays of bool
-        The union over labels of S(ℓ) and of S(ℓᶜ) (within the band of ℓ).
+        The union over labels of S(ℓ); for two labels S(X) ∪ S(Xᶜ) both (each label's
+        exoskeleton near its boundary is its neighbours' skeleton).
     found : list of (rank, ends, tips, is_exo)
         Per label: the end points (K, 2) int64, where their branches leave the set (K, 2),
         and whether each comes from the complement's skeleton.
@@ -357,37 +379,37 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
         is_exo = np.r_[np.zeros(len(ex), bool), np.ones(len(ec), bool)]
         found.append((1, ends, tips, is_exo))
         return skel, skel_c, found
-    margin = int(np.ceil(band + depth + 3))
+    # S(ℓ) lies inside ℓ: each label is thinned on its bounding box, restricted to the band
+    # (the chessboard distance to another label, one transform for all labels)
+    contour8 = _differs_within(R, np.ones((3, 3), bool))
+    near = ndi.distance_transform_cdt(~contour8, metric="chessboard") < band
     slices = ndi.find_objects(R.astype(np.int64) + 1)
 
     def one(k):
         sl = slices[k]
         if sl is None:
             return None
-        s0 = slice(max(sl[0].start - margin, 0), min(sl[0].stop + margin, H))
-        s1 = slice(max(sl[1].start - margin, 0), min(sl[1].stop + margin, W))
-        own = R[s0, s1] == k
-        if own.all():
+        own = R[sl] == k
+        region = own & near[sl]
+        if not region.any():
             return None
-        sx = _band_skeleton(own, band)
-        sc = _band_skeleton(~own, band)
-        ex, ec = np.argwhere(end_points(sx)), np.argwhere(end_points(sc))
-        tips = np.concatenate([_branch_tip(sx, own, ex, depth), _branch_tip(sc, ~own, ec, depth)])
-        off = np.array([s0.start, s1.start])
-        ends = np.concatenate([ex, ec]).astype(np.int64) + off
-        is_exo = np.r_[np.zeros(len(ex), bool), np.ones(len(ec), bool)]
-        return k, (s0, s1), sx, sc, ends, tips + off, is_exo
+        return sl, skeleton(np.pad(region, 1))[1:-1, 1:-1] & own
 
     with ThreadPoolExecutor(max_workers=2) as pool:
-        outs = list(pool.map(one, range(L)))
-    for out in outs:
-        if out is None:
-            continue
-        k, (s0, s1), sx, sc, ends, tips, is_exo = out
-        skel[s0, s1] |= sx
-        skel_c[s0, s1] |= sc
-        found.append((k, ends, tips, is_exo))
-    return skel, skel_c, found
+        for out in pool.map(one, range(L)):
+            if out is not None:
+                skel[out[0]] |= out[1]
+    # end points and branch tips of all labels at once (a neighbour counts if of the same label)
+    ends = np.argwhere(end_points(skel, labels=R))
+    rank = R[ends[:, 0], ends[:, 1]].astype(np.int64)
+    tips = _branch_tip(skel, None, ends, depth, ranks=R)
+    order_k = np.argsort(rank, kind="stable")
+    bounds = np.searchsorted(rank[order_k], np.arange(L + 1))
+    for k in range(L):
+        sel = order_k[bounds[k] : bounds[k + 1]]
+        if len(sel):
+            found.append((k, ends[sel].astype(np.int64), tips[sel], np.zeros(len(sel), bool)))
+    return skel, skel, found
 
 
 def label_remarkable_points(
