@@ -176,3 +176,36 @@ def test_report_distance_kernels_match_numpy():
         slow = morphomesh.fidelity_report(res.mesh, mask)
     assert fast.hausdorff_contour == slow.hausdorff_contour
     assert fast.hausdorff_interpixel == slow.hausdorff_interpixel
+
+
+def test_pair_distance_kernels_match_numpy():
+    """The labelled report's distances per pair of labels: kernels and numpy, bit for bit."""
+    from morphomesh.metrics import _crack_pairs, _PairSegments
+    from morphomesh.pslg import _near_centre_distance
+
+    labels = morphomesh.load_sample("nuclei")[:160, :160]
+    res = mesh_labels(labels, report=False)
+    R = res.graph.ranks
+    crack, pair, _ = _crack_pairs(R)
+    rng = np.random.default_rng(5)
+    k = rng.integers(0, len(crack), _accel.MIN_WORK)
+    q = crack[k, 0] + rng.uniform(-1.2, 1.2, (len(k), 2))
+    qpair = pair[k].copy()
+    qpair[::7] = pair[rng.integers(0, len(pair), len(qpair[::7]))]  # other pairs too
+    near = _PairSegments(crack[:, 0], crack[:, 1], pair, R.shape)
+    fast = near(q, qpair)
+    with _accel.numpy_only():
+        slow = near(q, qpair)
+    np.testing.assert_array_equal(fast, slow)
+    assert np.isfinite(fast).mean() > 0.9
+    L = int(R.max()) + 1
+    own, other = qpair // L, qpair % L
+    fast = _near_centre_distance(q, R, own, other)
+    with _accel.numpy_only():
+        slow = _near_centre_distance(q, R, own, other)
+    np.testing.assert_array_equal(fast, slow)
+    assert (fast < 1).mean() > 0.5
+    rep = morphomesh.fidelity_report(res.mesh, labels)
+    with _accel.numpy_only():
+        rep_np = morphomesh.fidelity_report(res.mesh, labels)
+    assert rep.interfaces == rep_np.interfaces and rep.ok and rep_np.ok

@@ -6,7 +6,10 @@
 - ``repulse``: the repulsion tests of one hit-and-run batch (`points._repulse`);
 - ``smooth``: one round of guarded smoothing (`triangulate._smooth`);
 - ``near_segments``, ``near_crack``: the fidelity report's exact distances to the mesh's phase
-  boundary and to the inter-pixel boundary (`metrics._NearSegments`, `metrics._NearCrack`).
+  boundary and to the inter-pixel boundary (`metrics._NearSegments`, `metrics._NearCrack`);
+- ``near_pair_segments``, ``near_pair_centres``: the same per pair of labels, and the distance
+  to a label's contour pixel centres along a neighbour (`metrics._PairSegments`,
+  `pslg._near_centre_distance`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -108,13 +111,20 @@ def _smoke(K: dict) -> None:
     K["near_segments"](pos[:1], pos[:1], pos[1:2], np.zeros(2, np.int64), np.zeros(0, np.int64),
                        np.zeros(1, np.int64), d)  # fmt: skip
     K["near_crack"](pos[:1], np.ones((2, 3), bool), np.ones((3, 2), bool), d)
+    z = np.zeros(1, np.int64)
+    K["near_pair_segments"](pos[:1], z, pos[:1], pos[1:2], z, np.zeros(2, np.int64),
+                            np.zeros(0, np.int64), z, d)  # fmt: skip
+    K["near_pair_centres"](pos[:1], ras, z, z + 1, d)
 
 
 def _build(numba, cache: bool) -> dict:
     jit = numba.njit(cache=cache, nogil=True)
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
     globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
+    globals()["_near_pair_segments_kernel"] = pair_segments = jit(_near_pair_segments_kernel)
     return {
+        "near_pair_segments": pair_segments,
+        "near_pair_centres": jit(_near_pair_centres_kernel),
         "reach": jit(_reach_kernel),
         "path": jit(_path_kernel),
         "far": jit(_far_kernel),
@@ -455,11 +465,21 @@ def _repulse_kernel(
 
 def _near_segments_kernel(q, a, b, starts, seg, cells, out):
     """`metrics._NearSegments` before its fallback: the nearest segment listed in q's pixel."""
+    _near_pair_segments_kernel(q, q[:0, 0].astype(np.int64), a, b, seg[:0], starts, seg, cells,
+                               out)  # fmt: skip
+
+
+def _near_pair_segments_kernel(q, qpair, a, b, spair, starts, seg, cells, out):
+    """The same for segments of the query's own pair only (`metrics._PairSegments`); with no
+    pairs given (empty `qpair`), every listed segment counts."""
+    paired = qpair.shape[0] > 0
     for i in range(q.shape[0]):
         cell = cells[i]
         best = math.inf
         for p in range(starts[cell], starts[cell + 1]):
             s = seg[p]
+            if paired and spair[s] != qpair[i]:
+                continue
             abr = b[s, 0] - a[s, 0]
             abc = b[s, 1] - a[s, 1]
             qr = q[i, 0] - a[s, 0]
@@ -470,6 +490,32 @@ def _near_segments_kernel(q, a, b, starts, seg, cells, out):
             dr = qr - t * abr
             dc = qc - t * abc
             best = min(best, math.sqrt(dr * dr + dc * dc))
+        out[i] = best
+
+
+def _near_pair_centres_kernel(pts, ranks, own, other, out):
+    """`pslg._near_centre_distance`: distance to the nearest pixel centre of label `own` that
+    shares an edge with one of `other` (per point), capped at 1."""
+    H, W = ranks.shape
+    for i in range(pts.shape[0]):
+        f0 = int(math.floor(pts[i, 0]))
+        f1 = int(math.floor(pts[i, 1]))
+        best = 1.0
+        for dd in range(4):
+            r = f0 + dd // 2
+            c = f1 + dd % 2
+            if r < 0 or r >= H or c < 0 or c >= W or ranks[r, c] != own[i]:
+                continue
+            o = other[i]
+            if (
+                (r > 0 and ranks[r - 1, c] == o)
+                or (r < H - 1 and ranks[r + 1, c] == o)
+                or (c > 0 and ranks[r, c - 1] == o)
+                or (c < W - 1 and ranks[r, c + 1] == o)
+            ):
+                er = pts[i, 0] - r
+                ec = pts[i, 1] - c
+                best = min(best, math.sqrt(er * er + ec * ec))
         out[i] = best
 
 

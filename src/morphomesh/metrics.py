@@ -484,7 +484,15 @@ class _PairSegments:
         out = np.full(len(q), np.inf)
         if len(self.a) == 0 or len(q) == 0:
             return out
-        self.near.listed(q, out, keep=lambda s, i: self.pair[s] == qpair[i])
+        nz = self.near
+        K = kernels(len(q))
+        if K is not None:
+            K["near_pair_segments"](
+                q, np.ascontiguousarray(qpair, np.int64), self.a, self.b,
+                np.ascontiguousarray(self.pair, np.int64), nz.starts, nz.seg, nz._cells(q), out,
+            )  # fmt: skip
+        else:
+            nz.listed(q, out, keep=lambda s, i: self.pair[s] == qpair[i])
         far = out >= 1.0
         if far.any():
             if self._slow is None:

@@ -855,6 +855,15 @@ def _near_centre_distance(pts: np.ndarray, ranks: np.ndarray, own, other) -> np.
     A centre closer than 1 px differs from the point by less than 1 in each coordinate, so it is
     one of the four integer points around it: four lookups replace a nearest-neighbour search.
     """
+    K = kernels(len(pts))
+    if K is not None:
+        best = np.empty(len(pts))
+        own = np.broadcast_to(np.asarray(own, np.int64), (len(pts),))
+        other = np.broadcast_to(np.asarray(other, np.int64), (len(pts),))
+        K["near_pair_centres"](
+            pts, ranks, np.ascontiguousarray(own), np.ascontiguousarray(other), best
+        )
+        return best
     f = np.floor(pts).astype(np.int64)
     best = np.ones(len(pts))
     for dr in (0, 1):
