@@ -1,0 +1,194 @@
+"""Valid chords by angular sleeves for all candidate starts at once, then the cheapest path
+(§2.5–2.6)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .._accel import kernels
+
+_CORNER_MARGIN = 0.04
+
+if TYPE_CHECKING:
+    from ._candidates import _Dense
+
+
+_SHORT_WEIGHT = 0.5
+
+
+_MAX_SECTION = 256  # candidates between mandatory points (bounds the path search's steps)
+
+
+def _section_end(d) -> np.ndarray:
+    """(n,) the first mandatory candidate after each one (its chain's last at the latest): no
+    chord passes it."""
+    idx = np.arange(len(d.mandatory))
+    mand_idx = np.flatnonzero(d.mandatory)
+    if len(mand_idx) == 0:
+        return np.asarray(d.last).copy()
+    nm = mand_idx[np.minimum(np.searchsorted(mand_idx, idx, side="right"), len(mand_idx) - 1)]
+    return np.minimum(np.where(nm > idx, nm, d.last), d.last)
+
+
+def _pseudo_angle(x, y):
+    """A monotone stand-in for atan2(y, x) with values in (-2, 2] (no trigonometry)."""
+    den = np.abs(x) + np.abs(y)
+    p = y / np.where(den > 0, den, 1.0)
+    return np.where(x >= 0, p, np.where(y >= 0, 2.0 - p, -2.0 - p))
+
+
+def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
+    """(n, T) bool: ``valid[m, t]`` when candidate m may be joined to m + t by one chord.
+
+    Each check point q at distance ρ from m allows the chord directions within asin(tol/ρ) of
+    the direction of q (the two tangents to the disc of radius tol around q); a pixel centre
+    must also stay on its own side, which halves its interval (with a margin at corner pixels).
+    The intersection of the intervals of all the steps the chord replaces is updated as the
+    chord grows, so the whole scan costs O(n · λ). Directions are compared by a pseudo-angle
+    measured from the first step, and the tangents come from rotations by sin = tol/ρ, so the
+    scan needs no trigonometry. Chords are checked exactly afterwards; the sleeve only
+    proposes them. With numba installed a compiled kernel does the same arithmetic.
+    """
+    n = len(d.pos)
+    limit = _section_end(d)
+    max_steps = int(np.ceil(2.0 * spacing)) + 2
+    valid = np.zeros((n, max_steps + 1), bool)
+    valid[:, 1] = True
+    K = kernels(4 * n)
+    if K is not None and n:
+        args = (d.pos, d.chk, d.corner, d.arc, d.warc, limit)
+        K["reach"](*args, float(spacing), float(tol), float(k_max), _CORNER_MARGIN, valid)
+        return valid
+    alive = np.flatnonzero(limit > np.arange(n) + 1)
+    if len(alive) == 0:
+        return valid
+    m = alive.copy()
+    p0 = d.pos[m]
+    r = d.pos[m + 1] - p0
+    nr = np.sqrt(r[:, 0] * r[:, 0] + r[:, 1] * r[:, 1])
+    r0, r1 = r[:, 0] / nr, r[:, 1] / nr
+    lo = np.full(len(m), -2.0)
+    hi = np.full(len(m), 2.0)
+    reach_far = np.zeros(len(m))
+    lim = limit[m]
+    for t in range(1, max_steps + 1):
+        seg = m + t - 1  # the step (seg -> seg + 1) now covered by the chord
+        for c in range(3):
+            v0 = d.chk[seg, c, 0] - p0[:, 0]
+            v1 = d.chk[seg, c, 1] - p0[:, 1]
+            x = r0 * v0 + r1 * v1
+            y = r0 * v1 - r1 * v0
+            rho = np.sqrt(v0 * v0 + v1 * v1)
+            far = rho > tol
+            sn = tol / np.where(far, rho, 1.0)
+            cs = np.sqrt(np.maximum(1.0 - sn * sn, 0.0))
+            if c != 1:  # lower tangent (clockwise): X centres and crack points
+                xr, yr = x * cs + y * sn, y * cs - x * sn
+                use = far & ~((y < 0) & (yr >= 0))
+                lo = np.where(use, np.maximum(lo, _pseudo_angle(xr, yr)), lo)
+            if c != 0:  # upper tangent (counter-clockwise): Xᶜ centres and crack points
+                xr, yr = x * cs - y * sn, y * cs + x * sn
+                use = far & ~((y >= 0) & (yr < 0))
+                hi = np.where(use, np.minimum(hi, _pseudo_angle(xr, yr)), hi)
+            if c != 2:  # the centre's own side, passed with a margin at corner pixels
+                bound = _pseudo_angle(x, y)
+                k = np.flatnonzero(d.corner[seg, c] & (rho > 0))
+                if len(k):
+                    sm = np.minimum(_CORNER_MARGIN / rho[k], 1.0)
+                    cm = np.sqrt(np.maximum(1.0 - sm * sm, 0.0))
+                    xk, yk = x[k], y[k]
+                    if c == 0:  # X centre: the chord passes to its left (clockwise of it)
+                        xr, yr = xk * cm + yk * sm, yk * cm - xk * sm
+                        wrap = (yk < 0) & (yr >= 0)
+                    else:  # Xᶜ centre: counter-clockwise of it
+                        xr, yr = xk * cm - yk * sm, yk * cm + xk * sm
+                        wrap = (yk >= 0) & (yr < 0)
+                    bound[k] = np.where(wrap, -np.inf if c == 0 else np.inf, _pseudo_angle(xr, yr))
+                here = rho > 1e-12
+                if c == 0:
+                    hi = np.where(here, np.minimum(hi, bound), hi)
+                else:
+                    lo = np.where(here, np.maximum(lo, bound), lo)
+            reach_far = np.maximum(reach_far, rho - tol)
+        j = m + t
+        w0 = d.pos[j, 0] - p0[:, 0]
+        w1 = d.pos[j, 1] - p0[:, 1]
+        L = np.sqrt(w0 * w0 + w1 * w1)
+        th = _pseudo_angle(r0 * w0 + r1 * w1, r0 * w1 - r1 * w0)
+        ok = (
+            (th >= lo - 1e-9)
+            & (th <= hi + 1e-9)
+            & (L >= reach_far)
+            & (L > 0)
+            & (d.arc[j] - d.arc[m] <= k_max * L + 1e-9)
+            & (d.warc[j] - d.warc[m] <= spacing + 1e-9)
+            & (j <= lim)
+        )
+        valid[m[ok], t] = True
+        keep = (lo <= hi + 1e-9) & (j < lim) & (d.warc[j] - d.warc[m] < spacing)
+        if not keep.all():
+            idx = np.flatnonzero(keep)
+            m, p0, r0, r1, lo, hi = m[idx], p0[idx], r0[idx], r1[idx], lo[idx], hi[idx]
+            reach_far, lim = reach_far[idx], lim[idx]
+            if len(m) == 0:
+                break
+    return valid
+
+
+def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIGHT) -> np.ndarray:
+    """For each candidate, the next vertex on the cheapest path to the next mandatory point.
+
+    A path costs 1 per segment plus ``short_weight / L²`` for a segment of length L (clipped at
+    0.3 px): the fewest vertices first, then no needlessly short segments, whose small
+    triangles Triangle's quality refinement would have to grade away with Steiner points.
+    Chords never pass a mandatory point, so the sections between them are independent; the
+    dynamic programme runs on all of them at once, one distance-to-the-section-end at a time
+    (sections are at most `_MAX_SECTION` candidates long). Ties go to the shorter chord.
+    """
+    n, T = valid.shape
+    idx = np.arange(n)
+    choice = idx.copy()
+    if n == 0:
+        return choice
+    end = _section_end(d)
+    K = kernels(n)
+    if K is not None:
+        K["path"](d.pos, valid, end, d.mandatory, float(short_weight), choice)
+        return choice
+    k = end - idx
+    cost = np.zeros(n)  # cost from a candidate to its section end; 0 at mandatory points
+    order = np.argsort(k, kind="stable")
+    ks = k[order]
+    bounds = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1], True])
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        kk = int(ks[a])
+        if kk <= 0:
+            continue
+        R = order[a:b]
+        tm = min(T - 1, kk)
+        J = R[:, None] + np.arange(1, tm + 1)[None, :]
+        dv = d.pos[J] - d.pos[R][:, None, :]
+        L2 = dv[..., 0] * dv[..., 0] + dv[..., 1] * dv[..., 1]
+        c = np.where(
+            valid[R, 1 : tm + 1], cost[J] + (1.0 + short_weight / np.maximum(L2, 0.09)), np.inf
+        )
+        best = np.argmin(c, axis=1)
+        choice[R] = R + 1 + best
+        cost[R] = np.where(d.mandatory[R], 0.0, c[np.arange(len(R)), best])
+    return choice
+
+
+def _path(nxt: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Mark every index reached from `starts` by following `nxt` (pointer doubling)."""
+    mark = np.zeros(len(nxt), bool)
+    mark[starts] = True
+    jump = nxt.copy()
+    while True:
+        idx = np.flatnonzero(mark)
+        before = len(idx)
+        mark[jump[idx]] = True
+        if np.count_nonzero(mark) == before and np.array_equal(jump[jump], jump):
+            return mark
+        jump = jump[jump]
