@@ -113,3 +113,32 @@ def test_bad_inputs_exit_2_with_one_line(tmp_path):
         assert words in out.stderr and "Traceback" not in out.stderr
         assert len(out.stderr.strip().splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["stack.tif"]
+
+
+def test_label_images_need_labels_and_mesh_each_label(tmp_path):
+    import numpy as np
+    import tifffile
+
+    import morphomesh
+
+    lab = morphomesh.load_sample("nuclei")[:96, :96].astype(np.uint16)
+    tifffile.imwrite(tmp_path / "lab.tif", lab)
+    out = _run(str(tmp_path / "lab.tif"), "-o", str(tmp_path / "a.msh"))
+    assert out.returncode == 2 and "--labels" in out.stderr and "Traceback" not in out.stderr
+    assert not (tmp_path / "a.msh").exists()
+    out = _run(str(tmp_path / "lab.tif"), "-o", str(tmp_path / "a.msh"), "--labels")
+    assert out.returncode == 0, out.stderr
+    assert "checks: all pass" in out.stdout
+    back = morphomesh.read_mesh(tmp_path / "a.msh")
+    assert set(np.unique(back.phase)) == set(np.unique(lab))
+    # the batch command too, with the number of labels in its summary
+    out = subprocess.run(
+        [sys.executable, "-m", "morphomesh", "batch", str(tmp_path / "lab.tif"), "-o",
+         str(tmp_path / "out"), "--labels", "--quiet", "--workers", "1"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    import csv
+
+    rows = list(csv.DictReader(open(tmp_path / "out" / "summary.csv")))
+    assert rows[0]["ok"] == "True" and int(rows[0]["labels"]) == len(np.unique(lab))

@@ -165,3 +165,39 @@ def test_msh_opens_in_gmsh_with_physical_groups(tmp_path, mesh, version):
         assert sum(len(t) for t in tags) == mesh.n_triangles
     finally:
         gmsh.finalize()
+
+
+@pytest.fixture(scope="module")
+def labelled():
+    lab = np.zeros((40, 48), np.int64)
+    lab[4:20, 4:22] = -3
+    lab[20:36, 22:44] = 65535
+    lab[4:20, 22:44] = 7
+    return lab, morphomesh.mesh_labels(lab, report=False).mesh
+
+
+@pytest.mark.parametrize("suffix", [".msh", ".vtu", ".xdmf", ".inp"])
+def test_labelled_round_trip_keeps_the_label_values(tmp_path, labelled, suffix):
+    lab, mesh = labelled
+    back = read_mesh(write_mesh(tmp_path / f"l{suffix}", mesh, pixel_size=0.5), pixel_size=0.5)
+    assert back.n_triangles == mesh.n_triangles
+    assert sorted(np.unique(back.phase).tolist()) == [-3, 0, 7, 65535]
+    assert np.array_equal(np.sort(back.phase), np.sort(mesh.phase))
+
+
+def test_labelled_groups_per_label_and_interface_pair(tmp_path, labelled):
+    lab, mesh = labelled
+    m = to_meshio(mesh, file_format="gmsh")
+    surfaces = {k for k, v in m.field_data.items() if v[1] == 2}
+    curves = {k for k, v in m.field_data.items() if v[1] == 1}
+    assert surfaces == {"label_m3", "label_0", "label_7", "label_65535"}
+    pairs = {tuple(sorted(p)) for p in morphomesh.boundary_graph(lab).chain_labels.tolist()}
+    expect = {"interface_" + "_".join(str(v) if v >= 0 else f"m{-v}" for v in p) for p in pairs}
+    assert curves == expect | {"left", "right", "bottom", "top"}
+    named = to_meshio(mesh, file_format="gmsh", phase_names={7: "fibre", 0: "matrix"})
+    assert {"fibre", "matrix", "interface_matrix_fibre"} <= set(named.field_data)
+    # tags never collide, even with 100 labels or more
+    many = np.arange(120).reshape(10, 12).repeat(4, 0).repeat(4, 1)
+    mm = morphomesh.mesh_labels(many, report=False).mesh
+    tags = [int(v[0]) for v in to_meshio(mm, file_format="gmsh").field_data.values()]
+    assert len(tags) == len(set(tags))
