@@ -14,6 +14,7 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from scipy import ndimage as ndi
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
@@ -347,14 +348,21 @@ class _NearCrack:
 
 class _NearCentres:
     """Exact distance from points to a raster of pixel centres below 1 px (four lookups);
-    farther points get a KD-tree answer."""
+    farther points get a KD-tree answer. With `ranks`, the raster is the contour pixels of label
+    `own` along `other` and the lookups run in a compiled kernel when numba is there."""
 
-    def __init__(self, raster: np.ndarray):
+    def __init__(self, raster: np.ndarray, ranks=None, own: int = 1, other: int = 0):
         self.raster = raster
+        self.ranks, self.own, self.other = ranks, own, other
         self._slow = None
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
-        d = _raster_centre_distance(q, self.raster)
+        if self.ranks is not None:
+            from .pslg import _near_centre_distance
+
+            d = _near_centre_distance(q, self.ranks, self.own, self.other)
+        else:
+            d = _raster_centre_distance(q, self.raster)
         far = d >= 1.0
         if far.any():
             if self._slow is None:
@@ -642,6 +650,12 @@ def _image_components(R: np.ndarray, connectivity: int):
 
     from .graph import saddle_joins
 
+    if R.size and int(R.max()) <= 1:  # two labels: X with the rule's connectivity, Xᶜ dual
+        x = R == 1
+        lx, nx = ndi.label(x, structure=ndi.generate_binary_structure(2, connectivity))
+        lc, nc = ndi.label(~x, structure=ndi.generate_binary_structure(2, 3 - connectivity))
+        return np.where(x, lx - 1, lc - 1 + nx).astype(np.int64), int(nx + nc)
+
     comp = cc_label(R, background=-1, connectivity=1).astype(np.int64) - 1
     n = int(comp.max()) + 1 if comp.size else 0
     main, anti = saddle_joins(R, connectivity)
@@ -662,16 +676,39 @@ def _image_euler(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
     from .graph import saddle_joins
 
     H, W = R.shape
+    if int(R.max()) <= 1 and L >= 2:  # two labels: the same counts on boolean arrays
+        out = np.zeros(L, np.int64)
+        x = R == 1
+        for k, m in ((1, x), (0, ~x)):
+            F = int(np.count_nonzero(m))
+            E = (
+                4 * F
+                - int(np.count_nonzero(m[:-1] & m[1:]))
+                - int(np.count_nonzero(m[:, :-1] & m[:, 1:]))
+            )
+            P = np.pad(m, 1)
+            V = int(np.count_nonzero(P[:-1, :-1] | P[:-1, 1:] | P[1:, :-1] | P[1:, 1:]))
+            # a diagonal pair of m that the rule does not join: that corner counts twice
+            diag = (m[:-1, :-1] & m[1:, 1:] & ~m[:-1, 1:] & ~m[1:, :-1]) | (
+                m[:-1, 1:] & m[1:, :-1] & ~m[:-1, :-1] & ~m[1:, 1:]
+            )
+            joins = (k == 1) == (connectivity == 2)
+            out[k] = V + (0 if joins else int(np.count_nonzero(diag))) - E + F
+        return out
     F = np.bincount(R.ravel(), minlength=L)
     shared = np.bincount(R[:-1, :][R[:-1, :] == R[1:, :]], minlength=L) + np.bincount(
         R[:, :-1][R[:, :-1] == R[:, 1:]], minlength=L
     )
     E = 4 * F - shared
     P = np.pad(R, 1, constant_values=-1)
-    q = np.stack([P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]]).reshape(4, -1)
-    q = np.sort(q, axis=0)
-    distinct = (q >= 0) & np.r_[np.ones((1, q.shape[1]), bool), q[1:] != q[:-1]]
-    V = np.bincount(q[distinct], minlength=L)
+    a, b, c, d = P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]  # the pixels around each corner
+    # each label present around a corner counts once: at its first place among a, b, c, d
+    V = (
+        np.bincount(a[a >= 0], minlength=L)
+        + np.bincount(b[(b >= 0) & (b != a)], minlength=L)
+        + np.bincount(c[(c >= 0) & (c != a) & (c != b)], minlength=L)
+        + np.bincount(d[(d >= 0) & (d != a) & (d != b) & (d != c)], minlength=L)
+    )
     tl, tr = R[:-1, :-1], R[:-1, 1:]
     bl, br = R[1:, :-1], R[1:, 1:]
     d_main = (tl == br) & (tl != tr) & (tl != bl)
@@ -683,6 +720,24 @@ def _image_euler(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
         + np.bincount(tr[d_anti & ~anti], minlength=L)
     )
     return V - E + F
+
+
+def _one_to_one(img_comp, n_img, component, n_comp) -> bool:
+    """Every image component meets exactly one mesh component (at the pixel centres covered by
+    its own label) and every mesh component exactly one image component."""
+    sel = component >= 0
+    ic, mc = img_comp[sel], component[sel]
+    m_of_i = np.full(n_img, -1, np.int64)
+    m_of_i[ic] = mc
+    i_of_m = np.full(n_comp, -1, np.int64)
+    i_of_m[mc] = ic
+    return bool(
+        n_img == n_comp
+        and np.all(m_of_i >= 0)
+        and np.all(i_of_m >= 0)
+        and np.array_equal(m_of_i[ic], mc)
+        and np.array_equal(i_of_m[mc], ic)
+    )
 
 
 def _mesh_euler(mesh: Mesh, rank_of_tri: np.ndarray, L: int, table) -> np.ndarray:
@@ -741,13 +796,17 @@ def _image_junctions(R: np.ndarray) -> np.ndarray:
     """(J, 2) corners where three or four labels meet (three-label saddles excepted: the
     diagonal label bridges them), and where an interface meets the image border."""
     H, W = R.shape
-    tl, tr = R[:-1, :-1], R[:-1, 1:]
-    bl, br = R[1:, :-1], R[1:, 1:]
-    q = np.sort(np.stack([tl, tr, bl, br]), axis=0)
-    n_distinct = 1 + (q[1:] != q[:-1]).sum(0)
-    saddle = ((tl == br) & (tl != tr) & (tl != bl)) | ((tr == bl) & (tr != tl) & (tr != br))
-    i, j = np.nonzero((n_distinct >= 3) & ~saddle)
-    inner = np.c_[i + 0.5, j + 0.5]
+    if int(R.max()) <= 1:  # two labels: no corner holds three
+        inner = np.zeros((0, 2))
+    else:
+        a, b = R[:-1, :-1], R[:-1, 1:]
+        c, d = R[1:, :-1], R[1:, 1:]
+        n_distinct = (
+            1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
+        )
+        saddle = ((a == d) & (a != b) & (a != c)) | ((b == c) & (b != a) & (b != d))
+        i, j = np.nonzero((n_distinct >= 3) & ~saddle)
+        inner = np.c_[i + 0.5, j + 0.5]
     top = np.flatnonzero(R[0, :-1] != R[0, 1:])
     bottom = np.flatnonzero(R[-1, :-1] != R[-1, 1:])
     left = np.flatnonzero(R[:-1, 0] != R[1:, 0])
@@ -915,26 +974,51 @@ def fidelity_report(
     comp, n_comp = _triangle_components(mesh, table)
     binary = L == 2 and np.all(known)
 
+    def topology_counts():
+        """Components and holes per label in the image (under the rule) and in the mesh."""
+        img_comp, n_img = _image_components(R, conn)
+        first = np.zeros(n_img, np.int64)
+        first[img_comp.ravel()] = R.ravel()
+        img_n = np.bincount(first, minlength=LL)
+        img_chi = _image_euler(R, LL, conn)
+        mfirst = np.zeros(n_comp, np.int64)
+        mfirst[comp] = rank_of_tri
+        mesh_n = np.bincount(mfirst, minlength=LL)
+        mesh_chi = _mesh_euler(mesh, rank_of_tri, LL, table)
+        img_topo = {
+            int(values[k]): {"components": int(img_n[k]), "holes": int(img_n[k] - img_chi[k])}
+            for k in range(L)
+        }
+        mesh_topo = {
+            int(values[k]): {
+                "components": int(mesh_n[k]),
+                "holes": int(mesh_n[k] - mesh_chi[k]),
+            }
+            for k in range(L)
+        }
+        return img_comp, n_img, img_topo, mesh_topo
+
     if binary:
         x = R == 1
         contour_x = inner_gradient(x, footprint="cross")
         contour_c = inner_gradient(~x, footprint="cross")
         to_mesh = _NearSegments(ma, mb, (H, W))
+        near_x, near_c = _NearCentres(contour_x, R, 1, 0), _NearCentres(contour_c, R, 0, 1)
+        centres = np.argwhere(contour_x | contour_c).astype(np.float64)
         with ThreadPoolExecutor(max_workers=3) as pool:
-            f_cx = pool.submit(
-                _hausdorff_to_curve, np.argwhere(contour_x).astype(np.float64), ma, mb, h,
-                to_curve=to_mesh, to_points=_NearCentres(contour_x),
-            )  # fmt: skip
-            f_cc = pool.submit(
-                _hausdorff_to_curve, np.argwhere(contour_c).astype(np.float64), ma, mb, h,
-                to_curve=to_mesh, to_points=_NearCentres(contour_c),
+            # both labels' centres at once: the sup along the mesh of the larger distance is
+            # the larger of the two sups (one sampling of the mesh's boundary serves both)
+            f_c = pool.submit(
+                _hausdorff_to_curve, centres, ma, mb, h, to_curve=to_mesh,
+                to_points=lambda q: np.maximum(near_x(q), near_c(q)),
             )  # fmt: skip
             f_ip = pool.submit(
                 _hausdorff_curves, crack[:, 0], crack[:, 1], ma, mb, h, to_1=_NearCrack(x),
                 to_2=to_mesh,
             )  # fmt: skip
             f_ph = pool.submit(pixel_phase, mesh, lab, components=(comp, n_comp))
-            hd_c = max(f_cx.result(), f_cc.result())
+            topo_counts = topology_counts()  # on this thread meanwhile
+            hd_c = f_c.result()
             hd_i = f_ip.result()
             own, component, _ = f_ph.result()
         key = f"{values[0]}|{values[1]}"
@@ -944,42 +1028,20 @@ def fidelity_report(
     else:
         with ThreadPoolExecutor(max_workers=2) as pool:
             f_ph = pool.submit(pixel_phase, mesh, lab, components=(comp, n_comp))
+            f_topo = pool.submit(topology_counts)
             interfaces = _interface_distances(
                 R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h
             )
             own, component, _ = f_ph.result()
+            topo_counts = f_topo.result()
         hd_i = max((v["hausdorff_interpixel"] for v in interfaces.values()), default=0.0)
         hd_c = max((v["hausdorff_contour"] for v in interfaces.values()), default=0.0)
 
     # --- topology -------------------------------------------------------------------------
-    img_comp, n_img = _image_components(R, conn)
-    first = np.zeros(n_img, np.int64)
-    first[img_comp.ravel()] = R.ravel()
-    img_n = np.bincount(first, minlength=LL)
-    img_chi = _image_euler(R, LL, conn)
-    mfirst = np.zeros(n_comp, np.int64)
-    mfirst[comp] = rank_of_tri
-    mesh_n = np.bincount(mfirst, minlength=LL)
-    mesh_chi = _mesh_euler(mesh, rank_of_tri, LL, table)
-    img_topo = {
-        int(values[k]): {"components": int(img_n[k]), "holes": int(img_n[k] - img_chi[k])}
-        for k in range(L)
-    }
-    mesh_topo = {
-        int(values[k]): {"components": int(mesh_n[k]), "holes": int(mesh_n[k] - mesh_chi[k])}
-        for k in range(L)
-    }
+    img_comp, n_img, img_topo, mesh_topo = topo_counts
     differs = [v for v in img_topo if img_topo[v] != mesh_topo[v]]
     # every image component maps to one mesh component of its label, and back
-    sel = component >= 0
-    pk = np.unique(img_comp[sel] * (n_comp + 1) + component[sel])
-    pairs = np.stack([pk // (n_comp + 1), pk % (n_comp + 1)], 1)
-    one_to_one = bool(
-        len(pairs) == n_img
-        and len(np.unique(pairs[:, 0])) == n_img
-        and len(np.unique(pairs[:, 1])) == n_comp
-        and n_comp == n_img
-    )
+    one_to_one = _one_to_one(img_comp, n_img, component, n_comp)
     match = not differs and one_to_one and np.all(known)
     topo = {
         "image": img_topo,

@@ -199,11 +199,13 @@ def label_erosion(ranks, radius: float) -> np.ndarray:
     r = check_positive(radius, "radius")
     if r < 8:
         fp = disk(r)
-        if R.size and R.max() - R.min() <= 1:  # two labels: two binary erosions
+        if R.size and R.max() - R.min() <= 1:  # two labels: two binary erosions, side by side
+            from concurrent.futures import ThreadPoolExecutor
+
             x = R > R.min()
-            return ndi.binary_erosion(x, fp, border_value=1) | ndi.binary_erosion(
-                ~x, fp, border_value=1
-            )
+            with ThreadPoolExecutor(max_workers=2) as pool:
+                a, b = pool.map(lambda m: ndi.binary_erosion(m, fp, border_value=1), (x, ~x))
+            return a | b
         return ~_differs_within(R, fp)
     pad = int(math.ceil(r)) + 1
     out = np.zeros(R.shape, bool)

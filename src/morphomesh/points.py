@@ -355,16 +355,16 @@ def label_interior_points(
     rng = np.random.default_rng(seed)
     seeds = rng.integers(0, 2**63 - 1, size=2)
     avoid = sample_segments(vertices, segments, 0.5 * beta * theta / f) if len(segments) else None
-    # taxicab distance to the nearest pixel of another label or outside the image
-    edge = label_contour(R)
-    edge[[0, -1], :] = True
-    edge[:, [0, -1]] = True
-    depth = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1
     margin = beta * theta / f - 1.5
-    allowed = depth >= margin
+    n_labels = len(vals)
 
     def run(k):
         group = (R % 2) == (1 - k)
+        if n_labels <= 2:  # one label in the group: its region, the margin as in Part 1
+            return hit_and_run(
+                group, spacing=theta, seed=np.random.default_rng(seeds[k]), thin=thin,
+                thin_factor=f, avoid=avoid, avoid_factor=beta, margin=margin,
+            )  # fmt: skip
         return hit_and_run(
             group & allowed,
             spacing=theta,
@@ -376,6 +376,13 @@ def label_interior_points(
             labels=R,
         )
 
+    if n_labels > 2:
+        # taxicab distance to the nearest pixel of another label or outside the image: a pixel
+        # of ℓ is as far from the others as 1 + its distance to ℓ's contour (or the border)
+        edge = label_contour(R)
+        edge[[0, -1], :] = True
+        edge[:, [0, -1]] = True
+        allowed = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1 >= margin
     with ThreadPoolExecutor(max_workers=2) as pool:
         outs = list(pool.map(run, (0, 1)))
     pts, phases, thins, stats = [], [], [], {}
