@@ -15,7 +15,7 @@ SIDE_NAMES = ("top", "right", "bottom", "left")
 
 @dataclass(frozen=True)
 class Mesh:
-    """A conforming triangle mesh of the whole image rectangle, both phases.
+    """A conforming triangle mesh of the whole image rectangle, every phase or label.
 
     Coordinates are (row, col) in pixels: pixel (i, j) is the square
     [i - 0.5, i + 0.5] × [j - 0.5, j + 0.5] and the mesh covers [-0.5, M - 0.5] × [-0.5, N - 0.5].
@@ -27,7 +27,8 @@ class Mesh:
     points : (N, 2) ndarray of float64
     triangles : (T, 3) ndarray of int64
     phase : (T,) ndarray of int64
-        The label under each triangle (1 for X, 0 for Xᶜ in a binary image).
+        The label under each triangle: the input's own label value (1 for X, 0 for Xᶜ in a
+        binary image).
     edges : (F, 2) ndarray of int64
         The constrained edges: the interfaces between phases and the image border.
     edge_kind : (F,) ndarray of int8
@@ -36,7 +37,8 @@ class Mesh:
         Side of the image for border edges (0 top, 1 right, 2 bottom, 3 left), -1 else.
     edge_phase : (F, 2) ndarray of int64
         Phase of the triangle on each side of the edge: first the triangle that runs through
-        the edge as ``edges[k, 0] -> edges[k, 1]``, then the other one (-1 outside the image).
+        the edge as ``edges[k, 0] -> edges[k, 1]``, then the other one (-1 outside the image;
+        where -1 is also a label, tell the two apart by ``edge_kind``).
     shape : tuple of int
         (M, N), the image shape.
     info : dict
