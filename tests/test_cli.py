@@ -88,7 +88,8 @@ def test_grey_images_need_a_threshold(tmp_path):
     out = _run(str(tmp_path / "grey.png"))
     assert out.returncode == 2 and "--threshold" in out.stderr and "Traceback" not in out.stderr
     out = _run(str(tmp_path / "grey.png"), "--threshold", "otsu", "-o", str(tmp_path / "g.vtu"))
-    assert out.returncode in (0, 1), out.stderr
+    assert out.returncode == 0, out.stderr
+    assert "checks: all pass" in out.stdout
     assert (tmp_path / "g.vtu").exists()
 
 

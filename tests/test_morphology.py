@@ -70,7 +70,16 @@ def test_thin_zones_find_a_neck_not_a_disc():
 def test_thin_zones_ignore_the_image_border():
     x = np.zeros((20, 20), bool)
     x[:, :3] = True  # a 3-px band along the side, cut by the border: not thin there
-    x[:, 3:] = False
+    assert not thin_zones(x, 2).region.any()
+    # the same band away from the border is thin all along
+    inner = np.zeros((20, 20), bool)
+    inner[:, 5:8] = True
+    assert thin_zones(inner, 2).region[:, 5:8].all()
     big = np.zeros((20, 20), bool)
     big[:, :12] = True
     assert not thin_zones(big, 2).region.any()
+    # the labelled form agrees
+    from morphomesh import label_thin_zones
+
+    tz = label_thin_zones(x.astype(int), 2)
+    assert not tz.region[:, :3].any()

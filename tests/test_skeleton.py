@@ -55,12 +55,16 @@ def test_notches_are_concavities_or_cusps():
     r, c = np.mgrid[0:60, 0:60]
     x &= ~((c >= 10) & (c < 30) & (np.abs(r - 30) <= (c - 10) * 0.08))
     x &= ~(np.hypot(r - 10, c - 40) < 8)
-    rp = remarkable_points(x)
-    kinds = rp.kind[rp.kind != CONVEXITY]
-    assert CUSP in kinds
+    # the bay's exoskeleton end point lies at its centre, 8 px deep: look that deep
+    rp = remarkable_points(x, max_depth=8)
+    # the wedge's tip (30, 30) is a cusp
     pos = rp.position[rp.kind == CUSP]
     assert np.any(np.hypot(pos[:, 0] - 30, pos[:, 1] - 30) < 4)
-    assert np.any(rp.kind == CONCAVITY) or np.any(rp.kind == CUSP)
+    # the bottom of the round bay (row 17.5, col 40) is a concavity, not a cusp
+    at_bay = np.hypot(rp.position[:, 0] - 17.5, rp.position[:, 1] - 40) < 1.5
+    assert at_bay.any()
+    assert np.all(rp.kind[at_bay] == CONCAVITY)
+    assert not np.any(rp.kind[at_bay] == CONVEXITY)
 
 
 def test_no_points_for_empty_or_full_masks():
