@@ -27,7 +27,7 @@ __all__ = ["ContourLoops", "geodesic_loops", "DIRECTIONS"]
 DIRECTIONS = np.array([[0, 1], [1, 0], [0, -1], [-1, 0]], dtype=np.int64)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ContourLoops:
     """The boundary of one phase as ordered loops of directed inter-pixel edges.
 
@@ -114,6 +114,12 @@ class ContourLoops:
         """(E,) geodesic distance of each edge's start from its loop's seed, in pixels."""
         pos = np.arange(len(self.start), dtype=np.int64)
         return (pos - np.repeat(self.offsets[:-1], np.diff(self.offsets))).astype(np.float64)
+
+    def __repr__(self) -> str:
+        return (
+            f"ContourLoops({self.n_loops} loops, {self.n_chains} chains, {len(self.start)} edges, "
+            f"shape={self.shape})"
+        )
 
 
 def _pointer_labels(succ: np.ndarray) -> np.ndarray:

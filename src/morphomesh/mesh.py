@@ -13,7 +13,7 @@ INTERFACE, BORDER = 0, 1
 SIDE_NAMES = ("top", "right", "bottom", "left")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Mesh:
     """A conforming triangle mesh of the whole image rectangle, every phase or label.
 
@@ -100,3 +100,10 @@ class Mesh:
     def phases(self) -> np.ndarray:
         """The phase labels present, sorted."""
         return np.unique(self.phase)
+
+    def __repr__(self) -> str:
+        return (
+            f"Mesh({self.n_points} points, {self.n_triangles} triangles, "
+            f"{len(np.unique(self.phase))} phases, {len(self.edges)} constrained edges, "
+            f"shape={self.shape})"
+        )

@@ -113,7 +113,7 @@ def opening_disk(mask, radius: float) -> np.ndarray:
     return opened[pad:-pad, pad:-pad] & x
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ThinZones:
     """The thin parts of a set and of its contour (article eqs. 12, 14, 15).
 
@@ -130,6 +130,12 @@ class ThinZones:
     region: np.ndarray
     contour: np.ndarray
     radius: float
+
+    def __repr__(self) -> str:
+        return (
+            f"ThinZones(r={self.radius:g}, {int(self.region.sum())} thin pixels, "
+            f"{int(self.contour.sum())} on the contour, shape={self.region.shape})"
+        )
 
 
 def thin_zones(mask, radius: float = 2.0, *, contour=None) -> ThinZones:
