@@ -326,6 +326,8 @@ class _NearCrack:
                 (self.v, x, y, fx, ry, True),
             ):
                 n0, n1 = raster.shape
+                if raster.size == 0:  # a one-row (or one-column) image has no such crack
+                    continue
                 for di in (0, 1):
                     i = f + di  # the crack line across, at i + 1/2
                     for dj in (-1, 0, 1):
