@@ -294,3 +294,25 @@ def test_economy_and_quality_on_micrographs(size, n, radius, roughness):
     assert rep.ok, rep.summary()
     assert rep.triangles_per_pixel <= 0.03, rep.summary()
     assert rep.min_angle["p5"] >= 28.0 and rep.min_angle["median"] >= 45.0, rep.summary()
+
+
+@pytest.mark.parametrize("name", ["article", "nuclei", "phases"])
+def test_the_cdt_triangulator_passes_every_check(name):
+    """The permissive backend (pythoncdt, MPL-2.0) gives a mesh with every fidelity check and
+    the same angle bound as Triangle's."""
+    pytest.importorskip("pythoncdt")
+    img = morphomesh.load_sample(name)
+    mesh = morphomesh.mesh_image if name == "article" else morphomesh.mesh_labels
+    res = mesh(img, triangulator="cdt")
+    assert res.report.ok, res.report.summary()
+    assert res.mesh.info["triangle_switches"].startswith("pythoncdt")
+    # no angle under the bound except where two input segments meet at a smaller one
+    ref = mesh(img)
+    assert res.report.min_angle["p5"] >= 28.0
+    assert res.report.min_angle["min"] >= min(28.0, ref.report.min_angle["min"]) - 1e-6
+    assert set(np.unique(res.mesh.phase)) == set(np.unique(ref.mesh.phase))
+
+
+def test_unknown_triangulator_is_refused():
+    with pytest.raises(ValueError, match="triangulator must be one of"):
+        morphomesh.mesh_image(np.eye(4, dtype=bool), triangulator="gmsh")

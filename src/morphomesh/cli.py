@@ -157,13 +157,19 @@ def _common_options(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--interior-spacing", type=float, help="interior spacing θ (px)")
     ap.add_argument("--connectivity", type=int, choices=[1, 2], help="2: X 8-connected")
     ap.add_argument("--smoothing", type=int, help="rounds of guarded smoothing")
+    ap.add_argument(
+        "--triangulator",
+        choices=["triangle", "cdt"],
+        help="triangle (default; free for non-commercial use only) or cdt (pythoncdt, MPL-2.0: "
+        "free for commercial use)",
+    )
     ap.add_argument("--seed", type=int, default=0, help="seed of the point process")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def _mesh_params(args) -> dict:
     params = {"seed": args.seed}
-    for opt in ("spacing", "interior_spacing", "connectivity", "smoothing"):
+    for opt in ("spacing", "interior_spacing", "connectivity", "smoothing", "triangulator"):
         if getattr(args, opt) is not None:
             params[opt] = getattr(args, opt)
     return params

@@ -76,6 +76,9 @@ class MeshParams:
         45°; 0 keeps the article's point process alone.
     seed : int
         Seed of the hit-and-run walks.
+    triangulator : str
+        'triangle' (Shewchuk's Triangle, free for non-commercial use only) or 'cdt' (the CDT
+        library through pythoncdt, MPL-2.0: free for commercial use).
     """
 
     spacing: float = 10.0
@@ -90,6 +93,7 @@ class MeshParams:
     max_depth: float = 4.0
     smoothing: int = 3
     seed: int = 0
+    triangulator: str = "triangle"
 
     def __post_init__(self):
         for name in (
@@ -119,6 +123,12 @@ class MeshParams:
             raise ValueError(f"smoothing must be >= 0, got {self.smoothing}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
             raise TypeError(f"seed must be an integer, got {type(self.seed).__name__}")
+        from .triangulate import TRIANGULATORS
+
+        if self.triangulator not in TRIANGULATORS:
+            raise ValueError(
+                f"triangulator must be one of {TRIANGULATORS}, got {self.triangulator!r}"
+            )
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -325,6 +335,7 @@ def _steps(lab, x, params, report, until, kwargs):
                 min_angle=p.min_angle,
                 default_phase=int(order.values[0]),
                 smoothing=p.smoothing,
+                triangulator=p.triangulator,
             )
         )
 

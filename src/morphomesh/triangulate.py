@@ -22,7 +22,10 @@ from .mesh import BORDER, INTERFACE, Mesh
 from .points import InteriorPoints
 from .pslg import PSLG
 
-__all__ = ["triangulate_pslg"]
+__all__ = ["TRIANGULATORS", "triangulate_pslg"]
+
+#: The constrained Delaunay triangulators: Triangle (non-commercial licence) and CDT (MPL-2.0).
+TRIANGULATORS = ("triangle", "cdt")
 
 
 def triangulate_pslg(
@@ -34,6 +37,7 @@ def triangulate_pslg(
     boundary_steiner: bool = True,
     default_phase: int = 0,
     smoothing: int = 0,
+    triangulator: str = "triangle",
 ) -> Mesh:
     """Constrained Delaunay triangulation of the PSLG and the interior points.
 
@@ -58,11 +62,18 @@ def triangulate_pslg(
         min(its angle before, `min_angle`); the boundary does not move. Three rounds raise the
         median of the smallest angles by about 4° (`mesh_image` uses 3); 0, the default here,
         keeps the point process as it is, as the article does.
+    triangulator : {'triangle', 'cdt'}
+        ``'triangle'``: Shewchuk's Triangle (free for non-commercial use only). ``'cdt'``: the
+        CDT library through `pythoncdt` (MPL-2.0, free for commercial use; ``pip install
+        morphomesh[cdt]``), refined to the same smallest angle; `max_area` and
+        `boundary_steiner=False` are Triangle's only.
 
     Returns
     -------
     Mesh
     """
+    if triangulator not in TRIANGULATORS:
+        raise ValueError(f"triangulator must be one of {TRIANGULATORS}, got {triangulator!r}")
     ma = float(min_angle)
     if not np.isfinite(ma) or ma < 0 or ma > 34:
         raise ValueError(f"min_angle must be between 0 and 34 degrees, got {min_angle}")
@@ -77,13 +88,22 @@ def triangulate_pslg(
     if interior is not None and len(interior):
         V = np.concatenate([V, interior.points])
     S = pslg.segments
-    markers = (np.arange(len(S)) + 2).astype(np.int32)
-    out = tr.triangulate({"vertices": V, "segments": S, "segment_markers": markers[:, None]}, opts)
-    pts = np.asarray(out["vertices"], dtype=np.float64)
-    tri = np.asarray(out["triangles"], dtype=np.int64)
-    nbr = np.asarray(out["neighbors"], dtype=np.int64)
-    osegs = np.asarray(out.get("segments", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
-    omark = np.asarray(out.get("segment_markers", np.zeros(0)), dtype=np.int64).ravel() - 2
+    if triangulator == "cdt":
+        if max_area is not None or not boundary_steiner:
+            raise ValueError("max_area and boundary_steiner=False need triangulator='triangle'")
+        pts, tri, osegs, omark = _cdt(V, S, ma)
+        nbr = _neighbours(tri, len(pts))
+        opts = f"pythoncdt smallest angle {ma:g}" if ma > 0 else "pythoncdt"
+    else:
+        markers = (np.arange(len(S)) + 2).astype(np.int32)
+        out = tr.triangulate(
+            {"vertices": V, "segments": S, "segment_markers": markers[:, None]}, opts
+        )
+        pts = np.asarray(out["vertices"], dtype=np.float64)
+        tri = np.asarray(out["triangles"], dtype=np.int64)
+        nbr = np.asarray(out["neighbors"], dtype=np.int64)
+        osegs = np.asarray(out.get("segments", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
+        omark = np.asarray(out.get("segment_markers", np.zeros(0)), dtype=np.int64).ravel() - 2
     n_smooth = int(smoothing)
     if n_smooth < 0:
         raise ValueError(f"smoothing must be >= 0, got {smoothing}")
@@ -255,3 +275,68 @@ def _smooth(pts, tri, segs, rounds, min_angle):
         c_before = c_before.copy()
         c_before[touched] = c_touched  # the others did not change
     return pts
+
+
+def _cdt(V: np.ndarray, S: np.ndarray, min_angle: float):
+    """The same triangulation by the CDT library: constraints inserted, refined to the smallest
+    angle (the triangles outside the image are not refined, then removed). Returns points,
+    counter-clockwise triangles, the constrained edges and the PSLG segment of each."""
+    try:
+        import pythoncdt as cdt
+    except ImportError:
+        raise ValueError(
+            "triangulator='cdt' needs pythoncdt: pip install morphomesh[cdt] (or pythoncdt)"
+        ) from None
+    t = cdt.Triangulation(
+        cdt.VertexInsertionOrder.AUTO, cdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0
+    )
+    t.insert_vertices(np.ascontiguousarray(V, np.float64))
+    t.insert_edges(np.ascontiguousarray(S, np.uint32))
+    outer = t.collect_outer_triangles()
+    if min_angle > 0:
+        t.refine_triangles(
+            max(100_000, 50 * len(V)),
+            cdt.RefinementCriterion.SMALLEST_ANGLE,
+            cdt.deg_to_rad(min_angle),
+            to_erase=outer,
+        )
+    t.finalize_triangulation(outer)
+    va = t.vertices_array()
+    pts = np.stack([va["x"], va["y"]], 1).astype(np.float64)
+    tri = np.asarray(t.triangles_array()["vertices"], dtype=np.int64)
+    P = pts[tri]
+    flip = cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]) < 0
+    tri[flip] = tri[flip][:, [0, 2, 1]]
+    # the constrained edges and the PSLG segment each piece comes from
+    n = len(pts)
+    seg_key = np.minimum(S[:, 0], S[:, 1]).astype(np.int64) * n + np.maximum(S[:, 0], S[:, 1])
+    order = np.argsort(seg_key)
+    origin = {}
+    for piece, originals in t.piece_to_originals_iter():
+        o = originals[0]
+        origin[(min(piece.v1, piece.v2), max(piece.v1, piece.v2))] = (o.v1, o.v2)
+    edges = np.array([(e.v1, e.v2) for e in t.fixed_edges_iter()], np.int64).reshape(-1, 2)
+    src = np.array(
+        [origin.get((min(a, b), max(a, b)), (a, b)) for a, b in edges.tolist()], np.int64
+    ).reshape(-1, 2)
+    key = np.minimum(src[:, 0], src[:, 1]) * n + np.maximum(src[:, 0], src[:, 1])
+    pos = np.clip(np.searchsorted(seg_key[order], key), 0, max(len(order) - 1, 0))
+    found = seg_key[order][pos] == key if len(order) else np.zeros(len(key), bool)
+    omark = np.where(found, order[pos], -1)
+    return pts, tri, edges, omark
+
+
+def _neighbours(tri: np.ndarray, n_points: int) -> np.ndarray:
+    """(T, 3) the triangle across the edge opposite each vertex (-1 on the boundary)."""
+    T = len(tri)
+    ea = tri[:, [1, 2, 0]].ravel()
+    eb = tri[:, [2, 0, 1]].ravel()
+    key = np.minimum(ea, eb) * n_points + np.maximum(ea, eb)
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    nbr = np.full(3 * T, -1, np.int64)
+    same = np.flatnonzero(ks[1:] == ks[:-1])
+    a, b = order[same], order[same + 1]
+    nbr[a] = b // 3
+    nbr[b] = a // 3
+    return nbr.reshape(T, 3)

@@ -409,6 +409,12 @@ class MeshWidget(Container):
         self._connectivity = ComboBox(
             choices=list(_CONNECTIVITY), label="connectivity", tooltip=_tooltip("connectivity")
         )
+        self._triangulator = ComboBox(
+            choices=["triangle", "cdt"],
+            value="triangle",
+            label="triangulator",
+            tooltip=_tooltip("triangulator"),
+        )
         self._mode = ComboBox(
             choices=_MODES,
             value=cv.EACH_LABEL,
@@ -430,6 +436,7 @@ class MeshWidget(Container):
                 self._layer,
                 *self._params.values(),
                 self._connectivity,
+                self._triangulator,
                 self._mode,
                 self._otsu,
                 self._threshold,
@@ -455,6 +462,7 @@ class MeshWidget(Container):
         """The parameters as set in the widget."""
         values = {k: w.value for k, w in self._params.items()}
         values["connectivity"] = _CONNECTIVITY[self._connectivity.value]
+        values["triangulator"] = self._triangulator.value
         return MeshParams(**values)
 
     def run(self, *_):
