@@ -134,21 +134,27 @@ def _pointer_labels(succ: np.ndarray) -> np.ndarray:
         jump = jump[jump]
 
 
-def _list_rank(succ: np.ndarray, is_start: np.ndarray) -> np.ndarray:
-    """Distance of each element to its cycle's start, cutting every cycle before its start."""
-    n = len(succ)
+def _run_rank(perm: np.ndarray, is_start: np.ndarray):
+    """In the permutation `perm` cut before every start: for each element, the steps to the
+    last element of its run and that last element (pointer jumping)."""
+    n = len(perm)
     idx = np.arange(n, dtype=np.int64)
-    last = is_start[succ]
-    nxt = np.where(last, idx, succ)
+    last = is_start[perm]
+    nxt = np.where(last, idx, perm)
     dist = np.where(last, 0, 1).astype(np.int64)
     while True:
         done = nxt[nxt] == nxt
         dist = dist + dist[nxt]
         nxt = nxt[nxt]
         if done.all():
-            break
+            return dist, nxt
+
+
+def _list_rank(succ: np.ndarray, is_start: np.ndarray) -> np.ndarray:
+    """Distance of each element to its cycle's start, cutting every cycle before its start."""
+    dist, _ = _run_rank(succ, is_start)
     # dist = steps to the last element of the list; rank = length - 1 - dist
-    length = np.zeros(n, dtype=np.int64)
+    length = np.zeros(len(succ), dtype=np.int64)
     starts = np.flatnonzero(is_start)
     length[starts] = dist[starts] + 1
     return dist, length

@@ -37,7 +37,7 @@ from ._validate import check_connectivity
 
 __all__ = ["BoundaryGraph", "LabelOrder", "boundary_graph", "label_order", "saddle_joins"]
 
-from .contour import DIRECTIONS  # noqa: E402  (east, south, west, north)
+from .contour import DIRECTIONS, _run_rank  # noqa: E402  (directions: east, south, west, north)
 
 
 @dataclass(frozen=True, eq=False)
@@ -229,22 +229,6 @@ class BoundaryGraph:
             f"{self.n_edges} edges, {len(self.junctions)} junctions, {len(self.values)} labels, "
             f"shape={self.shape})"
         )
-
-
-def _run_rank(perm: np.ndarray, is_start: np.ndarray):
-    """In the permutation `perm` cut before every start: for each element, the steps to the
-    last element of its run and that last element (pointer jumping)."""
-    n = len(perm)
-    idx = np.arange(n, dtype=np.int64)
-    last = is_start[perm]
-    nxt = np.where(last, idx, perm)
-    dist = np.where(last, 0, 1).astype(np.int64)
-    while True:
-        done = nxt[nxt] == nxt
-        dist = dist + dist[nxt]
-        nxt = nxt[nxt]
-        if done.all():
-            return dist, nxt
 
 
 def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = None):

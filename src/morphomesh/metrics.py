@@ -14,7 +14,6 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy import ndimage as ndi
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
@@ -24,6 +23,7 @@ from ._geometry import cell_lists, sample_segments
 from ._validate import check_connectivity
 from .mesh import Mesh
 from .morphology import inner_gradient
+from .pslg._checks import _near_centre_distance
 
 __all__ = [
     "FidelityReport",
@@ -349,45 +349,23 @@ class _NearCrack:
 
 
 class _NearCentres:
-    """Exact distance from points to a raster of pixel centres below 1 px (four lookups);
-    farther points get a KD-tree answer. With `ranks`, the raster is the contour pixels of label
-    `own` along `other` and the lookups run in a compiled kernel when numba is there."""
+    """Exact distance from points to the contour pixel centres of label `own` along `other`
+    below 1 px (four lookups, a compiled kernel with numba); farther points get a KD-tree
+    answer on `raster`, those centres."""
 
-    def __init__(self, raster: np.ndarray, ranks=None, own: int = 1, other: int = 0):
+    def __init__(self, raster: np.ndarray, ranks: np.ndarray, own: int, other: int):
         self.raster = raster
         self.ranks, self.own, self.other = ranks, own, other
         self._slow = None
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
-        if self.ranks is not None:
-            from .pslg import _near_centre_distance
-
-            d = _near_centre_distance(q, self.ranks, self.own, self.other)
-        else:
-            d = _raster_centre_distance(q, self.raster)
+        d = _near_centre_distance(q, self.ranks, self.own, self.other)
         far = d >= 1.0
         if far.any():
             if self._slow is None:
                 self._slow = _points_distance(np.argwhere(self.raster).astype(np.float64))
             d[far] = self._slow(q[far])
         return d
-
-
-def _raster_centre_distance(pts: np.ndarray, raster: np.ndarray) -> np.ndarray:
-    """Distance from each point to the nearest pixel centre set in `raster`, capped at 1 (a
-    centre closer than 1 px is one of the four integer points around the point)."""
-    H, W = raster.shape
-    f = np.floor(pts).astype(np.int64)
-    best = np.ones(len(pts))
-    for dr in (0, 1):
-        for dc in (0, 1):
-            r, c = f[:, 0] + dr, f[:, 1] + dc
-            ok = (r >= 0) & (r < H) & (c >= 0) & (c < W)
-            hit = ok & raster[np.clip(r, 0, H - 1), np.clip(c, 0, W - 1)]
-            er, ec = pts[:, 0] - r, pts[:, 1] - c
-            dist = np.sqrt(er * er + ec * ec)
-            best = np.where(hit, np.minimum(best, dist), best)
-    return best
 
 
 def _points_distance(points: np.ndarray):
@@ -511,13 +489,6 @@ class _PairSegments:
             # the nearest sample is within 1/4 px of the nearest point: an upper bound
             out[far] = self._slow(q[far], qpair[far]) + 0.25
         return out
-
-
-def _pair_centre_distance(pts, ranks, own, other) -> np.ndarray:
-    """Distance to the nearest contour pixel centre of label `own` along `other`, capped at 1."""
-    from .pslg import _near_centre_distance
-
-    return _near_centre_distance(pts, ranks, own, other)
 
 
 def _per_segment_sup(a, b, dist, h) -> np.ndarray:
@@ -652,12 +623,6 @@ def _image_components(R: np.ndarray, connectivity: int):
 
     from .graph import saddle_joins
 
-    if R.size and int(R.max()) <= 1:  # two labels: X with the rule's connectivity, Xᶜ dual
-        x = R == 1
-        lx, nx = ndi.label(x, structure=ndi.generate_binary_structure(2, connectivity))
-        lc, nc = ndi.label(~x, structure=ndi.generate_binary_structure(2, 3 - connectivity))
-        return np.where(x, lx - 1, lc - 1 + nx).astype(np.int64), int(nx + nc)
-
     comp = cc_label(R, background=-1, connectivity=1).astype(np.int64) - 1
     n = int(comp.max()) + 1 if comp.size else 0
     main, anti = saddle_joins(R, connectivity)
@@ -775,13 +740,21 @@ def topology(labels, *, connectivity: int = 2) -> dict:
     order = label_order(lab)
     R, L = order.ranks, order.n_labels
     comp, n = _image_components(R, conn)
+    return _per_label(order.values, _count_by_label(comp, n, R, L), _image_euler(R, L, conn))
+
+
+def _count_by_label(comp: np.ndarray, n: int, ranks: np.ndarray, minlength: int) -> np.ndarray:
+    """Components per label rank, from the component and the rank of every item."""
     first = np.zeros(n, np.int64)
-    first[comp.ravel()] = R.ravel()
-    n_comp = np.bincount(first, minlength=L)
-    chi = _image_euler(R, L, conn)
+    first[comp.ravel()] = ranks.ravel()
+    return np.bincount(first, minlength=minlength)
+
+
+def _per_label(values, n_comp: np.ndarray, chi: np.ndarray) -> dict:
+    """``{label: {"components", "holes"}}``: holes = components − Euler characteristic."""
     return {
-        int(order.values[k]): {"components": int(n_comp[k]), "holes": int(n_comp[k] - chi[k])}
-        for k in range(L)
+        int(values[k]): {"components": int(n_comp[k]), "holes": int(n_comp[k] - chi[k])}
+        for k in range(len(values))
     }
 
 
@@ -798,17 +771,14 @@ def _image_junctions(R: np.ndarray) -> np.ndarray:
     """(J, 2) corners where three or four labels meet (three-label saddles excepted: the
     diagonal label bridges them), and where an interface meets the image border."""
     H, W = R.shape
-    if int(R.max()) <= 1:  # two labels: no corner holds three
-        inner = np.zeros((0, 2))
-    else:
-        a, b = R[:-1, :-1], R[:-1, 1:]
-        c, d = R[1:, :-1], R[1:, 1:]
-        n_distinct = (
-            1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
-        )
-        saddle = ((a == d) & (a != b) & (a != c)) | ((b == c) & (b != a) & (b != d))
-        i, j = np.nonzero((n_distinct >= 3) & ~saddle)
-        inner = np.c_[i + 0.5, j + 0.5]
+    a, b = R[:-1, :-1], R[:-1, 1:]
+    c, d = R[1:, :-1], R[1:, 1:]
+    n_distinct = (
+        1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
+    )
+    saddle = ((a == d) & (a != b) & (a != c)) | ((b == c) & (b != a) & (b != d))
+    i, j = np.nonzero((n_distinct >= 3) & ~saddle)
+    inner = np.c_[i + 0.5, j + 0.5]
     top = np.flatnonzero(R[0, :-1] != R[0, 1:])
     bottom = np.flatnonzero(R[-1, :-1] != R[-1, 1:])
     left = np.flatnonzero(R[:-1, 0] != R[1:, 0])
@@ -979,25 +949,10 @@ def fidelity_report(
     def topology_counts():
         """Components and holes per label in the image (under the rule) and in the mesh."""
         img_comp, n_img = _image_components(R, conn)
-        first = np.zeros(n_img, np.int64)
-        first[img_comp.ravel()] = R.ravel()
-        img_n = np.bincount(first, minlength=LL)
-        img_chi = _image_euler(R, LL, conn)
-        mfirst = np.zeros(n_comp, np.int64)
-        mfirst[comp] = rank_of_tri
-        mesh_n = np.bincount(mfirst, minlength=LL)
-        mesh_chi = _mesh_euler(mesh, rank_of_tri, LL, table)
-        img_topo = {
-            int(values[k]): {"components": int(img_n[k]), "holes": int(img_n[k] - img_chi[k])}
-            for k in range(L)
-        }
-        mesh_topo = {
-            int(values[k]): {
-                "components": int(mesh_n[k]),
-                "holes": int(mesh_n[k] - mesh_chi[k]),
-            }
-            for k in range(L)
-        }
+        img_n = _count_by_label(img_comp, n_img, R, LL)
+        mesh_n = _count_by_label(comp, n_comp, rank_of_tri, LL)
+        img_topo = _per_label(values, img_n, _image_euler(R, LL, conn))
+        mesh_topo = _per_label(values, mesh_n, _mesh_euler(mesh, rank_of_tri, LL, table))
         return img_comp, n_img, img_topo, mesh_topo
 
     if binary:
@@ -1155,7 +1110,7 @@ def _interface_distances(R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h)
     slow = _PairPoints(centres, cpair * LL + crank) if len(centres) else None
 
     def to_centres(q, s, own_r, other_r):
-        d = _pair_centre_distance(q, R, own_r[s], other_r[s])
+        d = _near_centre_distance(q, R, own_r[s], other_r[s])
         far = d >= 1.0
         if far.any() and slow is not None:
             code = m_pair[s[far]] * LL + own_r[s[far]]

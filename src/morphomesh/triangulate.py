@@ -307,22 +307,25 @@ def _cdt(V: np.ndarray, S: np.ndarray, min_angle: float):
     P = pts[tri]
     flip = cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]) < 0
     tri[flip] = tri[flip][:, [0, 2, 1]]
-    # the constrained edges and the PSLG segment each piece comes from
+    # the constrained edges and the PSLG segment each comes from (a split piece: its original)
     n = len(pts)
-    seg_key = np.minimum(S[:, 0], S[:, 1]).astype(np.int64) * n + np.maximum(S[:, 0], S[:, 1])
-    order = np.argsort(seg_key)
-    origin = {}
-    for piece, originals in t.piece_to_originals_iter():
-        o = originals[0]
-        origin[(min(piece.v1, piece.v2), max(piece.v1, piece.v2))] = (o.v1, o.v2)
+
+    def key(e):
+        return np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])
+
+    def lookup(table_keys, values, k):
+        order = np.argsort(table_keys)
+        pos = np.clip(np.searchsorted(table_keys[order], k), 0, max(len(order) - 1, 0))
+        hit = table_keys[order][pos] == k if len(order) else np.zeros(len(k), bool)
+        return np.where(hit, values[order][pos], -1), hit
+
     edges = np.array([(e.v1, e.v2) for e in t.fixed_edges_iter()], np.int64).reshape(-1, 2)
-    src = np.array(
-        [origin.get((min(a, b), max(a, b)), (a, b)) for a, b in edges.tolist()], np.int64
-    ).reshape(-1, 2)
-    key = np.minimum(src[:, 0], src[:, 1]) * n + np.maximum(src[:, 0], src[:, 1])
-    pos = np.clip(np.searchsorted(seg_key[order], key), 0, max(len(order) - 1, 0))
-    found = seg_key[order][pos] == key if len(order) else np.zeros(len(key), bool)
-    omark = np.where(found, order[pos], -1)
+    pieces = list(t.piece_to_originals_iter())
+    piece = np.array([(p.v1, p.v2) for p, _ in pieces], np.int64).reshape(-1, 2)
+    orig = np.array([(o[0].v1, o[0].v2) for _, o in pieces], np.int64).reshape(-1, 2)
+    src_key, split = lookup(key(piece), key(orig), key(edges))
+    src_key = np.where(split, src_key, key(edges))
+    omark, _ = lookup(key(S.astype(np.int64)), np.arange(len(S)), src_key)
     return pts, tri, edges, omark
 
 

@@ -37,13 +37,20 @@ from ..mesh import INTERFACE
 from ..skeleton import RemarkablePoints
 from ._border import _assemble, _border_vertices, _on_rectangle
 from ._candidates import _dense_points
-from ._checks import _chord_badness, _far_from_centres, _near_centre_distance
+from ._checks import (
+    _chord_badness,
+    _far_from_centres,
+    _near_centre_distance,  # noqa: F401  (for the tests)
+)
 from ._intersections import segment_intersections
-from ._sleeve import _MAX_SECTION, _choose_path, _path, _reach
+from ._sleeve import (
+    _MAX_SECTION,  # noqa: F401  (for the tests)
+    _choose_path,
+    _path,
+    _reach,
+)
 
 __all__ = ["PSLG", "build_pslg", "segment_intersections"]
-# the private names below are re-exported for the tests and the report
-_PRIVATE = (_MAX_SECTION, _choose_path, _dense_points, _near_centre_distance, _reach)
 
 if TYPE_CHECKING:
     from ._candidates import _Dense
