@@ -43,6 +43,13 @@ class Mesh:
         (M, N), the image shape.
     info : dict
         How the mesh was made (Triangle switches, counts).
+    periodic_pairs : (K, 2) ndarray of int64 or None
+        For a periodic mesh (``mesh_image(..., periodic=True)``): each vertex on the left side
+        (column -0.5) with its partner on the right side (column N - 0.5) at the same row, by
+        increasing row, then each vertex on the bottom side (row M - 0.5) with its partner on
+        the top side (row -0.5) at the same column, by increasing column (the left/bottom
+        vertex first). The four corners are tied together. None for a mesh that is not
+        periodic.
     """
 
     points: np.ndarray
@@ -54,6 +61,12 @@ class Mesh:
     edge_phase: np.ndarray
     shape: tuple
     info: dict = field(default_factory=dict)
+    periodic_pairs: np.ndarray | None = None
+
+    @property
+    def periodic(self) -> bool:
+        """The mesh is periodic: its opposite sides match vertex for vertex."""
+        return self.periodic_pairs is not None
 
     @property
     def n_points(self) -> int:
@@ -105,5 +118,5 @@ class Mesh:
         return (
             f"Mesh({self.n_points} points, {self.n_triangles} triangles, "
             f"{len(np.unique(self.phase))} phases, {len(self.edges)} constrained edges, "
-            f"shape={self.shape})"
+            f"shape={self.shape}{', periodic' if self.periodic_pairs is not None else ''})"
         )
