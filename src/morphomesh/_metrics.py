@@ -60,6 +60,7 @@ class FidelityReport:
     junctions: dict = field(default_factory=dict)
     n_labels: int = 2
     pixels_in_other_label: int = 0
+    periodic: dict | None = None
 
     @property
     def ok(self) -> bool:
@@ -1056,11 +1057,14 @@ def fidelity_report(
 
     # side by side in threads, except on large images where the checks' working memory would
     # add up: one after the other, the peak is that of the largest
+    periodic = getattr(mesh, "periodic_pairs", None) is not None
     executor = ThreadPoolExecutor(max_workers=2) if H * W <= SIDE_BY_SIDE_PIXELS else _InOrder()
     with executor as pool:
         f_px = pool.submit(timed, "pixels", pixels)
-        f_topo = pool.submit(timed, "topology", topology_counts)
-        if L == 2 and np.all(known):
+        f_topo = None if periodic else pool.submit(timed, "topology", topology_counts)
+        if periodic:  # on the torus, below, with the pixels' components
+            interfaces = {}
+        elif L == 2 and np.all(known):
             interfaces = timed("hausdorff", _binary_interface, R, values, ma, mb, crack, h, pool)
         else:
             interfaces = timed(
@@ -1068,23 +1072,37 @@ def fidelity_report(
                 _interface_distances, R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h,
             )  # fmt: skip
         own, component = f_px.result()
-        img_comp, n_img, img_topo, mesh_topo = f_topo.result()
+        if not periodic:
+            img_comp, n_img, img_topo, mesh_topo = f_topo.result()
+    periodic_info = None
+    if periodic:
+        from ._torus import torus_checks
+
+        torus = timed(
+            "torus", torus_checks, mesh, R, values, conn, rank_of_tri, comp, component, h
+        )
+        interfaces, topo = torus["interfaces"], torus["topology"]
+        topo["match"] = bool(topo["match"] and np.all(known))
+        match = topo["match"]
+        adjacency, junctions = torus["adjacency"], torus["junctions"]
+        periodic_info = torus["sides"]
     hd_i = max((v["hausdorff_interpixel"] for v in interfaces.values()), default=0.0)
     hd_c = max((v["hausdorff_contour"] for v in interfaces.values()), default=0.0)
 
-    # every image component maps to one mesh component of its label, and back
-    differs = [v for v in img_topo if img_topo[v] != mesh_topo[v]]
-    one_to_one = _one_to_one(img_comp, n_img, component, n_comp)
-    match = bool(not differs and one_to_one and np.all(known))
-    topo = {
-        "image": img_topo,
-        "mesh": mesh_topo,
-        "match": match,
-        "labels_differing": differs[:20],
-        "one_to_one": one_to_one,
-    }
-    adjacency = _adjacency(values, LL, c_pair, m_pair)
-    junctions = timed("junctions", _junctions, R, mesh, rank_of_tri, LL)
+    if not periodic:
+        # every image component maps to one mesh component of its label, and back
+        differs = [v for v in img_topo if img_topo[v] != mesh_topo[v]]
+        one_to_one = _one_to_one(img_comp, n_img, component, n_comp)
+        match = bool(not differs and one_to_one and np.all(known))
+        topo = {
+            "image": img_topo,
+            "mesh": mesh_topo,
+            "match": match,
+            "labels_differing": differs[:20],
+            "one_to_one": one_to_one,
+        }
+        adjacency = _adjacency(values, LL, c_pair, m_pair)
+        junctions = timed("junctions", _junctions, R, mesh, rank_of_tri, LL)
     pixel_disagreement = float((~own).mean())
     checks = {
         "hausdorff_contour_below_1px": hd_c < 1.0,
@@ -1095,6 +1113,8 @@ def fidelity_report(
         "conforming": conformity["ok"],
         "pixel_disagreement_at_most_0.5%": pixel_disagreement <= 0.005,
     }
+    if periodic:
+        checks["periodic_sides_match"] = periodic_info["match"]
     return FidelityReport(
         shape=(H, W),
         n_points=int(mesh.n_points),
@@ -1115,6 +1135,7 @@ def fidelity_report(
         junctions=junctions,
         n_labels=int(L),
         pixels_in_other_label=int(np.count_nonzero(~own)),
+        periodic=periodic_info,
     )
 
 
@@ -1340,9 +1361,21 @@ def _junctions(R, mesh, rank_of_tri, LL) -> dict:
     }
 
 
-def _interface_distances(R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h) -> dict:
-    """Per pair of labels: the two Hausdorff distances (upper bounds) of the mesh's interface."""
+def _interface_distances(
+    R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h, query=None
+) -> dict:
+    """Per pair of labels: the two Hausdorff distances (upper bounds) of the mesh's interface.
+
+    `query`, if given, is ``(mesh_sel, crack_sel, (r0, r1, c0, c1))``: only the mesh segments
+    and cracks selected and the contour centres in rows r0:r1, columns c0:c1 are measured; all
+    of them are targets (a periodic tile in its wrapped window, `_torus`)."""
     H, W = R.shape
+    if query is None:
+        qm = np.ones(len(ma), bool)
+        qc = np.ones(len(crack), bool)
+        box = (0, H, 0, W)
+    else:
+        qm, qc, box = query
     L = LL - 1
     to_mesh = _PairSegments(ma, mb, m_pair, (H, W))
     crack_a, crack_b = crack[:, 0], crack[:, 1]
@@ -1369,30 +1402,35 @@ def _interface_distances(R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h)
             np.maximum.at(w, slot(codes), vals)
 
     # crack -> mesh and mesh -> crack
-    acc(worst_i, c_pair, _per_segment_sup(crack_a, crack_b,
-        lambda q, s: to_mesh(q, c_pair[s]), h))  # fmt: skip
-    acc(worst_i, m_pair, _per_segment_sup(ma, mb, lambda q, s: to_crack(q, m_pair[s]), h))
+    qca, qcb, qcp = crack_a[qc], crack_b[qc], c_pair[qc]
+    acc(worst_i, qcp, _per_segment_sup(qca, qcb, lambda q, s: to_mesh(q, qcp[s]), h))
+    qma, qmb, qmp = ma[qm], mb[qm], m_pair[qm]
+    acc(worst_i, qmp, _per_segment_sup(qma, qmb, lambda q, s: to_crack(q, qmp[s]), h))
     # centres -> mesh
-    if len(centres):
-        acc(worst_c, cpair, to_mesh(centres, cpair))
+    inbox = (
+        (centres[:, 0] >= box[0]) & (centres[:, 0] < box[1])
+        & (centres[:, 1] >= box[2]) & (centres[:, 1] < box[3])
+    )  # fmt: skip
+    if inbox.any():
+        acc(worst_c, cpair[inbox], to_mesh(centres[inbox], cpair[inbox]))
     # mesh -> centres of both labels of the pair
-    lo_r, hi_r = m_pair // LL, m_pair % LL
+    lo_r, hi_r = qmp // LL, qmp % LL
     slow = _PairPoints(centres, cpair * LL + crank) if len(centres) else None
 
     def to_centres(q, s, own_r, other_r):
         d = near_centre_distance(q, R, own_r[s], other_r[s])
         far = d >= 1.0
         if far.any() and slow is not None:
-            code = m_pair[s[far]] * LL + own_r[s[far]]
+            code = qmp[s[far]] * LL + own_r[s[far]]
             d[far] = slow(q[far], code)
         return d
 
     for own_r, other_r in ((lo_r, hi_r), (hi_r, lo_r)):
-        acc(worst_c, m_pair, _per_segment_sup(
-            ma, mb, lambda q, s, o=own_r, t=other_r: to_centres(q, s, o, t), h))  # fmt: skip
+        acc(worst_c, qmp, _per_segment_sup(
+            qma, qmb, lambda q, s, o=own_r, t=other_r: to_centres(q, s, o, t), h))  # fmt: skip
     # a pair present on one side only has no match at all
-    only_mesh = np.setdiff1d(m_pair, c_pair)
-    only_img = np.setdiff1d(c_pair, m_pair)
+    only_mesh = np.setdiff1d(qmp, c_pair)
+    only_img = np.setdiff1d(qcp, m_pair)
     for p in np.r_[only_mesh, only_img]:
         worst_i[idx[int(p)]] = np.inf
         worst_c[idx[int(p)]] = np.inf

@@ -85,6 +85,10 @@ class MeshParams:
     triangulator : str
         'triangle' (Shewchuk's Triangle, free for non-commercial use only) or 'cdt' (the CDT
         library through pythoncdt, MPL-2.0: free for commercial use).
+    periodic : bool
+        The image is one tile of a periodic medium: objects cut by a side continue on the
+        opposite side, and the mesh's opposite sides match vertex for vertex
+        (``mesh.periodic_pairs``).
     """
 
     spacing: float = 10.0
@@ -100,6 +104,7 @@ class MeshParams:
     smoothing: int = 3
     seed: int = 0
     triangulator: str = "triangle"
+    periodic: bool = False
 
     def __post_init__(self):
         for name in (
@@ -157,6 +162,8 @@ class MeshParams:
             raise TypeError(f"seed must be an integer, got {type(self.seed).__name__}")
         if self.seed < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
+        if not isinstance(self.periodic, bool | np.bool_):
+            raise TypeError(f"periodic must be True or False, got {self.periodic!r}")
         from ._triangulate import TRIANGULATORS
 
         if self.triangulator not in TRIANGULATORS:
@@ -448,34 +455,116 @@ def _steps(lab, x, p, report, until):
         return dict(skeleton=found[0], skeleton_complement=found[1])
 
     d = done
-    table = {
-        "contour": lambda: dict(contour=label_contour(order.ranks)),
-        "thin zones": lambda: dict(thin=thin_stage(order, d["contour"], p)),
-        "skeletons": skeletons,
-        "boundary graph": lambda: dict(graph=boundary_graph(lab, connectivity=conn, order=order)),
-        "remarkable points": lambda: dict(
-            remarkable=label_remarkable_points(
-                d["graph"], max_depth=p.max_depth, skeletons_found=d.get("_found")
-            )
-        ),
-        "pslg": lambda: dict(pslg=pslg_stage(d["graph"], d["remarkable"], d["thin"], p)),
-        "interior points": lambda: dict(interior=interior_stage(order, d["pslg"], d["thin"], p)),
-        "triangulation": lambda: dict(
-            mesh=triangulation_stage(d["pslg"], d["interior"], p, int(order.values[0]))
-        ),
-        "report": fidelity,
-    }
+    if p.periodic:
+        table = _periodic_table(lab, order, p, done, fidelity)
+    else:
+        table = {
+            "contour": lambda: dict(contour=label_contour(order.ranks)),
+            "thin zones": lambda: dict(thin=thin_stage(order, d["contour"], p)),
+            "skeletons": skeletons,
+            "boundary graph": lambda: dict(graph=boundary_graph(lab, connectivity=conn, order=order)),
+            "remarkable points": lambda: dict(
+                remarkable=label_remarkable_points(
+                    d["graph"], max_depth=p.max_depth, skeletons_found=d.get("_found")
+                )
+            ),
+            "pslg": lambda: dict(pslg=pslg_stage(d["graph"], d["remarkable"], d["thin"], p)),
+            "interior points": lambda: dict(interior=interior_stage(order, d["pslg"], d["thin"], p)),
+            "triangulation": lambda: dict(
+                mesh=triangulation_stage(d["pslg"], d["interior"], p, int(order.values[0]))
+            ),
+            "report": fidelity,
+        }
     from ._accel import image_hint
 
     for k, name in enumerate(names):
         yield name, k / n_stages
         with image_hint(lab.size):  # small images: the numpy code, no numba to load
             done.update(run(name, table[name]))
-    done.pop("_found", None)
+    for k in [k for k in done if k.startswith("_")]:
+        done.pop(k)
     timings["total"] = sum(timings.values())
     fields = {f: None for f in MeshResult.__dataclass_fields__}
     fields.update(done, labels=lab, mask=x, params=p, timings=timings)
     return MeshResult(**fields)
+
+
+def _periodic_table(lab, order, p: MeshParams, d: dict, fidelity):
+    """The stages on a periodic tile: the morphology on the image wrapped around its sides,
+    the PSLG cut to the tile with matching sides, the interior points and the triangulation on
+    the tile (see `_periodic`). The result's contour, thin zones and skeletons are the tile's;
+    its graph and remarkable points are those of the wrapped image (coordinates shifted by
+    ``result.pslg.stats['periodic_margin']``)."""
+    from . import _periodic as per
+
+    m = per.periodic_margin(p)
+    shape = lab.shape
+    lab_w = per.wrap(lab, m)
+    order_w = per.wrapped_order(order, m)
+
+    def contour():
+        d["_contour_w"] = label_contour(order_w.ranks)
+        return dict(contour=per.crop(d["_contour_w"], m, shape))
+
+    def thin():
+        t = thin_stage(order_w, d["_contour_w"], p)
+        d["_thin_w"] = t
+        return dict(
+            thin=ThinZones(per.crop(t.region, m, shape), per.crop(t.contour, m, shape), t.radius)
+        )
+
+    def skeletons():
+        found = label_skeletons(order_w, max_depth=p.max_depth)
+        d["_found"] = found
+        return dict(
+            skeleton=per.crop(found[0], m, shape), skeleton_complement=per.crop(found[1], m, shape)
+        )
+
+    def pslg():
+        lam = min(p.spacing, float(d["graph"].n_edges + 2 * (shape[0] + shape[1]) + 2))
+        wrapped = build_pslg(
+            d["graph"],
+            remarkable=d["remarkable"],
+            thin_contour=d["_thin_w"].contour,
+            spacing=p.spacing,
+            thin_factor=p.thin_factor,
+            tolerance=p.tolerance,
+            k_max=p.k_max,
+            seams=per.seams(m, shape),
+        )
+        tile, cut = per.periodic_pslg(wrapped, m, shape, border_spacing=2.0 * lam)
+        d["_cut"] = cut
+        return dict(pslg=tile)
+
+    def triangulation():
+        mesh = per.triangulate_periodic(
+            d["_cut"],
+            d["interior"],
+            triangulate_pslg,
+            min_angle=p.min_angle,
+            default_phase=int(order.values[0]),
+            smoothing=p.smoothing,
+            triangulator=p.triangulator,
+        )
+        return dict(mesh=mesh)
+
+    return {
+        "contour": contour,
+        "thin zones": thin,
+        "skeletons": skeletons,
+        "boundary graph": lambda: dict(
+            graph=boundary_graph(lab_w, connectivity=p.connectivity, order=order_w)
+        ),
+        "remarkable points": lambda: dict(
+            remarkable=label_remarkable_points(
+                d["graph"], max_depth=p.max_depth, skeletons_found=d.get("_found")
+            )
+        ),
+        "pslg": pslg,
+        "interior points": lambda: dict(interior=interior_stage(order, d["pslg"], d["thin"], p)),
+        "triangulation": triangulation,
+        "report": fidelity,
+    }
 
 
 def _drive(steps, progress) -> MeshResult:
@@ -508,6 +597,7 @@ def mesh_labels(
     smoothing: int = 3,
     seed: int = 0,
     triangulator: str = "triangle",
+    periodic: bool = False,
     params: MeshParams | None = None,
     progress: Callable[[str, float], None] | None = None,
     report: bool = True,
@@ -554,6 +644,11 @@ def mesh_labels(
     triangulator : {'triangle', 'cdt'}
         Shewchuk's Triangle (free for non-commercial use) or CDT (MPL-2.0, free for
         commercial use).
+    periodic : bool
+        Take the image as one tile of a periodic medium (a representative volume element): the
+        morphology wraps around the sides, and the mesh is periodic: every vertex on a side
+        has a partner at the same place on the opposite side (``mesh.periodic_pairs``), and
+        each label's components are those of the image on the torus.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.
@@ -604,6 +699,7 @@ def mesh_image(
     smoothing: int = 3,
     seed: int = 0,
     triangulator: str = "triangle",
+    periodic: bool = False,
     params: MeshParams | None = None,
     progress: Callable[[str, float], None] | None = None,
     report: bool = True,
@@ -648,6 +744,11 @@ def mesh_image(
     triangulator : {'triangle', 'cdt'}
         Shewchuk's Triangle (free for non-commercial use) or CDT (MPL-2.0, free for
         commercial use).
+    periodic : bool
+        Take the image as one tile of a periodic medium (a representative volume element): the
+        morphology wraps around the sides, and the mesh is periodic: every vertex on a side
+        has a partner at the same place on the opposite side (``mesh.periodic_pairs``), and
+        each label's components are those of the image on the torus.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.

@@ -144,6 +144,7 @@ def build_pslg(
     k_max: float = 3.0,
     border_spacing: float | None = None,
     max_repairs: int = 60,
+    seams: tuple | None = None,
 ) -> PSLG:
     """Build the PSLG of the interface between X and Xᶜ and of the image rectangle.
 
@@ -176,6 +177,10 @@ def build_pslg(
         Spacing of the points along the image sides (default: 2λ).
     max_repairs : int
         Rounds of exact checking and re-choosing before giving up.
+    seams : (rows, cols), optional
+        Lines (row and column coordinates of pixel corners) that no segment may cross: the
+        chains meet them only at vertices. `periodic_pslg` uses it to cut a periodic tile out
+        of the graph of its wrapped image.
 
     Returns
     -------
@@ -205,7 +210,7 @@ def build_pslg(
     bsp = min(bsp, float(2 * (shape[0] + shape[1]) + 2))
     stats: dict = {}
 
-    d = _dense_points(graph, thin_contour, f, remarkable, lam)
+    d = _dense_points(graph, thin_contour, f, remarkable, lam, seams)
     n = len(d.pos)
     stats["candidates"] = n
     if n:

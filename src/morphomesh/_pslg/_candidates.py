@@ -33,6 +33,7 @@ def _dense_points(
     thin_factor: float,
     remarkable: RemarkablePoints | None,
     spacing: float | None = None,
+    seams: tuple | None = None,
 ) -> _Dense:
     E = graph.n_edges
     K = graph.n_chains
@@ -149,6 +150,15 @@ def _dense_points(
         if spacing is not None:
             ok &= warc[last_idx[cidx]] <= 3.0 * spacing
         mandatory[hp[ok]] = True
+    if seams is not None and n:
+        # a periodic tile's sides inside a wrapped image: a chain meets or leaves a side line
+        # only at a kept vertex, so no segment crosses a side and the two copies of each side
+        # get the same crossing points (runs along a side keep their two ends)
+        rows, cols = (np.asarray(v, np.float64) for v in seams)
+        on = np.isin(pos[:, 0], rows) | np.isin(pos[:, 1], cols)
+        prev_on = np.r_[False, on[:-1]]
+        next_on = np.r_[on[1:], False]
+        mandatory |= on & ~(prev_on & next_on)
     # long sections between mandatory points are cut, so the path search takes a bounded
     # number of steps (one more vertex per 128 px of contour at most)
     mi = np.flatnonzero(mandatory)

@@ -1,0 +1,306 @@
+"""Periodic meshes: the image as one tile of a periodic medium (a representative volume element).
+
+The morphology is computed on the image wrapped by a margin on every side, so that objects cut
+by a side continue on the opposite side (contours, thin zones, skeletons, remarkable points and
+the chains of the boundary graph see the torus). The chains are simplified in the wrapped image
+with the tile's sides as *seams*: a chain meets a side line only at a kept vertex, so no segment
+crosses a side, and the two copies of each side (left and right, top and bottom) are met at the
+same points, which depend only on the pixels around them. The tile's PSLG is the wrapped one cut
+to the tile, with the sides split at the union of the points found on either copy; the
+triangulation adds the partner of every point it puts on a side and triangulates again until the
+sides match vertex for vertex (`triangulate_periodic`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ._graph import LabelOrder
+from ._mesh import INTERFACE
+from ._pslg import PSLG
+from ._pslg._intersections import segment_intersections
+
+__all__ = [
+    "periodic_margin",
+    "wrap",
+    "crop",
+    "seams",
+    "periodic_pslg",
+    "triangulate_periodic",
+    "side_pairs",
+]
+
+#: Rounds of "add the partners of the side points, triangulate again" before giving up on
+#: refinement along the sides (Triangle is then told not to split segments at all).
+MAX_SIDE_ROUNDS = 6
+
+
+def periodic_margin(p) -> int:
+    """Pixels of wrap-around on every side: more than the reach of every local operation of the
+    morphology (thinned skeleton band, opening, remarkable depth) and of a chord."""
+    reach = 2 * (2 * p.max_depth + 4) + 4 * p.thin_radius + p.spacing + 8
+    return int(np.ceil(min(reach, 256.0)))
+
+
+def wrap(a: np.ndarray, m: int) -> np.ndarray:
+    """The image wrapped by `m` pixels on every side (the tile repeated periodically)."""
+    return np.pad(a, m, mode="wrap")
+
+
+def crop(a: np.ndarray | None, m: int, shape) -> np.ndarray | None:
+    """The tile out of a wrapped image."""
+    if a is None:
+        return None
+    return a[m : m + shape[0], m : m + shape[1]]
+
+
+def wrapped_order(order: LabelOrder, m: int) -> LabelOrder:
+    return LabelOrder(values=order.values, ranks=wrap(order.ranks, m))
+
+
+def seams(m: int, shape) -> tuple:
+    """The tile's side lines in the wrapped image's coordinates: (rows, cols)."""
+    H, W = shape
+    return (np.array([m - 0.5, m + H - 0.5]), np.array([m - 0.5, m + W - 0.5]))
+
+
+def _fill(fixed: np.ndarray, lo: float, hi: float, spacing: float) -> np.ndarray:
+    """Points along [lo, hi] at most `spacing` apart between the fixed ones, snapped to halves."""
+    f = np.unique(np.r_[fixed, lo, hi])
+    gaps = np.diff(f)
+    n_fill = np.maximum(np.ceil(gaps / spacing - 1e-9).astype(np.int64) - 1, 0)
+    rep = np.repeat(np.arange(len(gaps)), n_fill)
+    k = np.arange(len(rep)) - np.repeat(np.cumsum(n_fill) - n_fill, n_fill) + 1
+    s = np.round((f[rep] + gaps[rep] * k / (n_fill[rep] + 1)) * 2.0) / 2.0
+    return np.unique(np.r_[f, s])
+
+
+@dataclass(frozen=True, eq=False)
+class TileCut:
+    """How a tile's PSLG was cut out of its wrapped image's: enough to assemble it again with
+    more points on the sides."""
+
+    wrapped: PSLG
+    verts: np.ndarray
+    isegs: np.ndarray
+    kept: np.ndarray
+    used: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    margin: int
+    shape: tuple
+
+    def assemble(self, rows=None, cols=None) -> PSLG:
+        return _with_sides(
+            self.wrapped, self.verts, self.isegs, self.kept, self.used,
+            self.rows if rows is None else rows, self.cols if cols is None else cols,
+            self.shape, self.margin,
+        )  # fmt: skip
+
+
+def periodic_pslg(wrapped: PSLG, m: int, shape, border_spacing: float) -> tuple[PSLG, TileCut]:
+    """The PSLG of the tile cut out of the PSLG of its wrapped image (built with `seams`).
+
+    Interface segments inside the tile (closed) are kept, those lying on a side line dropped
+    (the side segments take their place); each pair of opposite sides is split at the same
+    points: every chain vertex met on either copy, the corners, and points `border_spacing`
+    apart.
+    """
+    H, W = shape
+    r0, r1, c0, c1 = -0.5, H - 0.5, -0.5, W - 0.5
+    V = wrapped.vertices - m
+    inside = (V[:, 0] >= r0) & (V[:, 0] <= r1) & (V[:, 1] >= c0) & (V[:, 1] <= c1)
+    on_lr = inside & ((V[:, 1] == c0) | (V[:, 1] == c1))
+    on_tb = inside & ((V[:, 0] == r0) | (V[:, 0] == r1))
+
+    # interface segments: both ends in the tile, not along a side
+    is_if = wrapped.kind == INTERFACE
+    S = wrapped.segments
+    a, b = S[:, 0], S[:, 1]
+    keep = is_if & inside[a] & inside[b]
+    along = ((V[a, 1] == V[b, 1]) & on_lr[a]) | ((V[a, 0] == V[b, 0]) & on_tb[a])
+    keep &= ~along
+    kept = np.flatnonzero(keep)
+
+    # the sides: the same points on both copies
+    lr_rows = V[on_lr, 0]
+    tb_cols = V[on_tb, 1]
+    rows = _fill(lr_rows, r0, r1, border_spacing)
+    cols = _fill(tb_cols, c0, c1, border_spacing)
+
+    # vertices: those of the kept segments, then the side points not already among them
+    used = np.unique(S[kept].ravel())
+    new_id = np.full(len(V), -1, np.int64)
+    new_id[used] = np.arange(len(used))
+    verts = V[used]
+    isegs = new_id[S[kept]]
+    cut = TileCut(wrapped, verts, isegs, kept, used, rows, cols, int(m), (int(H), int(W)))
+    pslg = cut.assemble()
+    check_tile(pslg)
+    return pslg, cut
+
+
+def _with_sides(wrapped, verts, isegs, kept, used, rows, cols, shape, m) -> PSLG:
+    """Assemble the tile PSLG: interface vertices and segments, then the four sides split at
+    `rows` (left and right) and `cols` (top and bottom)."""
+    H, W = shape
+    r0, r1, c0, c1 = -0.5, H - 0.5, -0.5, W - 0.5
+    # side points, going round clockwise on screen from the top-left corner
+    top = np.c_[np.full(len(cols), r0), cols]
+    right = np.c_[rows, np.full(len(rows), c1)]
+    bottom = np.c_[np.full(len(cols), r1), cols[::-1]]
+    left = np.c_[rows[::-1], np.full(len(rows), c0)]
+    ring = np.concatenate([top[:-1], right[:-1], bottom[:-1], left[:-1]])
+    side_of_seg = np.repeat(np.arange(4, dtype=np.int8), [len(cols) - 1, len(rows) - 1] * 2)
+    # one vertex per position: reuse interface vertices that lie on a side
+    key_v = np.rint(verts * 4).astype(np.int64)
+    key_r = np.rint(ring * 4).astype(np.int64)
+    exact = np.all(key_r == ring * 4, axis=1)  # Steiner points of earlier rounds are not
+    span = 4 * (W + 2) + 8
+    kv = (key_v[:, 0] + 8) * span + key_v[:, 1] + 8
+    kr = (key_r[:, 0] + 8) * span + key_r[:, 1] + 8
+    order = np.argsort(kv, kind="stable")
+    pos = np.clip(np.searchsorted(kv[order], kr), 0, max(len(kv) - 1, 0))
+    hit = exact & (kv[order][pos] == kr) if len(kv) else np.zeros(len(kr), bool)
+    if len(kv):
+        hit &= np.all(verts[order[pos]] == ring, axis=1)
+    ring_id = np.empty(len(ring), np.int64)
+    ring_id[hit] = order[pos[hit]]
+    n_new = int((~hit).sum())
+    ring_id[~hit] = len(verts) + np.arange(n_new)
+    all_verts = np.concatenate([verts, ring[~hit]])
+    bsegs = np.stack([ring_id, np.roll(ring_id, -1)], 1)
+    segs = np.concatenate([isegs, bsegs]).astype(np.int64)
+    kind = np.r_[np.zeros(len(isegs), np.int8), np.ones(len(bsegs), np.int8)]
+    side = np.r_[np.full(len(isegs), -1, np.int8), side_of_seg]
+    seg_ranks = np.full((len(segs), 2), -1, np.int32)
+    seg_ranks[: len(isegs)] = wrapped.segment_ranks[kept]
+    n_all = len(all_verts)
+    rem = np.full(n_all, -1, np.int8)
+    rem[: len(used)] = wrapped.remarkable[used]
+    junction = np.zeros(n_all, bool)
+    junction[: len(used)] = wrapped.junction[used]
+    cv, co, cc = _chain_pieces(wrapped, used, kept)
+    stats = dict(wrapped.stats)
+    stats.update(
+        periodic_margin=int(m),
+        vertices=int(n_all),
+        interface_segments=int(len(isegs)),
+        side_points=(int(len(rows)), int(len(cols))),
+    )
+    return PSLG(
+        vertices=all_verts,
+        segments=segs,
+        kind=kind,
+        side=side,
+        chain_vertices=cv,
+        chain_offsets=co,
+        chain_closed=cc,
+        remarkable=rem,
+        shape=(int(H), int(W)),
+        stats=stats,
+        segment_ranks=seg_ranks,
+        values=np.asarray(wrapped.values, np.int64),
+        junction=junction,
+    )
+
+
+def _chain_pieces(wrapped: PSLG, used, kept):
+    """The wrapped chains cut to the tile: maximal runs of kept segments, as vertex lists."""
+    new_id = np.full(len(wrapped.vertices), -1, np.int64)
+    new_id[used] = np.arange(len(used))
+    cv_w, off = wrapped.chain_vertices, wrapped.chain_offsets
+    K = len(off) - 1
+    if len(cv_w) < 2 or K == 0:
+        return np.zeros(0, np.int64), np.zeros(1, np.int64), np.zeros(0, bool)
+    # segment t of the flat list joins cv_w[t] and cv_w[t + 1] within a chain
+    seg_chain = np.repeat(np.arange(K), np.diff(off))
+    same = np.r_[seg_chain[1:] == seg_chain[:-1], False]
+    n_s = len(wrapped.segments)
+    a, b = cv_w, np.r_[cv_w[1:], cv_w[-1]]
+    keyset = np.zeros(0, np.int64)
+    if len(kept):
+        S = wrapped.segments[kept]
+        keyset = np.sort(S[:, 0] * (n_s + len(wrapped.vertices)) + S[:, 1])
+    k = a * (n_s + len(wrapped.vertices)) + b
+    pos = np.clip(np.searchsorted(keyset, k), 0, max(len(keyset) - 1, 0))
+    ok = same & (keyset[pos] == k) if len(keyset) else np.zeros(len(k), bool)
+    # runs of ok segments
+    starts = np.flatnonzero(ok & ~np.r_[False, ok[:-1]])
+    ends = np.flatnonzero(ok & ~np.r_[ok[1:], False])  # last ok segment of each run
+    lens = ends - starts + 2  # vertices per piece
+    idx = np.repeat(starts, lens) + (np.arange(lens.sum()) - np.repeat(np.cumsum(lens) - lens, lens))
+    cv = new_id[cv_w[idx]]
+    co = np.r_[0, np.cumsum(lens)].astype(np.int64)
+    whole = np.diff(off)[seg_chain[starts]] == lens
+    cc = wrapped.chain_closed[seg_chain[starts]] & whole
+    return cv, co, cc
+
+
+def side_pairs(points: np.ndarray, shape):
+    """Left-right then bottom-top vertex pairs at exactly the same row (column): (pairs, the
+    side points of each copy that have no partner, as (rows to add, cols to add))."""
+    H, W = shape
+    r0, r1, c0, c1 = -0.5, H - 0.5, -0.5, W - 0.5
+    out = []
+    missing = []
+    for axis, lo, hi in ((1, c0, c1), (0, r1, r0)):
+        other = 1 - axis
+        A = np.flatnonzero(points[:, axis] == lo)
+        B = np.flatnonzero(points[:, axis] == hi)
+        ka, kb = points[A, other], points[B, other]
+        both = np.intersect1d(ka, kb)
+        missing.append(np.setdiff1d(np.union1d(ka, kb), both))
+        ia = A[np.argsort(ka, kind="stable")]
+        ib = B[np.argsort(kb, kind="stable")]
+        sa, sb = np.sort(ka), np.sort(kb)
+        ma, mb = np.isin(sa, both), np.isin(sb, both)
+        out.append(np.stack([ia[ma], ib[mb]], 1))
+    return np.concatenate(out).astype(np.int64), (missing[0], missing[1])
+
+
+def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
+    """Triangulate the tile so that opposite sides match vertex for vertex.
+
+    Quality refinement may split side segments: the partner of each new side point is added
+    to the opposite side and the tile triangulated again, until no side point lacks a partner
+    (usually one or two more rounds). `triangulate` is `triangulate_pslg`, `kw` its keywords.
+    Returns the mesh with `periodic_pairs` set.
+    """
+    rows, cols = cut.rows, cut.cols
+    current = cut.assemble()
+    rounds = 0
+    while True:
+        mesh = triangulate(current, interior, **kw)
+        pairs, (add_r, add_c) = side_pairs(mesh.points, cut.shape)
+        if not len(add_r) and not len(add_c):
+            break
+        rounds += 1
+        rows = np.union1d(rows, add_r)
+        cols = np.union1d(cols, add_c)
+        current = cut.assemble(rows, cols)
+        if rounds >= MAX_SIDE_ROUNDS:
+            if kw.get("triangulator", "triangle") == "triangle":
+                # the sides as they are now, and no more splitting of segments
+                mesh = triangulate(current, interior, **kw, boundary_steiner=False)
+                pairs, (add_r, add_c) = side_pairs(mesh.points, cut.shape)
+                if not len(add_r) and not len(add_c):
+                    break
+            raise ValueError(
+                "periodic meshing: the triangulation kept adding points on the sides; use "
+                "triangulator='triangle' or a lower min_angle"
+            )
+    info = dict(mesh.info, periodic_side_rounds=rounds, periodic_pairs=int(len(pairs)))
+    return replace(mesh, periodic_pairs=pairs, info=info)
+
+
+def check_tile(pslg: PSLG) -> None:
+    """No two segments of the tile's PSLG cross (they were checked in the wrapped image; this
+    guards the cut)."""
+    hits = segment_intersections(pslg.vertices, pslg.segments)
+    if len(hits):
+        raise RuntimeError(
+            f"periodic PSLG: {len(hits)} pairs of segments cross after cutting the tile"
+        )

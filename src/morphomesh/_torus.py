@@ -1,0 +1,330 @@
+"""The fidelity checks of a periodic mesh, on the torus.
+
+A periodic mesh of an image is a mesh of the torus that the image tiles: its left and right
+sides are one line, and so are its top and bottom. The checks that see across a side are
+computed here on the torus, from the mesh and the image alone (the partner vertices are found
+again from the coordinates, not taken from ``mesh.periodic_pairs``):
+
+* the sides match: every vertex on a side has a partner at the same place on the opposite
+  side, and every side edge a partner edge;
+* topology: components and Euler characteristic of every label, image (pixels joined across
+  the sides and through the corners the rule joins) against mesh (triangles joined across
+  matched side edges), and each image component maps to exactly one mesh component;
+* Hausdorff distances of every interface, an interface on a side line included, measured in a
+  window of the image wrapped by a margin on every side (so that the nearest point across a
+  side is seen);
+* adjacency and junctions on the torus.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from ._mesh import Mesh
+
+__all__ = ["side_match", "torus_checks"]
+
+
+def side_match(mesh: Mesh, tol: float = 0.0):
+    """Partners of the side vertices by their coordinates.
+
+    Returns
+    -------
+    cls : (N,) ndarray of int64
+        Class of each vertex on the torus (partners share one).
+    info : dict
+        ``unmatched_vertices``, ``unmatched_side_edges``, ``max_offset`` (largest distance
+        between a vertex moved by a side length and its partner), ``pairs``.
+    """
+    H, W = mesh.shape
+    p = mesh.points
+    pairs = []
+    unmatched = 0
+    max_off = 0.0
+    for axis, lo, hi in ((1, -0.5, W - 0.5), (0, H - 0.5, -0.5)):
+        other = 1 - axis
+        A = np.flatnonzero(np.abs(p[:, axis] - lo) <= tol)
+        B = np.flatnonzero(np.abs(p[:, axis] - hi) <= tol)
+        a_sorted = A[np.argsort(p[A, other], kind="stable")]
+        b_sorted = B[np.argsort(p[B, other], kind="stable")]
+        ka, kb = p[a_sorted, other], p[b_sorted, other]
+        pos = np.clip(np.searchsorted(kb, ka), 0, max(len(kb) - 1, 0))
+        if len(kb):
+            lo_pos = np.clip(pos - 1, 0, len(kb) - 1)
+            pick = np.where(np.abs(kb[lo_pos] - ka) < np.abs(kb[pos] - ka), lo_pos, pos)
+            ok = np.abs(kb[pick] - ka) <= tol
+        else:
+            pick = pos
+            ok = np.zeros(len(ka), bool)
+        unmatched += int(np.count_nonzero(~ok)) + (len(kb) - len(np.unique(pick[ok])))
+        ia, ib = a_sorted[ok], b_sorted[pick[ok]]
+        if len(ia):
+            off = p[ib] - p[ia]
+            off[:, axis] -= hi - lo
+            max_off = max(max_off, float(np.abs(off).max()))
+        pairs.append(np.stack([ia, ib], 1))
+    P = np.concatenate(pairs).reshape(-1, 2)
+    n = len(p)
+    g = coo_matrix((np.ones(len(P)), (P[:, 0], P[:, 1])), shape=(n, n))
+    cls = connected_components(g, directed=False)[1].astype(np.int64)
+    # side edges: each must have a partner edge (same classes) on the opposite side
+    from ._metrics import edge_table
+
+    edges, _, count = edge_table(mesh.triangles, n)
+    be = edges[count == 1]
+    key = np.sort(cls[be], axis=1)
+    _, mult = np.unique(key[:, 0] * n + key[:, 1], return_counts=True)
+    info = {
+        "pairs": int(len(P)),
+        "unmatched_vertices": int(unmatched),
+        "unmatched_side_edges": int(np.count_nonzero(mult != 2)),
+        "max_offset": max_off,
+    }
+    info["match"] = bool(
+        info["unmatched_vertices"] == 0
+        and info["unmatched_side_edges"] == 0
+        and max_off <= 1e-12 * max(H, W)
+    )
+    return cls, info
+
+
+def _torus_table(mesh: Mesh, cls: np.ndarray):
+    """Edges of the mesh on the torus (vertex classes) and the triangles on each side."""
+    from ._metrics import edge_table
+
+    n = int(cls.max()) + 1 if len(cls) else 0
+    return edge_table(cls[mesh.triangles], max(n, 1))
+
+
+def _image_components_torus(R: np.ndarray, connectivity: int):
+    """Components of every label on the torus under the saddle rule."""
+    from ._graph import saddle_joins
+    from ._metrics import _image_components
+
+    H, W = R.shape
+    comp, n = _image_components(R, connectivity)
+    u, v = [comp[:, -1], comp[-1, :]], [comp[:, 0], comp[0, :]]
+    same = [R[:, -1] == R[:, 0], R[-1, :] == R[0, :]]
+    u = [x[s] for x, s in zip(u, same, strict=True)]
+    v = [x[s] for x, s in zip(v, same, strict=True)]
+    # corners on the seams: the 2x2 blocks that wrap around
+    ext = np.pad(R, ((0, 1), (0, 1)), mode="wrap")
+    main, anti = saddle_joins(ext, connectivity)
+    ce = np.pad(comp, ((0, 1), (0, 1)), mode="wrap")
+    seam = np.zeros(main.shape, bool)
+    seam[-1, :] = True
+    seam[:, -1] = True
+    i, j = np.nonzero(main & seam)
+    k, m = np.nonzero(anti & seam)
+    u += [ce[i, j], ce[k, m + 1]]
+    v += [ce[i + 1, j + 1], ce[k + 1, m]]
+    u, v = np.concatenate(u), np.concatenate(v)
+    if len(u):
+        g = coo_matrix((np.ones(len(u)), (u, v)), shape=(n, n))
+        n, merged = connected_components(g, directed=False)
+        comp = merged.astype(np.int32)[comp]
+    return comp, int(n)
+
+
+def _image_euler_torus(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
+    """(L,) Euler characteristic of each label's closed pixel squares on the torus."""
+    from ._graph import saddle_joins
+
+    F = np.bincount(R.ravel(), minlength=L)
+    down, right = np.roll(R, -1, 0), np.roll(R, -1, 1)
+    E = 4 * F - np.bincount(R[R == down], minlength=L) - np.bincount(R[R == right], minlength=L)
+    a, b = R, right
+    c, d = down, np.roll(right, -1, 0)  # the pixels around corner (i + 1/2, j + 1/2)
+    V = (
+        np.bincount(a.ravel(), minlength=L)
+        + np.bincount(b[b != a], minlength=L)
+        + np.bincount(c[(c != a) & (c != b)], minlength=L)
+        + np.bincount(d[(d != a) & (d != b) & (d != c)], minlength=L)
+    )
+    ext = np.pad(R, ((0, 1), (0, 1)), mode="wrap")
+    main, anti = saddle_joins(ext, connectivity)
+    d_main = (a == d) & (a != b) & (a != c)
+    d_anti = (b == c) & (b != a) & (b != d)
+    V = V + np.bincount(a[d_main & ~main], minlength=L) + np.bincount(b[d_anti & ~anti], minlength=L)
+    return V - E + F
+
+
+def _mesh_topology_torus(mesh: Mesh, rank_of_tri, L: int, cls):
+    """Components (per triangle), their count, and the Euler characteristic per label of the
+    mesh on the torus."""
+    edges, etri, _ = _torus_table(mesh, cls)
+    both = etri[:, 1] >= 0
+    t0, t1 = etri[both, 0], etri[both, 1]
+    same = rank_of_tri[t0] == rank_of_tri[t1]
+    T = mesh.n_triangles
+    g = coo_matrix((np.ones(int(same.sum())), (t0[same], t1[same])), shape=(T, T))
+    n_comp, comp = connected_components(g, directed=False)
+    F = np.bincount(rank_of_tri, minlength=L)
+    r0 = rank_of_tri[etri[:, 0]]
+    r1 = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
+    E = np.bincount(r0, minlength=L) + np.bincount(r1[both & (r1 != r0)], minlength=L)
+    vt = cls[mesh.triangles]
+    vl = np.unique(vt.ravel() * L + np.repeat(rank_of_tri, 3))
+    V = np.bincount(vl % L, minlength=L)
+    return comp, int(n_comp), V - E + F
+
+
+def _per_label(values, n_comp, chi) -> dict:
+    return {
+        int(values[k]): {"components": int(n_comp[k]), "euler": int(chi[k])}
+        for k in range(len(values))
+    }
+
+
+def _torus_segments(mesh: Mesh, rank_of_tri, LL: int, cls):
+    """The mesh's interface edges on the torus, one copy each: (a, b, pair code)."""
+    from ._metrics import edge_table
+
+    edges, etri, count = edge_table(mesh.triangles, mesh.n_points)
+    both = etri[:, 1] >= 0
+    ra = rank_of_tri[etri[:, 0]]
+    rb = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
+    inner = both & (ra != rb)
+    a, b = [edges[inner, 0]], [edges[inner, 1]]
+    pair = [np.minimum(ra, rb)[inner] * LL + np.maximum(ra, rb)[inner]]
+    # side edges: the triangle across the side is the one on the partner edge
+    H, W = mesh.shape
+    side = np.flatnonzero(count == 1)
+    key = np.sort(cls[edges[side]], axis=1)
+    n = int(cls.max()) + 1
+    k = key[:, 0] * n + key[:, 1]
+    order = np.argsort(k, kind="stable")
+    ks = k[order]
+    first = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
+    lone = np.diff(np.r_[first, len(ks)]) != 2
+    if lone.any():  # not periodic here: side_match reports it
+        first = first[~lone]
+    e1, e2 = side[order[first]], side[order[first + 1]]
+    r1, r2 = ra[e1], ra[e2]
+    differ = r1 != r2
+    a.append(edges[e1[differ], 0])
+    b.append(edges[e1[differ], 1])
+    pair.append(np.minimum(r1, r2)[differ] * LL + np.maximum(r1, r2)[differ])
+    a, b, pair = np.concatenate(a), np.concatenate(b), np.concatenate(pair)
+    return mesh.points[a], mesh.points[b], pair.astype(np.int64)
+
+
+def _junctions_torus(R, mesh: Mesh, rank_of_tri, L: int, cls) -> dict:
+    from scipy.spatial import cKDTree
+
+    H, W = R.shape
+    a, b = R, np.roll(R, -1, 1)
+    c, d = np.roll(R, -1, 0), np.roll(b, -1, 0)
+    n_distinct = 1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
+    saddle = ((a == d) & (a != b) & (a != c)) | ((b == c) & (b != a) & (b != d))
+    i, j = np.nonzero((n_distinct >= 3) & ~saddle)
+    ji = np.c_[i + 0.5, j + 0.5]
+    vl = np.unique(cls[mesh.triangles].ravel() * L + np.repeat(rank_of_tri, 3))
+    n_lab = np.bincount(vl // L, minlength=int(cls.max()) + 1)
+    rep = np.zeros(len(n_lab), np.int64)
+    rep[cls] = np.arange(len(cls))
+    jm = mesh.points[rep[n_lab >= 3]]
+    box = np.array([H, W], float)
+
+    def on_torus(q):
+        return np.mod(q + 0.5, box) % box
+
+    if len(ji) and len(jm):
+        d_im = cKDTree(on_torus(jm), boxsize=box).query(on_torus(ji))[0]
+        d_mi = cKDTree(on_torus(ji), boxsize=box).query(on_torus(jm))[0]
+        dist = float(max(d_im.max(), d_mi.max()))
+    else:
+        dist = 0.0 if len(ji) == len(jm) == 0 else float("inf")
+    return {
+        "image": int(len(ji)),
+        "mesh": int(len(jm)),
+        "max_distance": dist,
+        "match": bool(len(ji) == len(jm) and dist <= 1.0),
+        "on": "torus",
+    }
+
+
+def torus_checks(mesh: Mesh, R, values, connectivity, rank_of_tri, comp, component, h) -> dict:
+    """The checks of a periodic mesh that see across its sides (see the module docstring).
+
+    `comp` is the (tile) component of every triangle and `component` the tile component under
+    every pixel centre (-1 where the pixel is not in a triangle of its label), as the report's
+    pixel check found them.
+    """
+    from ._metrics import _adjacency, _crack_pairs, _interface_distances, _one_to_one
+    from ._periodic import wrap
+
+    H, W = R.shape
+    L = len(values)
+    LL = L + 1
+    cls, sides = side_match(mesh)
+
+    # topology on the torus
+    img_comp, n_img = _image_components_torus(R, connectivity)
+    first = np.zeros(n_img, np.int64)
+    first[img_comp.ravel()] = R.ravel()
+    img_n = np.bincount(first, minlength=L)
+    t_comp, n_t, chi_m = _mesh_topology_torus(mesh, rank_of_tri, L, cls)
+    firstm = np.zeros(n_t, np.int64)
+    firstm[t_comp] = rank_of_tri
+    mesh_n = np.bincount(firstm, minlength=L)
+    img_topo = _per_label(values, img_n, _image_euler_torus(R, L, connectivity))
+    mesh_topo = _per_label(values, mesh_n, chi_m)
+    # tile components of the mesh -> torus components
+    n_tile = int(comp.max()) + 1 if len(comp) else 0
+    to_torus = np.zeros(max(n_tile, 1), np.int64)
+    to_torus[comp] = t_comp
+    pix = np.where(component >= 0, to_torus[np.maximum(component, 0)], -1)
+    one_to_one = _one_to_one(img_comp, n_img, pix, n_t)
+    differs = [v for v in img_topo if img_topo[v] != mesh_topo[v]]
+    topo = {
+        "image": img_topo,
+        "mesh": mesh_topo,
+        "match": bool(not differs and one_to_one and sides["match"]),
+        "labels_differing": differs[:20],
+        "one_to_one": bool(one_to_one),
+        "on": "torus",
+    }
+
+    # interfaces in a wrapped window: the tile's items are measured, the window's are targets
+    ma, mb, m_pair = _torus_segments(mesh, rank_of_tri, LL, cls)
+    seg_len = np.sqrt(((mb - ma) ** 2).sum(1)).max(initial=0.0)
+    b = int(np.ceil(min(seg_len, max(H, W)))) + 3
+    Rw = wrap(R, b)
+    Hw, Ww = Rw.shape
+    A, B, P, Q = [], [], [], []
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            s = np.array([dy * H + b, dx * W + b], float)
+            a2, b2 = ma + s, mb + s
+            lo, hi = np.minimum(a2, b2), np.maximum(a2, b2)
+            ok = (lo[:, 0] >= -0.5) & (lo[:, 1] >= -0.5) & (hi[:, 0] <= Hw - 0.5)
+            ok &= hi[:, 1] <= Ww - 0.5
+            A.append(a2[ok])
+            B.append(b2[ok])
+            P.append(m_pair[ok])
+            Q.append(np.full(int(ok.sum()), dy == 0 and dx == 0))
+    wa, wb, wp, wq = (np.concatenate(x) for x in (A, B, P, Q))
+    crack, c_pair, c_pix = _crack_pairs(Rw)
+    c_pair = (c_pair // L) * LL + c_pair % L
+    mid = crack.mean(axis=1)
+    cq = (
+        (mid[:, 0] >= b - 0.5) & (mid[:, 0] <= b + H - 0.5)
+        & (mid[:, 1] >= b - 0.5) & (mid[:, 1] <= b + W - 0.5)
+    )  # fmt: skip
+    interfaces = _interface_distances(
+        Rw, values, LL, wa, wb, wp, crack, c_pair, c_pix, h,
+        query=(wq, cq, (b, b + H, b, b + W)),
+    )  # fmt: skip
+    adjacency = _adjacency(values, LL, c_pair[cq], wp[wq])
+    adjacency["on"] = "torus"
+    junctions = _junctions_torus(R, mesh, rank_of_tri, L, cls)
+    return {
+        "sides": sides,
+        "topology": topo,
+        "interfaces": interfaces,
+        "adjacency": adjacency,
+        "junctions": junctions,
+    }
