@@ -1078,9 +1078,7 @@ def fidelity_report(
     if periodic:
         from ._torus import torus_checks
 
-        torus = timed(
-            "torus", torus_checks, mesh, R, values, conn, rank_of_tri, comp, component, h
-        )
+        torus = timed("torus", torus_checks, mesh, R, values, conn, rank_of_tri, comp, component, h)
         interfaces, topo = torus["interfaces"], torus["topology"]
         topo["match"] = bool(topo["match"] and np.all(known))
         match = topo["match"]

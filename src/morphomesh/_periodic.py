@@ -231,7 +231,9 @@ def _chain_pieces(wrapped: PSLG, used, kept):
     starts = np.flatnonzero(ok & ~np.r_[False, ok[:-1]])
     ends = np.flatnonzero(ok & ~np.r_[ok[1:], False])  # last ok segment of each run
     lens = ends - starts + 2  # vertices per piece
-    idx = np.repeat(starts, lens) + (np.arange(lens.sum()) - np.repeat(np.cumsum(lens) - lens, lens))
+    idx = np.repeat(starts, lens) + (
+        np.arange(lens.sum()) - np.repeat(np.cumsum(lens) - lens, lens)
+    )
     cv = new_id[cv_w[idx]]
     co = np.r_[0, np.cumsum(lens)].astype(np.int64)
     whole = np.diff(off)[seg_chain[starts]] == lens

@@ -462,14 +462,18 @@ def _steps(lab, x, p, report, until):
             "contour": lambda: dict(contour=label_contour(order.ranks)),
             "thin zones": lambda: dict(thin=thin_stage(order, d["contour"], p)),
             "skeletons": skeletons,
-            "boundary graph": lambda: dict(graph=boundary_graph(lab, connectivity=conn, order=order)),
+            "boundary graph": lambda: dict(
+                graph=boundary_graph(lab, connectivity=conn, order=order)
+            ),
             "remarkable points": lambda: dict(
                 remarkable=label_remarkable_points(
                     d["graph"], max_depth=p.max_depth, skeletons_found=d.get("_found")
                 )
             ),
             "pslg": lambda: dict(pslg=pslg_stage(d["graph"], d["remarkable"], d["thin"], p)),
-            "interior points": lambda: dict(interior=interior_stage(order, d["pslg"], d["thin"], p)),
+            "interior points": lambda: dict(
+                interior=interior_stage(order, d["pslg"], d["thin"], p)
+            ),
             "triangulation": lambda: dict(
                 mesh=triangulation_stage(d["pslg"], d["interior"], p, int(order.values[0]))
             ),

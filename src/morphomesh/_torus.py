@@ -147,7 +147,11 @@ def _image_euler_torus(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
     main, anti = saddle_joins(ext, connectivity)
     d_main = (a == d) & (a != b) & (a != c)
     d_anti = (b == c) & (b != a) & (b != d)
-    V = V + np.bincount(a[d_main & ~main], minlength=L) + np.bincount(b[d_anti & ~anti], minlength=L)
+    V = (
+        V
+        + np.bincount(a[d_main & ~main], minlength=L)
+        + np.bincount(b[d_anti & ~anti], minlength=L)
+    )
     return V - E + F
 
 
@@ -217,7 +221,9 @@ def _junctions_torus(R, mesh: Mesh, rank_of_tri, L: int, cls) -> dict:
     H, W = R.shape
     a, b = R, np.roll(R, -1, 1)
     c, d = np.roll(R, -1, 0), np.roll(b, -1, 0)
-    n_distinct = 1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
+    n_distinct = (
+        1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
+    )
     saddle = ((a == d) & (a != b) & (a != c)) | ((b == c) & (b != a) & (b != d))
     i, j = np.nonzero((n_distinct >= 3) & ~saddle)
     ji = np.c_[i + 0.5, j + 0.5]
