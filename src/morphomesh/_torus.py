@@ -27,8 +27,51 @@ from ._mesh import Mesh
 __all__ = ["side_match", "torus_checks"]
 
 
+class _TorusEdges:
+    """The mesh's edges on the torus: the tile's edges, with each side edge and its partner
+    on the opposite side counted as one edge (matched by their end rows or columns, not by
+    their vertices: on a narrow tile two different edges may join the same two vertices)."""
+
+    def __init__(self, mesh: Mesh):
+        from ._metrics import edge_table
+
+        H, W = mesh.shape
+        self.edges, self.etri, count = edge_table(mesh.triangles, mesh.n_points)
+        side = np.flatnonzero(count == 1)
+        p = mesh.points[self.edges[side]]  # (S, 2 ends, 2 coords)
+        lo_hi = []
+        for axis, lo, hi in ((1, -0.5, W - 0.5), (0, -0.5, H - 0.5)):
+            other = 1 - axis
+            on_lo = np.all(p[:, :, axis] == lo, 1)
+            on_hi = np.all(p[:, :, axis] == hi, 1)
+            ia, ib = side[on_lo], side[on_hi]
+            ka = np.sort(p[on_lo][:, :, other], 1)
+            kb = np.sort(p[on_hi][:, :, other], 1)
+            both = np.r_[ka, kb]
+            keys, inv = np.unique(both.reshape(-1, 2), axis=0, return_inverse=True)
+            inv = inv.ravel()
+            # a key seen once on each side is a matched pair
+            first_a = np.full(len(keys), -1, np.int64)
+            first_b = np.full(len(keys), -1, np.int64)
+            first_a[inv[: len(ka)]] = ia
+            first_b[inv[len(ka) :]] = ib
+            n_a = np.bincount(inv[: len(ka)], minlength=len(keys))
+            n_b = np.bincount(inv[len(ka) :], minlength=len(keys))
+            ok = (n_a == 1) & (n_b == 1)
+            lo_hi.append(np.stack([first_a[ok], first_b[ok]], 1))
+        self.pairs = np.concatenate(lo_hi).reshape(-1, 2)  # (edge on left/top, partner)
+        self.unmatched = int(len(side) - 2 * len(self.pairs))
+
+    def triangle_links(self):
+        """(t0, t1) of every torus edge with two triangles."""
+        both = self.etri[:, 1] >= 0
+        t0 = np.r_[self.etri[both, 0], self.etri[self.pairs[:, 0], 0]]
+        t1 = np.r_[self.etri[both, 1], self.etri[self.pairs[:, 1], 0]]
+        return t0, t1
+
+
 def side_match(mesh: Mesh, tol: float = 0.0):
-    """Partners of the side vertices by their coordinates.
+    """Partners of the side vertices by their coordinates, and of the side edges.
 
     Returns
     -------
@@ -37,6 +80,7 @@ def side_match(mesh: Mesh, tol: float = 0.0):
     info : dict
         ``unmatched_vertices``, ``unmatched_side_edges``, ``max_offset`` (largest distance
         between a vertex moved by a side length and its partner), ``pairs``.
+    tedges : _TorusEdges
     """
     H, W = mesh.shape
     p = mesh.points
@@ -69,17 +113,11 @@ def side_match(mesh: Mesh, tol: float = 0.0):
     n = len(p)
     g = coo_matrix((np.ones(len(P)), (P[:, 0], P[:, 1])), shape=(n, n))
     cls = connected_components(g, directed=False)[1].astype(np.int64)
-    # side edges: each must have a partner edge (same classes) on the opposite side
-    from ._metrics import edge_table
-
-    edges, _, count = edge_table(mesh.triangles, n)
-    be = edges[count == 1]
-    key = np.sort(cls[be], axis=1)
-    _, mult = np.unique(key[:, 0] * n + key[:, 1], return_counts=True)
+    te = _TorusEdges(mesh)
     info = {
         "pairs": int(len(P)),
         "unmatched_vertices": int(unmatched),
-        "unmatched_side_edges": int(np.count_nonzero(mult != 2)),
+        "unmatched_side_edges": int(te.unmatched),
         "max_offset": max_off,
     }
     info["match"] = bool(
@@ -87,15 +125,7 @@ def side_match(mesh: Mesh, tol: float = 0.0):
         and info["unmatched_side_edges"] == 0
         and max_off <= 1e-12 * max(H, W)
     )
-    return cls, info
-
-
-def _torus_table(mesh: Mesh, cls: np.ndarray):
-    """Edges of the mesh on the torus (vertex classes) and the triangles on each side."""
-    from ._metrics import edge_table
-
-    n = int(cls.max()) + 1 if len(cls) else 0
-    return edge_table(cls[mesh.triangles], max(n, 1))
+    return cls, info, te
 
 
 def _image_components_torus(R: np.ndarray, connectivity: int):
@@ -155,22 +185,25 @@ def _image_euler_torus(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
     return V - E + F
 
 
-def _mesh_topology_torus(mesh: Mesh, rank_of_tri, L: int, cls):
+def _mesh_topology_torus(mesh: Mesh, rank_of_tri, L: int, cls, te: _TorusEdges):
     """Components (per triangle), their count, and the Euler characteristic per label of the
     mesh on the torus."""
-    edges, etri, _ = _torus_table(mesh, cls)
-    both = etri[:, 1] >= 0
-    t0, t1 = etri[both, 0], etri[both, 1]
+    t0, t1 = te.triangle_links()
     same = rank_of_tri[t0] == rank_of_tri[t1]
     T = mesh.n_triangles
     g = coo_matrix((np.ones(int(same.sum())), (t0[same], t1[same])), shape=(T, T))
     n_comp, comp = connected_components(g, directed=False)
     F = np.bincount(rank_of_tri, minlength=L)
+    # one torus edge per tile edge, but a side edge and its partner are one
+    etri = te.etri
+    keep = np.ones(len(etri), bool)
+    keep[te.pairs[:, 1]] = False
     r0 = rank_of_tri[etri[:, 0]]
-    r1 = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
-    E = np.bincount(r0, minlength=L) + np.bincount(r1[both & (r1 != r0)], minlength=L)
-    vt = cls[mesh.triangles]
-    vl = np.unique(vt.ravel() * L + np.repeat(rank_of_tri, 3))
+    r1 = np.where(etri[:, 1] >= 0, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
+    r1[te.pairs[:, 0]] = rank_of_tri[etri[te.pairs[:, 1], 0]]
+    r0, r1 = r0[keep], r1[keep]
+    E = np.bincount(r0, minlength=L) + np.bincount(r1[(r1 >= 0) & (r1 != r0)], minlength=L)
+    vl = np.unique(cls[mesh.triangles].ravel() * L + np.repeat(rank_of_tri, 3))
     V = np.bincount(vl % L, minlength=L)
     return comp, int(n_comp), V - E + F
 
@@ -182,36 +215,22 @@ def _per_label(values, n_comp, chi) -> dict:
     }
 
 
-def _torus_segments(mesh: Mesh, rank_of_tri, LL: int, cls):
+def _torus_segments(mesh: Mesh, rank_of_tri, LL: int, te: _TorusEdges):
     """The mesh's interface edges on the torus, one copy each: (a, b, pair code)."""
-    from ._metrics import edge_table
-
-    edges, etri, count = edge_table(mesh.triangles, mesh.n_points)
+    edges, etri = te.edges, te.etri
     both = etri[:, 1] >= 0
     ra = rank_of_tri[etri[:, 0]]
     rb = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
     inner = both & (ra != rb)
-    a, b = [edges[inner, 0]], [edges[inner, 1]]
-    pair = [np.minimum(ra, rb)[inner] * LL + np.maximum(ra, rb)[inner]]
-    # side edges: the triangle across the side is the one on the partner edge
-    H, W = mesh.shape
-    side = np.flatnonzero(count == 1)
-    key = np.sort(cls[edges[side]], axis=1)
-    n = int(cls.max()) + 1
-    k = key[:, 0] * n + key[:, 1]
-    order = np.argsort(k, kind="stable")
-    ks = k[order]
-    first = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
-    lone = np.diff(np.r_[first, len(ks)]) != 2
-    if lone.any():  # not periodic here: side_match reports it
-        first = first[~lone]
-    e1, e2 = side[order[first]], side[order[first + 1]]
+    e1, e2 = te.pairs[:, 0], te.pairs[:, 1]
     r1, r2 = ra[e1], ra[e2]
     differ = r1 != r2
-    a.append(edges[e1[differ], 0])
-    b.append(edges[e1[differ], 1])
-    pair.append(np.minimum(r1, r2)[differ] * LL + np.maximum(r1, r2)[differ])
-    a, b, pair = np.concatenate(a), np.concatenate(b), np.concatenate(pair)
+    a = np.r_[edges[inner, 0], edges[e1[differ], 0]]
+    b = np.r_[edges[inner, 1], edges[e1[differ], 1]]
+    pair = np.r_[
+        np.minimum(ra, rb)[inner] * LL + np.maximum(ra, rb)[inner],
+        np.minimum(r1, r2)[differ] * LL + np.maximum(r1, r2)[differ],
+    ]
     return mesh.points[a], mesh.points[b], pair.astype(np.int64)
 
 
@@ -265,14 +284,14 @@ def torus_checks(mesh: Mesh, R, values, connectivity, rank_of_tri, comp, compone
     H, W = R.shape
     L = len(values)
     LL = L + 1
-    cls, sides = side_match(mesh)
+    cls, sides, te = side_match(mesh)
 
     # topology on the torus
     img_comp, n_img = _image_components_torus(R, connectivity)
     first = np.zeros(n_img, np.int64)
     first[img_comp.ravel()] = R.ravel()
     img_n = np.bincount(first, minlength=L)
-    t_comp, n_t, chi_m = _mesh_topology_torus(mesh, rank_of_tri, L, cls)
+    t_comp, n_t, chi_m = _mesh_topology_torus(mesh, rank_of_tri, L, cls, te)
     firstm = np.zeros(n_t, np.int64)
     firstm[t_comp] = rank_of_tri
     mesh_n = np.bincount(firstm, minlength=L)
@@ -295,7 +314,7 @@ def torus_checks(mesh: Mesh, R, values, connectivity, rank_of_tri, comp, compone
     }
 
     # interfaces in a wrapped window: the tile's items are measured, the window's are targets
-    ma, mb, m_pair = _torus_segments(mesh, rank_of_tri, LL, cls)
+    ma, mb, m_pair = _torus_segments(mesh, rank_of_tri, LL, te)
     seg_len = np.sqrt(((mb - ma) ** 2).sum(1)).max(initial=0.0)
     b = int(np.ceil(min(seg_len, max(H, W)))) + 3
     Rw = wrap(R, b)
