@@ -263,37 +263,54 @@ def side_pairs(points: np.ndarray, shape):
     return np.concatenate(out).astype(np.int64), (missing[0], missing[1])
 
 
+def _even_splits(current: np.ndarray, new_a: np.ndarray, new_b: np.ndarray) -> np.ndarray:
+    """Points to add on a pair of sides whose current points are `current` (sorted), where
+    the triangulator split copy a at `new_a` and copy b at `new_b`: each piece between two
+    current points gets as many points as the copy that split it more, evenly spaced (two
+    nearby splits, one per copy, would leave a needlessly short piece on both)."""
+    n_seg = len(current) - 1
+    ka = np.bincount(np.searchsorted(current, new_a) - 1, minlength=n_seg)[:n_seg]
+    kb = np.bincount(np.searchsorted(current, new_b) - 1, minlength=n_seg)[:n_seg]
+    k = np.maximum(ka, kb)
+    seg = np.repeat(np.arange(n_seg), k)
+    step = np.arange(len(seg)) - np.repeat(np.cumsum(k) - k, k) + 1
+    lo, gap = current[seg], np.diff(current)[seg]
+    return lo + gap * step / (k[seg] + 1)
+
+
 def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
     """Triangulate the tile so that opposite sides match vertex for vertex.
 
-    Quality refinement may split side segments: the partner of each new side point is added
-    to the opposite side and the tile triangulated again, until no side point lacks a partner
-    (usually one or two more rounds). `triangulate` is `triangulate_pslg`, `kw` its keywords.
-    Returns the mesh with `periodic_pairs` set.
+    Quality refinement may split side segments: each piece split on either copy of a side is
+    split evenly into as many parts on both copies (`_even_splits`), and the tile
+    triangulated again, until no side point lacks its partner (usually one or two more
+    rounds). `triangulate` is `triangulate_pslg`, `kw` its keywords. Returns the mesh with
+    `periodic_pairs` set.
     """
+    H, W = cut.shape
     rows, cols = cut.rows, cut.cols
     current = cut.assemble()
     rounds = 0
     while True:
         mesh = triangulate(current, interior, **kw)
-        pairs, (add_r, add_c) = side_pairs(mesh.points, cut.shape)
-        if not len(add_r) and not len(add_c):
+        p = mesh.points
+        left, right = p[p[:, 1] == -0.5, 0], p[p[:, 1] == W - 0.5, 0]
+        top, bottom = p[p[:, 0] == -0.5, 1], p[p[:, 0] == H - 0.5, 1]
+        if np.array_equal(np.unique(left), np.unique(right)) and np.array_equal(
+            np.unique(top), np.unique(bottom)
+        ):
             break
         rounds += 1
-        rows = np.union1d(rows, add_r)
-        cols = np.union1d(cols, add_c)
-        current = cut.assemble(rows, cols)
-        if rounds >= MAX_SIDE_ROUNDS:
-            if kw.get("triangulator", "triangle") == "triangle":
-                # the sides as they are now, and no more splitting of segments
-                mesh = triangulate(current, interior, **kw, boundary_steiner=False)
-                pairs, (add_r, add_c) = side_pairs(mesh.points, cut.shape)
-                if not len(add_r) and not len(add_c):
-                    break
+        if rounds > MAX_SIDE_ROUNDS:
             raise ValueError(
                 "periodic meshing: the triangulation kept adding points on the sides; use "
                 "triangulator='triangle' or a lower min_angle"
             )
+        add_r = _even_splits(rows, np.setdiff1d(left, rows), np.setdiff1d(right, rows))
+        add_c = _even_splits(cols, np.setdiff1d(top, cols), np.setdiff1d(bottom, cols))
+        rows, cols = np.union1d(rows, add_r), np.union1d(cols, add_c)
+        current = cut.assemble(rows, cols)
+    pairs, _ = side_pairs(mesh.points, cut.shape)
     info = dict(mesh.info, periodic_side_rounds=rounds, periodic_pairs=int(len(pairs)))
     return replace(mesh, periodic_pairs=pairs, info=info)
 

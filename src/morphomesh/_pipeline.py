@@ -203,7 +203,10 @@ class MeshResult:
     timings : dict
         Seconds per stage.
 
-    Fields after the stage given as ``until=`` are None.
+    Fields after the stage given as ``until=`` are None. With ``periodic=True`` the contour,
+    thin zones and skeletons are the tile's, while `graph` and `remarkable` are those of the
+    image wrapped by ``pslg.stats['periodic_margin']`` pixels on every side (in its
+    coordinates); `pslg`, `interior` and `mesh` are the tile's.
     """
 
     labels: np.ndarray
@@ -376,6 +379,11 @@ def check_work(shape, p: MeshParams, max_memory: float | None = None) -> int:
             f"thin_radius={p.thin_radius:g} px is larger than the image ({H}x{W}): every part "
             "would be thin; use a radius of a few pixels (default 2)"
         )
+    if p.periodic:  # the morphology runs on the image wrapped by a margin on every side
+        from ._periodic import periodic_margin
+
+        m = periodic_margin(p)
+        H, W = H + 2 * m, W + 2 * m
     limit = default_max_memory() if max_memory is None else float(max_memory)
     if not limit > 0:
         raise ValueError(f"max_memory must be a positive number of bytes, got {max_memory}")
