@@ -33,7 +33,7 @@ __all__ = [
 ]
 
 #: Rounds of "add the partners of the side points, triangulate again" before giving up on
-#: refinement along the sides (Triangle is then told not to split segments at all).
+#: refinement along the sides (Triangle is then told not to split the sides).
 MAX_SIDE_ROUNDS = 6
 
 
@@ -263,28 +263,30 @@ def side_pairs(points: np.ndarray, shape):
     return np.concatenate(out).astype(np.int64), (missing[0], missing[1])
 
 
-def _even_splits(current: np.ndarray, new_a: np.ndarray, new_b: np.ndarray) -> np.ndarray:
+def _side_splits(current: np.ndarray, new_a: np.ndarray, new_b: np.ndarray) -> np.ndarray:
     """Points to add on a pair of sides whose current points are `current` (sorted), where
     the triangulator split copy a at `new_a` and copy b at `new_b`: each piece between two
-    current points gets as many points as the copy that split it more, evenly spaced (two
-    nearby splits, one per copy, would leave a needlessly short piece on both)."""
+    current points takes the splits of the copy that split it more (copy a on a tie). Taking
+    both would leave needlessly short pieces where the copies split one piece at nearby
+    points; taking one copy's keeps the triangulator's own placement (near small angles it
+    splits at distances in powers of two from the apex, which a second round accepts)."""
     n_seg = len(current) - 1
-    ka = np.bincount(np.searchsorted(current, new_a) - 1, minlength=n_seg)[:n_seg]
-    kb = np.bincount(np.searchsorted(current, new_b) - 1, minlength=n_seg)[:n_seg]
-    k = np.maximum(ka, kb)
-    seg = np.repeat(np.arange(n_seg), k)
-    step = np.arange(len(seg)) - np.repeat(np.cumsum(k) - k, k) + 1
-    lo, gap = current[seg], np.diff(current)[seg]
-    return lo + gap * step / (k[seg] + 1)
+    sa = np.searchsorted(current, new_a) - 1
+    sb = np.searchsorted(current, new_b) - 1
+    ka = np.bincount(sa, minlength=n_seg)[:n_seg]
+    kb = np.bincount(sb, minlength=n_seg)[:n_seg]
+    use_a = ka >= kb
+    return np.sort(np.r_[new_a[use_a[sa]], new_b[~use_a[sb]]])
 
 
 def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
     """Triangulate the tile so that opposite sides match vertex for vertex.
 
-    Quality refinement may split side segments: each piece split on either copy of a side is
-    split evenly into as many parts on both copies (`_even_splits`), and the tile
-    triangulated again, until no side point lacks its partner (usually one or two more
-    rounds). `triangulate` is `triangulate_pslg`, `kw` its keywords. Returns the mesh with
+    Quality refinement may split side segments: each piece split on either copy of a side gets
+    the splits of one copy on both (`_side_splits`), and the tile is triangulated again, until
+    no side point lacks its partner (usually one or two more rounds). After
+    `MAX_SIDE_ROUNDS` Triangle meshes the tile once more without splitting the sides (CDT,
+    which cannot be told so, gives up with a ValueError). `triangulate` is `triangulate_pslg`, `kw` its keywords. Returns the mesh with
     `periodic_pairs` set.
     """
     H, W = cut.shape
@@ -302,12 +304,16 @@ def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
             break
         rounds += 1
         if rounds > MAX_SIDE_ROUNDS:
-            raise ValueError(
-                "periodic meshing: the triangulation kept adding points on the sides; use "
-                "triangulator='triangle' or a lower min_angle"
-            )
-        add_r = _even_splits(rows, np.setdiff1d(left, rows), np.setdiff1d(right, rows))
-        add_c = _even_splits(cols, np.setdiff1d(top, cols), np.setdiff1d(bottom, cols))
+            if kw.get("triangulator", "triangle") != "triangle":
+                raise ValueError(
+                    "periodic meshing: the triangulation kept adding points on the sides; use "
+                    "triangulator='triangle' or a lower min_angle"
+                )
+            # the sides as they are: Triangle's Y keeps it from splitting them
+            mesh = triangulate(current, interior, **kw, boundary_steiner=False)
+            break
+        add_r = _side_splits(rows, np.setdiff1d(left, rows), np.setdiff1d(right, rows))
+        add_c = _side_splits(cols, np.setdiff1d(top, cols), np.setdiff1d(bottom, cols))
         rows, cols = np.union1d(rows, add_r), np.union1d(cols, add_c)
         current = cut.assemble(rows, cols)
     pairs, _ = side_pairs(mesh.points, cut.shape)
