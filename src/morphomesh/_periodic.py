@@ -286,8 +286,8 @@ def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
     the splits of one copy on both (`_side_splits`), and the tile is triangulated again, until
     no side point lacks its partner (usually one or two more rounds). After
     `MAX_SIDE_ROUNDS` Triangle meshes the tile once more without splitting the sides (CDT,
-    which cannot be told so, gives up with a ValueError). `triangulate` is `triangulate_pslg`, `kw` its keywords. Returns the mesh with
-    `periodic_pairs` set.
+    which cannot be told so, gives up with a ValueError). `triangulate` is
+    `triangulate_pslg`, `kw` its keywords. Returns the mesh with `periodic_pairs` set.
     """
     H, W = cut.shape
     rows, cols = cut.rows, cut.cols
