@@ -12,20 +12,19 @@ particulate material, 40 % particles):
   refinements (each triangle split in four; the geometry is the mesh's), and the relative
   difference of each to the finest.
 
-Run: ``python benchmarks/bench_periodic.py [size]`` (default 1024).
+Run: ``python benchmarks/bench_periodic.py [size] [levels]`` (default 1024, 1 refinement;
+2 levels take about two minutes more).
 """
 
 from __future__ import annotations
 
 import sys
 import time
-from dataclasses import replace
 
 import numpy as np
 from scipy import ndimage as ndi
 
 import morphomesh
-from morphomesh import periodic_pairs_of
 
 
 def micrograph_like(n: int, seed: int = 2) -> np.ndarray:
@@ -33,37 +32,7 @@ def micrograph_like(n: int, seed: int = 2) -> np.ndarray:
     return g > np.quantile(g, 0.6)
 
 
-def refined(mesh):
-    """Each triangle split in four at its edge midpoints (phases kept, periodic pairs redone)."""
-    from morphomesh._metrics import edge_table
-
-    tri = mesh.triangles
-    edges, _, _ = edge_table(tri, mesh.n_points)
-    n = mesh.n_points
-    mid = 0.5 * (mesh.points[edges[:, 0]] + mesh.points[edges[:, 1]])
-    key = edges[:, 0] * n + edges[:, 1]
-    order = np.argsort(key)
-
-    def m(a, b):
-        k = np.minimum(a, b) * n + np.maximum(a, b)
-        return n + order[np.searchsorted(key[order], k)]
-
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    ab, bc, ca = m(a, b), m(b, c), m(c, a)
-    new = np.concatenate(
-        [np.c_[a, ab, ca], np.c_[ab, b, bc], np.c_[ca, bc, c], np.c_[ab, bc, ca]]
-    )
-    out = replace(
-        mesh,
-        points=np.concatenate([mesh.points, mid]),
-        triangles=new,
-        phase=np.tile(mesh.phase, 4),
-        periodic_pairs=None,
-    )
-    return replace(out, periodic_pairs=periodic_pairs_of(out, tol=0.0))
-
-
-def main(n: int = 1024) -> None:
+def main(n: int = 1024, levels: int = 1) -> None:
     mask = micrograph_like(n)
     k = {0: 1.0, 1: 10.0}
     print(f"periodic Gaussian-field mask {n}x{n}, {mask.mean():.0%} particles, k = {k}")
@@ -99,7 +68,9 @@ def main(n: int = 1024) -> None:
         t0 = time.perf_counter()
         tensors[el] = morphomesh.homogenize(mesh, conductivity=k, element=el).tensor
         times[el] = time.perf_counter() - t0
-        print(f"homogenize {el}: {times[el]:.2f} s, K = {np.array2string(tensors[el], precision=5)}")
+        print(
+            f"homogenize {el}: {times[el]:.2f} s, K = {np.array2string(tensors[el], precision=5)}"
+        )
     t_mesh_nr = sum(v for s, v in res.timings.items() if s not in ("report", "total"))
     print(
         f"mesh (no report) + homogenize P2: {t_mesh_nr + times['P2']:.2f} s "
@@ -109,8 +80,8 @@ def main(n: int = 1024) -> None:
     # convergence on the mesh's geometry: P2 on uniform refinements
     print("convergence of P2 (uniform refinement of the same mesh):")
     meshes = [mesh]
-    for _ in range(2):
-        meshes.append(refined(meshes[-1]))
+    for _ in range(levels):
+        meshes.append(meshes[-1].refined())
     vals = []
     for level, m_ in enumerate(meshes):
         t0 = time.perf_counter()
@@ -129,4 +100,7 @@ def main(n: int = 1024) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 1024)
+    main(
+        int(sys.argv[1]) if len(sys.argv) > 1 else 1024,
+        int(sys.argv[2]) if len(sys.argv) > 2 else 1,
+    )

@@ -1,10 +1,10 @@
 """Effective properties (homogenize): exact laminates, bounds, an FFT reference, errors.
 
-The periodic test meshes are structured triangulations of the pixel grid built here
+Most periodic test meshes are structured triangulations of the pixel grid built here
 (`pixel_mesh`: each pixel cut into sub × sub squares, two triangles each, phase from the
-image), because today's `mesh_image` meshes do not have matching sides: a stripe image
-(32 × 48, rows 8..19) gets 8 vertices on its left side and 6 on its right. The Dirichlet tests
-use real `mesh_image` meshes too.
+image): their error against the FFT scheme on the same grid is known. The tests at the end run
+on real periodic meshes (``mesh_image(..., periodic=True)``); a plain `mesh_image` mesh does not
+have matching sides and is refused for periodic conditions.
 """
 
 from __future__ import annotations
@@ -457,3 +457,37 @@ def test_a_mesh_whose_sides_do_not_match_is_refused_for_periodic_conditions():
     mesh = morphomesh.mesh_image(mask, seed=0).mesh
     with pytest.raises(ValueError, match="not periodic"):
         homogenize(mesh, conductivity={0: 1, 1: 2}, periodic_pairs=[[0, 1]])
+
+
+# --- real periodic meshes (mesh_image(..., periodic=True)) -----------------------------------
+
+
+def test_periodic_mesh_of_a_random_image_is_within_the_bounds():
+    img = random_image(64, seed=4).astype(bool)
+    mesh = morphomesh.mesh_image(img, periodic=True, seed=0).mesh
+    res = homogenize(mesh, conductivity={0: K1, 1: K2}, element="P2")  # its own pairs
+    K = res.tensor
+    assert np.abs(K - K.T).max() < 1e-10 * np.abs(K).max()
+    lam = np.linalg.eigvalsh(K)
+    lower, upper = hashin_shtrikman(res.volume_fractions[1])
+    assert lower < lam.min() and lam.max() < upper
+    kin = homogenize(mesh, conductivity={0: K1, 1: K2}, element="P2", boundary="dirichlet")
+    assert np.linalg.eigvalsh(kin.tensor - K).min() > -1e-10  # kinematic above periodic
+
+
+def test_periodic_mesh_of_the_square_inclusion_matches_the_fft_reference():
+    """The square's sides lie on pixel edges, so the periodic mesh is exact there: P2 on it and
+    on its uniform refinements converges to the continuum value for the square, which the FFT
+    scheme approaches as its grid is refined (within 0.1 % at 256 px per cell)."""
+    reference = fft_conductivity(np.where(square_inclusion(256) == 1, K2, K1))[0, 0]
+    img = square_inclusion(64).astype(bool)
+    mesh = morphomesh.mesh_image(img, periodic=True, seed=0).mesh
+    errors = []
+    for _ in range(3):
+        fe = homogenize(mesh, conductivity={0: K1, 1: K2}, element="P2").tensor
+        assert abs(fe[0, 0] - fe[1, 1]) < 1e-3 * fe[0, 0] and abs(fe[0, 1]) < 1e-3 * fe[0, 0]
+        errors.append(abs(fe[0, 0] / reference - 1))
+        mesh = mesh.refined()
+        assert mesh.periodic_pairs is not None
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[0] < 1e-2 and errors[2] < 1e-3

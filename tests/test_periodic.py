@@ -220,3 +220,18 @@ def test_homogenize_a_periodic_laminate_gives_the_means():
         mesh, conductivity={0: k0, 1: k1}, element="P1", boundary="dirichlet"
     ).tensor
     assert np.linalg.eigvalsh(kin - K).min() >= -1e-9  # kinematic is the upper one
+
+
+def test_refined_mesh_keeps_geometry_phases_and_periodicity():
+    mask = _disc(0, 0, 15)
+    mesh = morphomesh.mesh_image(mask, periodic=True, seed=0).mesh
+    fine = mesh.refined()
+    assert fine.n_triangles == 4 * mesh.n_triangles
+    assert np.isclose(fine.areas().sum(), mesh.areas().sum()) and fine.areas().min() > 0
+    _check_periodic(fine)
+    _side_edges_match(fine)
+    rep = morphomesh.fidelity_report(fine, mask)
+    assert rep.ok, [k for k, v in rep.checks.items() if not v]
+    assert len(fine.edges) == 2 * len(mesh.edges)
+    plain = morphomesh.mesh_image(mask, seed=0).mesh.refined()
+    assert plain.periodic_pairs is None and morphomesh.fidelity_report(plain, mask).ok

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -95,6 +95,47 @@ class Mesh:
             )
             out[:, k] = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
         return out
+
+    def refined(self) -> Mesh:
+        """The mesh with every triangle split in four at its edge midpoints (for convergence
+        studies: the geometry, phases, edge sets and periodicity stay; a periodic mesh stays
+        periodic, its midpoints on opposite sides matching)."""
+        from ._metrics import edge_table
+
+        n = self.n_points
+        tri = self.triangles
+        edges, _, _ = edge_table(tri, n)
+        key = edges[:, 0] * n + edges[:, 1]  # sorted: edge_table returns them in key order
+
+        def mid(a, b):
+            return n + np.searchsorted(key, np.minimum(a, b) * n + np.maximum(a, b))
+
+        a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+        ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+        triangles = np.concatenate(
+            [np.c_[a, ab, ca], np.c_[ab, b, bc], np.c_[ca, bc, c], np.c_[ab, bc, ca]]
+        )
+        points = np.concatenate(
+            [self.points, 0.5 * (self.points[edges[:, 0]] + self.points[edges[:, 1]])]
+        )
+        e = self.edges
+        m = mid(e[:, 0], e[:, 1]) if len(e) else np.zeros(0, np.int64)
+        out = Mesh(
+            points=points,
+            triangles=triangles,
+            phase=np.tile(self.phase, 4),
+            edges=np.concatenate([np.c_[e[:, 0], m], np.c_[m, e[:, 1]]]).astype(np.int64),
+            edge_kind=np.tile(self.edge_kind, 2),
+            edge_side=np.tile(self.edge_side, 2),
+            edge_phase=np.tile(self.edge_phase, (2, 1)),
+            shape=self.shape,
+            info=dict(self.info, refined=int(self.info.get("refined", 0)) + 1),
+        )
+        if self.periodic_pairs is None:
+            return out
+        from ._homogenize import periodic_pairs_of
+
+        return replace(out, periodic_pairs=periodic_pairs_of(out, tol=0.0))
 
     @property
     def interface_edges(self) -> np.ndarray:
