@@ -1302,9 +1302,10 @@ def _areas(R, values, rank_of_tri, area_t) -> dict:
     }
 
 
-def _binary_interface(R, values, ma, mb, crack, h, pool) -> dict:
+def _binary_interface(R, values, ma, mb, crack, h, pool, query=None) -> dict:
     """The two Hausdorff distances of a binary image's one interface (both labels' contour
-    centres at once: one sampling of the mesh's boundary serves both)."""
+    centres at once: one sampling of the mesh's boundary serves both). `query` as for
+    `_interface_distances`."""
     H, W = R.shape
     if len(ma) == 0 and len(crack) == 0:
         return {}
@@ -1313,12 +1314,21 @@ def _binary_interface(R, values, ma, mb, crack, h, pool) -> dict:
     contour_c = inner_gradient(~x, footprint="cross")
     to_mesh = _NearSegments(ma, mb, (H, W))
     near_x, near_c = _NearCentres(contour_x, R, 1, 0), _NearCentres(contour_c, R, 0, 1)
-    centres = np.argwhere(contour_x | contour_c).astype(np.float64)
+    if query is None:
+        centres = np.argwhere(contour_x | contour_c).astype(np.float64)
+        qa, qb, qcrack = ma, mb, crack
+    else:
+        qm, qc, (r0, r1, c0, c1) = query
+        box = np.zeros((H, W), bool)
+        box[r0:r1, c0:c1] = True
+        centres = np.argwhere((contour_x | contour_c) & box).astype(np.float64)
+        qa, qb, qcrack = ma[qm], mb[qm], crack[qc]
     f_c = pool.submit(
-        _hausdorff_to_curve, centres, ma, mb, h, to_curve=to_mesh,
+        _hausdorff_to_curve, centres, qa, qb, h, to_curve=to_mesh,
         to_points=lambda q: np.maximum(near_x(q), near_c(q)),
     )  # fmt: skip
-    hd_i = _hausdorff_curves(crack[:, 0], crack[:, 1], ma, mb, h, to_1=_NearCrack(x), to_2=to_mesh)
+    to_crack = _NearCrack(x)
+    hd_i = _hausdorff_curves(qcrack[:, 0], qcrack[:, 1], qa, qb, h, to_1=to_crack, to_2=to_mesh)
     return {
         f"{values[0]}|{values[1]}": {
             "hausdorff_interpixel": hd_i,

@@ -271,7 +271,9 @@ def _junctions_torus(R, mesh: Mesh, rank_of_tri, L: int, cls) -> dict:
     }
 
 
-def torus_checks(mesh: Mesh, R, values, connectivity, rank_of_tri, comp, component, h) -> dict:
+def torus_checks(
+    mesh: Mesh, R, values, connectivity, rank_of_tri, comp, component, h, binary=False
+) -> dict:
     """The checks of a periodic mesh that see across its sides (see the module docstring).
 
     `comp` is the (tile) component of every triangle and `component` the tile component under
@@ -339,10 +341,16 @@ def torus_checks(mesh: Mesh, R, values, connectivity, rank_of_tri, comp, compone
         (mid[:, 0] >= b - 0.5) & (mid[:, 0] <= b + H - 0.5)
         & (mid[:, 1] >= b - 0.5) & (mid[:, 1] <= b + W - 0.5)
     )  # fmt: skip
-    interfaces = _interface_distances(
-        Rw, values, LL, wa, wb, wp, crack, c_pair, c_pix, h,
-        query=(wq, cq, (b, b + H, b, b + W)),
-    )  # fmt: skip
+    query = (wq, cq, (b, b + H, b, b + W))
+    if binary:  # two labels: one interface, the faster sweep
+        from ._metrics import _binary_interface, _InOrder
+
+        with _InOrder() as pool:
+            interfaces = _binary_interface(Rw, values, wa, wb, crack, h, pool, query=query)
+    else:
+        interfaces = _interface_distances(
+            Rw, values, LL, wa, wb, wp, crack, c_pair, c_pix, h, query=query
+        )
     adjacency = _adjacency(values, LL, c_pair[cq], wp[wq])
     adjacency["on"] = "torus"
     junctions = _junctions_torus(R, mesh, rank_of_tri, L, cls)
