@@ -246,7 +246,7 @@ def _surface_check(path, mesh, names, first_side):
     """Every surface's faces are exactly its edge set's edges, on the side it names."""
     from morphomesh.io import _edge_set_index, _read_abaqus
 
-    node_id, xy, elements, etype, elsets, surfaces, spelled = _read_abaqus(path)
+    node_id, xy, elements, etype, elsets, surfaces, spelled, _ = _read_abaqus(path)
     assert set(etype.values()) == {"CPS3"}  # triangles only
     phase_of = {e: name for name, ids in elsets.items() for e in ids if name in first_side}
     for name, idx, pair in _edge_set_index(mesh, names, custom=False):

@@ -26,6 +26,7 @@ renamed, so an error midway leaves no partial file (see `atomic_output`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -403,6 +404,81 @@ def _tag_of_set(name: str, k: int, base: int = 100) -> int:
     return base + SIDE_NAMES.index(name) if name in SIDE_NAMES else 2 * base + k
 
 
+def _orient_pairs(points: np.ndarray, shape, raw, tol: float = 1e-6):
+    """Vertex pairs `raw` of opposite sides, sorted as ``Mesh.periodic_pairs`` sorts them.
+
+    Each pair, in either order, must tie a left vertex to the right vertex at the same row, or a
+    bottom vertex to the top vertex at the same column (`points` and `tol` in pixels). Returns
+    (left-right pairs as (left, right) by increasing row, bottom-top pairs as (bottom, top) by
+    increasing column), each pair once: ``np.concatenate`` of the two is the
+    ``Mesh.periodic_pairs`` order.
+
+    Raises ValueError for a pair that ties no such vertices.
+    """
+    h, w = shape
+    pts = np.asarray(points, dtype=float)
+    raw = np.asarray(raw, dtype=np.int64).reshape(-1, 2)
+    if raw.size and (raw.min() < 0 or raw.max() >= len(pts)):
+        raise ValueError(f"periodic pairs hold vertex indices outside 0..{len(pts) - 1}")
+
+    def ties(a, b):
+        pa, pb = pts[a], pts[b]
+        lr = (
+            (np.abs(pa[:, 1] + 0.5) <= tol)
+            & (np.abs(pb[:, 1] - (w - 0.5)) <= tol)
+            & (np.abs(pa[:, 0] - pb[:, 0]) <= tol)
+        )
+        bt = (
+            (np.abs(pa[:, 0] - (h - 0.5)) <= tol)
+            & (np.abs(pb[:, 0] + 0.5) <= tol)
+            & (np.abs(pa[:, 1] - pb[:, 1]) <= tol)
+        )
+        return lr, bt
+
+    a, b = raw[:, 0], raw[:, 1]
+    lr, bt = ties(a, b)
+    lr_r, bt_r = ties(b, a)
+    bad = ~(lr | bt | lr_r | bt_r)
+    if bad.any():
+        i, j = raw[np.flatnonzero(bad)[0]]
+        raise ValueError(
+            f"{int(bad.sum())} periodic pairs do not tie a left (bottom) vertex to the right "
+            f"(top) vertex at the same row (column), e.g. vertices {i} and {j}"
+        )
+    forward = lr | bt
+    first, second = np.where(forward, a, b), np.where(forward, b, a)
+    is_lr = lr | lr_r
+    out = []
+    for sel, axis in ((is_lr, 0), (~is_lr, 1)):
+        pairs = np.unique(np.stack([first[sel], second[sel]], axis=1).reshape(-1, 2), axis=0)
+        out.append(pairs[np.argsort(pts[pairs[:, 0], axis], kind="stable")].astype(np.int64))
+    return out[0], out[1]
+
+
+def _periodic_links(mesh: Mesh):
+    """The mesh's periodic pairs, checked and split: (left-right pairs by row, bottom-top
+    pairs by column, the corner vertices {'bottom_left': i, ...}), or None for a mesh that is
+    not periodic.
+
+    Raises ValueError when the pairs do not tie each side vertex to its partner."""
+    if mesh.periodic_pairs is None:
+        return None
+    from ._homogenize import _check_pairs
+
+    try:  # every side vertex to its partner at the same row (column), nothing else
+        _check_pairs(mesh, mesh.periodic_pairs)
+    except ValueError as exc:
+        raise ValueError(f"mesh.periodic_pairs: {exc}") from None
+    lr, bt = _orient_pairs(mesh.points, mesh.shape, mesh.periodic_pairs)
+    corners = {  # bottom-top pairs by column: the first at column -0.5, the last at N - 0.5
+        "bottom_left": int(bt[0, 0]),
+        "bottom_right": int(bt[-1, 0]),
+        "top_right": int(bt[-1, 1]),
+        "top_left": int(bt[0, 1]),
+    }
+    return lr, bt, corners
+
+
 def to_meshio(
     mesh: Mesh,
     *,
@@ -420,6 +496,11 @@ def to_meshio(
     cell data ``phase`` (the label value) and ``side`` say the same for formats without
     names. Labels are named from `phase_names` (a mapping label -> name), else
     ``complement``/``object`` for a binary mesh and ``label_<value>`` otherwise.
+
+    A periodic mesh (``mesh.periodic_pairs``) gets ``gmsh_periodic`` for Gmsh (the ``right``
+    curve a periodic copy of ``left``, translated by W·s along x; ``top`` of ``bottom``, by
+    H·s along y; the node pairs, corners included, as slave-master) and, for VTU, field data
+    ``periodic_pairs`` (the (K, 2) vertex pairs, in the order of ``Mesh.periodic_pairs``).
     """
     import meshio
 
@@ -447,6 +528,19 @@ def to_meshio(
         phase_cd.append(np.full(len(edges), -1))
         side_cd.append(np.full(len(edges), SIDE_NAMES.index(name) if name in SIDE_NAMES else -1))
         field_data[name] = np.array([tag, 1])
+    periodic = _periodic_links(mesh)
+    gmsh_periodic = None
+    if periodic is not None:
+        lr, bt, _ = periodic
+        if file_format == "gmsh":
+            W, H = mesh.shape[1] * s, mesh.shape[0] * s
+            tag = {name: _tag_of_set(name, 0, base) for name in SIDE_NAMES}
+            gmsh_periodic = [
+                [1, (tag["right"], tag["left"]), _translation(W, 0.0), lr[:, ::-1]],
+                [1, (tag["top"], tag["bottom"]), _translation(0.0, H), bt[:, ::-1]],
+            ]
+        elif file_format == "vtu":
+            field_data["periodic_pairs"] = np.concatenate([lr, bt])
     n_blocks = len(blocks)
     all_names = [names[p] for p in sorted(names)] + [nm for nm, _ in sets]
     cell_sets = {
@@ -487,7 +581,13 @@ def to_meshio(
         field_data=field_data,
         cell_sets=cell_sets,
         point_sets=point_sets,
+        gmsh_periodic=gmsh_periodic,
     )
+
+
+def _translation(dx: float, dy: float) -> list[float]:
+    """The 4×4 affine matrix of a translation, row by row, as Gmsh's ``$Periodic`` holds it."""
+    return [1.0, 0.0, 0.0, dx, 0.0, 1.0, 0.0, dy, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]
 
 
 def write_mesh(
@@ -498,6 +598,7 @@ def write_mesh(
     phase_names: dict | None = None,
     gmsh_version: str = "2.2",
     abaqus_element: str = "CPS3",
+    periodic_constraints: str | None = None,
 ) -> Path:
     """Write the mesh to `path`, in the format its suffix names (see `FORMATS`).
 
@@ -516,6 +617,16 @@ def write_mesh(
         Triangle element type for ``.inp`` files: CPS3 (plane stress, default), CPE3 (plane
         strain), CAX3 (axisymmetric), DC2D3 (Abaqus heat transfer; CalculiX runs heat
         transfer on CPS3 and has no DC2D3), S3, STRI3.
+    periodic_constraints : {None, 'temperature', 'displacement'}
+        For ``.inp`` files of a periodic mesh: ``*EQUATION`` constraints that tie each
+        right (top) node to its left (bottom) partner through two reference nodes, node sets
+        ``ref_x`` and ``ref_y``, whose degrees of freedom are the jumps across the cell
+        (temperature, DOF 11; or in-plane displacement, DOFs 1 and 2). See `_write_abaqus`.
+
+    A periodic mesh (``mesh.periodic_pairs``) carries its vertex pairs in every format but
+    Medit: ``$Periodic`` in Gmsh 2.2 and 4.1, field data ``periodic_pairs`` in VTU, the dataset
+    ``periodic_pairs`` of the .h5 file of XDMF, partner-ordered node sets in Abaqus;
+    `read_mesh` gives them back.
 
     Returns
     -------
@@ -525,7 +636,9 @@ def write_mesh(
     Raises
     ------
     ValueError
-        Unknown suffix, bad pixel size or names, unknown version or element type.
+        Unknown suffix, bad pixel size or names, unknown version or element type;
+        periodic_constraints for a mesh that is not periodic or a file that is not ``.inp``;
+        periodic pairs that do not tie the mesh's sides.
     OSError
         The folder does not exist or is not writable (nothing is left behind).
     """
@@ -540,6 +653,21 @@ def write_mesh(
     if abaqus_element not in _ABAQUS_TRIANGLES:
         raise ValueError(
             f"abaqus_element must be one of {_ABAQUS_TRIANGLES}, got {abaqus_element!r}"
+        )
+    if periodic_constraints not in (None, "temperature", "displacement"):
+        raise ValueError(
+            "periodic_constraints must be None, 'temperature' or 'displacement', "
+            f"got {periodic_constraints!r}"
+        )
+    if periodic_constraints is not None and suffix != ".inp":
+        raise ValueError(
+            f"periodic_constraints writes Abaqus *EQUATION constraints: it needs an .inp file, "
+            f"not {suffix}"
+        )
+    if periodic_constraints is not None and mesh.periodic_pairs is None:
+        raise ValueError(
+            "periodic_constraints needs a periodic mesh (mesh.periodic_pairs is None: mesh with "
+            "periodic=True, or set them with periodic_pairs_of for a mesh whose sides match)"
         )
     fmt = FORMATS[suffix]
     m = to_meshio(
@@ -558,16 +686,40 @@ def write_mesh(
             raise ValueError("writing .xdmf needs h5py: pip install h5py") from None
     with atomic_output(path) as tmp:
         if fmt == "abaqus":
-            _write_abaqus(tmp, mesh, pixel_size, phase_names, abaqus_element)
+            _write_abaqus(tmp, mesh, pixel_size, phase_names, abaqus_element, periodic_constraints)
         elif fmt == "xdmf":  # the heavy data goes to a .h5 file beside it, atomic as well
             h5 = mesh_files(path)[1]
             with atomic_output(h5) as h5tmp:
-                _write_xdmf(tmp, h5tmp, h5.name, m)
+                _write_xdmf(tmp, h5tmp, h5.name, m, _periodic_pairs(mesh))
         elif fmt in ("gmsh22", "gmsh"):
             m.write(tmp, file_format=fmt, binary=False)
         else:
             m.write(tmp, file_format=fmt)
+            if fmt == "vtu" and "periodic_pairs" in m.field_data:
+                _add_vtu_field_data(tmp, "periodic_pairs", m.field_data["periodic_pairs"])
     return path
+
+
+def _periodic_pairs(mesh: Mesh):
+    """The mesh's periodic pairs, checked, in the order of ``Mesh.periodic_pairs``, or None."""
+    links = _periodic_links(mesh)
+    return None if links is None else np.concatenate(links[:2])
+
+
+def _add_vtu_field_data(path: Path, name: str, values: np.ndarray) -> None:
+    """Add an integer (K, n) array to a VTU file as ``FieldData`` (meshio writes none)."""
+    values = np.asarray(values, dtype=np.int64).reshape(len(values), -1)
+    text = path.read_text()
+    grid = "<UnstructuredGrid>"
+    if text.count(grid) != 1:
+        raise RuntimeError(f"{path}: unexpected VTU layout, cannot add field data {name}")
+    array = (
+        f'<FieldData>\n<DataArray type="Int64" Name="{name}" '
+        f'NumberOfComponents="{values.shape[1]}" NumberOfTuples="{len(values)}" format="ascii">\n'
+        + "\n".join(" ".join(str(v) for v in row) for row in values.tolist())
+        + "\n</DataArray>\n</FieldData>"
+    )
+    path.write_text(text.replace(grid, f"{grid}\n{array}", 1))
 
 
 #: Abaqus and CalculiX read at most 20 characters of a number (and 16 entries of a set line:
@@ -641,7 +793,12 @@ def _abaqus_lines(values, fmt=str) -> list[str]:
 
 
 def _write_abaqus(
-    path: Path, mesh: Mesh, pixel_size: float, phase_names: dict | None, element: str
+    path: Path,
+    mesh: Mesh,
+    pixel_size: float,
+    phase_names: dict | None,
+    element: str,
+    periodic_constraints: str | None = None,
 ) -> None:
     """Abaqus input a solver runs: nodes, the triangles (one element set per phase), and for
     every side and interface a node set and element-based surfaces (no line elements).
@@ -651,6 +808,36 @@ def _write_abaqus(
     a node set of that name, ``*SURFACE <name>`` on the side of a (the faces of a's
     triangles) and ``*SURFACE <name>_B`` on the side of b. A surface lists its faces through
     element sets ``<surface>_S1``, ``_S2``, ``_S3`` (faces 1-2, 2-3, 3-1 of the triangle).
+
+    A periodic mesh also gets partner-ordered node sets (``UNSORTED``, so Abaqus keeps the
+    order): ``periodic_left`` and ``periodic_right``, the i-th node of one at the same y as the
+    i-th of the other, and ``periodic_bottom`` and ``periodic_top``, at the same x, ordered as
+    ``Mesh.periodic_pairs``; the four corners are left out of them and get one-node sets
+    ``bottom_left``, ``bottom_right``, ``top_right``, ``top_left``. The side sets ``left``,
+    ``right``, ... stay as they are (sorted, corners included): they are the sides for
+    boundary conditions, and a set may not be both (Abaqus names ignore case, so ``LEFT`` is
+    ``left``). Without the corners, Abaqus's set-form ``*EQUATION`` (``periodic_right, 11, 1.,
+    periodic_left, 11, -1., ref_x, 11, -1.``) ties every node at most once; the corners need
+    three equations of their own (a corner in two side equations would be tied twice, which
+    CalculiX and Abaqus reject).
+
+    `periodic_constraints` ('temperature': DOF 11; 'displacement': DOFs 1 and 2) writes these
+    equations node by node (CalculiX reads no set-form equations), through two reference nodes
+    outside the mesh, ``ref_x`` (number n + 1) and ``ref_y`` (n + 2), which no element uses::
+
+        u(right) - u(left) - u(ref_x) = 0          u(top) - u(bottom) - u(ref_y) = 0
+        u(bottom_right) - u(bottom_left) - u(ref_x) = 0
+        u(top_left) - u(bottom_left) - u(ref_y) = 0
+        u(top_right) - u(bottom_left) - u(ref_x) - u(ref_y) = 0
+
+    The first node of each equation (a right, top or corner node other than ``bottom_left``)
+    is the dependent one; each is dependent once, and no dependent node appears in another
+    equation. Prescribe the jumps: a macroscopic gradient G (strain E) is ``ref_x`` = W·G_x and
+    ``ref_y`` = H·G_y (``ref_x`` DOFs 1, 2 = W·(E_xx, E_yx), ``ref_y`` = H·(E_xy, E_yy)), W and
+    H the cell's width and height; fix ``bottom_left`` (the field is defined up to a constant,
+    or a translation). The reaction at ``ref_x`` is then the flux (force) through the right
+    side, H·t·(K G)_x for a thickness t, and at ``ref_y`` the flux through the top side,
+    W·t·(K G)_y.
     """
     from . import __version__
 
@@ -705,6 +892,9 @@ def _write_abaqus(
     for name, idx, _ in sets:
         out.append(f"*NSET, NSET={name}")
         out += _abaqus_lines((np.unique(mesh.edges[idx]) + 1).tolist())
+    links = _periodic_links(mesh)
+    if links is not None:
+        out += _abaqus_periodic(links, xy, periodic_constraints)
     for sname, faces in surfaces:
         for k in range(3):
             if len(faces[k]):
@@ -715,11 +905,79 @@ def _write_abaqus(
     path.write_text("\n".join(out) + "\n")
 
 
-def _write_xdmf(path: Path, h5_path: Path, h5_name: str, m) -> None:
+def _abaqus_periodic(links, xy: np.ndarray, constraints: str | None) -> list[str]:
+    """The partner-ordered node sets of a periodic mesh and, with `constraints`, the reference
+    nodes and the ``*EQUATION`` constraints (see `_write_abaqus`)."""
+    lr, bt, corners = links
+    corner_nodes = set(corners.values())
+    lr = lr[~np.isin(lr, list(corner_nodes)).any(axis=1)] + 1
+    bt = bt[~np.isin(bt, list(corner_nodes)).any(axis=1)] + 1
+    c = {k: v + 1 for k, v in corners.items()}
+    out = [
+        "** Periodic mesh: node sets in partner order (corners excluded, UNSORTED keeps the",
+        "** order): the i-th node of periodic_left (periodic_bottom) is the partner of the",
+        "** i-th node of periodic_right (periodic_top); the corners are one-node sets.",
+    ]
+    named = [
+        ("periodic_left", lr[:, 0]),
+        ("periodic_right", lr[:, 1]),
+        ("periodic_bottom", bt[:, 0]),
+        ("periodic_top", bt[:, 1]),
+    ]
+    for name, nodes in named:
+        out.append(f"*NSET, NSET={name}, UNSORTED")
+        out += _abaqus_lines(nodes.tolist())
+    for name, node in c.items():
+        out += [f"*NSET, NSET={name}", str(node)]
+    if constraints is None:
+        return out
+    n = len(xy)
+    width, height = xy[:, 0].max(), xy[:, 1].max()
+    ref_x, ref_y = n + 1, n + 2
+    out += [
+        "** Periodic constraints: u(right) - u(left) = u(ref_x), u(top) - u(bottom) = u(ref_y);",
+        "** prescribe ref_x = W G_x and ref_y = H G_y, fix bottom_left (see the docs).",
+        "*NODE",
+        f"{ref_x}, {_abaqus_float(1.25 * width)}, {_abaqus_float(0.5 * height)}",
+        f"{ref_y}, {_abaqus_float(0.5 * width)}, {_abaqus_float(1.25 * height)}",
+        "*NSET, NSET=ref_x",
+        str(ref_x),
+        "*NSET, NSET=ref_y",
+        str(ref_y),
+    ]
+    bl = c["bottom_left"]
+    terms = (
+        [(r, [(l_, -1.0), (ref_x, -1.0)]) for l_, r in lr.tolist()]
+        + [(t, [(b, -1.0), (ref_y, -1.0)]) for b, t in bt.tolist()]
+        + [
+            (c["bottom_right"], [(bl, -1.0), (ref_x, -1.0)]),
+            (c["top_left"], [(bl, -1.0), (ref_y, -1.0)]),
+            (c["top_right"], [(bl, -1.0), (ref_x, -1.0), (ref_y, -1.0)]),
+        ]
+    )
+    dofs = (11,) if constraints == "temperature" else (1, 2)
+    out.append("*EQUATION")
+    for dof in dofs:
+        for dependent, others in terms:
+            out.append(str(1 + len(others)))
+            out.append(
+                ", ".join(
+                    [f"{dependent}, {dof}, 1."] + [f"{node}, {dof}, {a:.1f}" for node, a in others]
+                )
+            )
+    return out
+
+
+def _write_xdmf(path: Path, h5_path: Path, h5_name: str, m, periodic_pairs=None) -> None:
     """XDMF that dolfinx reads: grid ``mesh`` holds the triangles with the cell tags (and the
     label values, ``phase``), grid ``facet_tags`` the side and interface lines with their tags;
     both use one geometry. `m` is `to_meshio`'s mesh; the heavy data goes to `h5_path`, which
-    the XML names `h5_name`."""
+    the XML names `h5_name`.
+
+    `periodic_pairs` ((K, 2) vertex indices, 0-based, as ``Mesh.periodic_pairs``) go to the
+    dataset ``periodic_pairs`` of the .h5 file, which an ``Information`` item of the domain,
+    ``periodic_pairs``, names (``<h5 name>:/periodic_pairs``); XDMF readers (dolfinx, ParaView)
+    skip it."""
     import xml.etree.ElementTree as ET
 
     import h5py
@@ -742,6 +1000,8 @@ def _write_xdmf(path: Path, h5_path: Path, h5_name: str, m) -> None:
         f["mesh/phase"] = phase
         f["facet_tags/topology"] = lines
         f["facet_tags/values"] = ftag
+        if periodic_pairs is not None:
+            f["periodic_pairs"] = np.asarray(periodic_pairs, np.int64).reshape(-1, 2)
 
     def item(parent, dataset, shape, number, precision):
         d = ET.SubElement(
@@ -771,6 +1031,14 @@ def _write_xdmf(path: Path, h5_path: Path, h5_name: str, m) -> None:
 
     root = ET.Element("Xdmf", Version="3.0")
     domain = ET.SubElement(root, "Domain")
+    if periodic_pairs is not None:
+        info = ET.SubElement(
+            domain, "Information", Name="periodic_pairs", Value=f"{h5_name}:/periodic_pairs"
+        )
+        info.text = (
+            "Periodic vertex pairs (0-based indices of the geometry): each left-side vertex with "
+            "its right-side partner, then each bottom-side vertex with its top-side partner"
+        )
     # read_meshtags reads a grid's first attribute: the tags come first
     cell_attributes = [("cell_tags", "mesh/cell_tags", ctag), ("phase", "mesh/phase", phase)]
     grid("mesh", "Triangle", tri, 2, cell_attributes)
@@ -780,8 +1048,8 @@ def _write_xdmf(path: Path, h5_path: Path, h5_name: str, m) -> None:
 
 
 def _read_xdmf_grids(path: Path):
-    """(xy, triangles, phase, edges, edge set name of each edge) of an XDMF file that
-    `_write_xdmf` wrote, or None for any other XDMF file."""
+    """(xy, triangles, phase, edges, edge set name of each edge, periodic pairs or None) of an
+    XDMF file that `_write_xdmf` wrote, or None for any other XDMF file."""
     import xml.etree.ElementTree as ET
 
     path = Path(os.path.realpath(path))  # its .h5 is named relative to the real file
@@ -809,7 +1077,13 @@ def _read_xdmf_grids(path: Path):
     edges = np.asarray(data(facet_g.find("Topology")), dtype=np.int64).reshape(-1, 2)
     ftag = np.asarray(attribute(facet_g, "facet_tags"), dtype=np.int64).ravel()
     name_of = {int(i.get("Value")): i.get("Name") for i in facet_g.findall("Information")}
-    return xy, tri, phase, edges, [name_of.get(int(t), "") for t in ftag]
+    pairs = None
+    for info in domain.findall("Information"):
+        if info.get("Name") == "periodic_pairs":
+            item = ET.Element("DataItem")
+            item.text = info.get("Value")
+            pairs = np.asarray(_hdf_item(item, path), dtype=np.int64).reshape(-1, 2)
+    return xy, tri, phase, edges, [name_of.get(int(t), "") for t in ftag], pairs
 
 
 def _hdf_item(item, path: Path):
@@ -841,13 +1115,15 @@ def _abaqus_params(line: str) -> tuple[str, dict]:
 def _read_abaqus(path: Path):
     """Nodes, elements, element sets and element-based surfaces of an Abaqus input file.
 
-    Returns (xy, elements {number: node numbers}, element type {number: type}, element sets
-    {NAME: [numbers]}, surfaces {NAME: [(element, face 1-3)]}, the names as written
-    {NAME: name}). Names are compared upper-case, as Abaqus does.
+    Returns (node numbers, xy, elements {number: node numbers}, element type {number: type},
+    element sets {NAME: [numbers]}, surfaces {NAME: [(element, face 1-3)]}, the names as
+    written {NAME: name}, node sets {NAME: [node numbers in the file's order]}). Names are
+    compared upper-case, as Abaqus does.
     """
     node_id, xy = [], []
     elements, etype = {}, {}
     elsets: dict[str, list[int]] = {}
+    nsets: dict[str, list[int]] = {}
     surfaces: dict[str, list[tuple]] = {}
     spelled = {}
     mode, params, current, generate = None, {}, None, False
@@ -871,6 +1147,8 @@ def _read_abaqus(path: Path):
                     name = params["ELSET"]
                     spelled.setdefault(name.upper(), name)
                     elsets.setdefault(name.upper(), [])
+                elif mode == "NSET":
+                    nsets.setdefault(params["NSET"].upper(), [])
                 elif mode == "SURFACE":
                     if params.get("TYPE", "ELEMENT").upper() != "ELEMENT":
                         mode = None  # node-based surfaces: the node sets say the same
@@ -902,6 +1180,17 @@ def _read_abaqus(path: Path):
                             target.append(int(x))
                         else:
                             target.extend(elsets.get(x.upper(), []))
+            elif mode == "NSET":
+                target = nsets[params["NSET"].upper()]
+                if generate:
+                    a, b, *step = (int(x) for x in fields)
+                    target.extend(range(a, b + 1, step[0] if step else 1))
+                else:
+                    for x in fields:
+                        if x.lstrip("-").isdigit():
+                            target.append(int(x))
+                        else:
+                            target.extend(nsets.get(x.upper(), []))
             elif mode == "SURFACE":
                 ref, face = fields[0], fields[1].upper() if len(fields) > 1 else ""
                 k = int(face[1:]) if face[:1] == "S" and face[1:].isdigit() else 0
@@ -913,14 +1202,21 @@ def _read_abaqus(path: Path):
                 surfaces[params["NAME"].upper()].extend((e, k) for e in ids)
     if not node_id:
         raise ValueError(f"{path}: no *NODE")
-    return node_id, np.asarray(xy, np.float64), elements, etype, elsets, surfaces, spelled
+    xy = np.asarray(xy, np.float64)
+    return node_id, xy, elements, etype, elsets, surfaces, spelled, nsets
 
 
 def _abaqus_mesh(path: Path, label_of: dict):
-    """(xy, triangles, phase, edges, edge set name of each edge) of an Abaqus file: the phases
-    from the element sets named after them, the edge sets from the surfaces (and from line
-    elements, which files written before 0.2 have)."""
-    node_id, xy, elements, etype, elsets, surfaces, spelled = _read_abaqus(path)
+    """(xy, triangles, phase, edges, edge set name of each edge, periodic pairs or None) of an
+    Abaqus file: the phases from the element sets named after them, the edge sets from the
+    surfaces (and from line elements, which files written before 0.2 have), the periodic pairs
+    from the partner-ordered node sets. Nodes of no element (the reference nodes of periodic
+    constraints) are left out."""
+    node_id, xy, elements, etype, elsets, surfaces, spelled, nsets = _read_abaqus(path)
+    used = {n for nodes in elements.values() for n in nodes}
+    if len(used) < len(node_id):  # the reference nodes of periodic constraints, say
+        keep = [k for k, n in enumerate(node_id) if n in used]
+        node_id, xy = [node_id[k] for k in keep], xy[keep]
     index = {n: i for i, n in enumerate(node_id)}
     upper_label = {str(k).upper(): v for k, v in label_of.items()}
     tri_ids = sorted(e for e, t in etype.items() if _ABAQUS_NODES[t] == 3)
@@ -952,7 +1248,34 @@ def _abaqus_mesh(path: Path, label_of: dict):
             if _ABAQUS_NODES[etype[e]] == 2:
                 edges.append(tuple(index[n] for n in elements[e]))
                 set_names.append(spelled[name])
-    return xy, tri, phase, np.array(edges, np.int64).reshape(-1, 2), set_names
+    pairs = _abaqus_pairs(nsets, index)
+    return xy, tri, phase, np.array(edges, np.int64).reshape(-1, 2), set_names, pairs
+
+
+def _abaqus_pairs(nsets: dict, index: dict):
+    """The periodic vertex pairs the partner-ordered node sets of `_write_abaqus` hold (in
+    vertex indices), None if the file has none of them."""
+    sides = ("PERIODIC_LEFT", "PERIODIC_RIGHT", "PERIODIC_BOTTOM", "PERIODIC_TOP")
+    corners = ("BOTTOM_LEFT", "BOTTOM_RIGHT", "TOP_RIGHT", "TOP_LEFT")
+    present = [n in nsets for n in sides + corners]
+    if not any(present[:4]):
+        return None
+    if not all(present):
+        missing = [n.lower() for n, ok in zip(sides + corners, present, strict=True) if not ok]
+        raise ValueError(f"periodic node sets incomplete: no {', '.join(missing)}")
+    left, right, bottom, top = (nsets[n] for n in sides)
+    if len(left) != len(right) or len(bottom) != len(top):
+        raise ValueError(
+            f"periodic node sets of different sizes: periodic_left {len(left)}, "
+            f"periodic_right {len(right)}, periodic_bottom {len(bottom)}, periodic_top {len(top)}"
+        )
+    bl, br, tr, tl = (nsets[n][0] for n in corners)
+    pairs = list(zip(left, right, strict=True)) + list(zip(bottom, top, strict=True))
+    pairs += [(tl, tr), (bl, br), (bl, tl), (br, tr)]
+    try:
+        return np.array([[index[a], index[b]] for a, b in pairs], np.int64)
+    except KeyError as exc:
+        raise ValueError(f"periodic node sets name node {exc.args[0]}, of no element") from None
 
 
 def read_mesh(path, *, pixel_size: float = 1.0, phase_names: dict | None = None) -> Mesh:
@@ -985,20 +1308,22 @@ def read_mesh(path, *, pixel_size: float = 1.0, phase_names: dict | None = None)
     elif suffix == ".xdmf":
         read = _read_xdmf_grids(path)
     if read is not None:
-        xy, tri, phase, e, set_names = read
+        xy, tri, phase, e, set_names, pairs = read
         side = np.array(
             [SIDE_NAMES.index(n.lower()) if n.lower() in SIDE_NAMES else -1 for n in set_names],
             np.int8,
         )
-        return _mesh_from_physical(path, s, xy, tri, phase, e, side)
+        return _mesh_from_physical(path, s, xy, tri, phase, e, side, pairs)
     return _read_meshio(path, s, label_of)
 
 
-def _mesh_from_physical(path, s, xy, tri, phase, e, side) -> Mesh:
+def _mesh_from_physical(path, s, xy, tri, phase, e, side, pairs=None) -> Mesh:
+    """The Mesh of arrays read from a file (`xy` physical, `pairs` periodic vertex pairs in
+    any order and orientation, None for none)."""
     W = int(round(xy[:, 0].max() / s))
     H = int(round(xy[:, 1].max() / s))
     pts = np.c_[H - xy[:, 1] / s - 0.5, xy[:, 0] / s - 0.5]
-    return Mesh(
+    mesh = Mesh(
         points=pts,
         triangles=np.asarray(tri, np.int64),
         phase=np.asarray(phase, np.int64),
@@ -1009,6 +1334,42 @@ def _mesh_from_physical(path, s, xy, tri, phase, e, side) -> Mesh:
         shape=(H, W),
         info={"read_from": str(path), "pixel_size": s},
     )
+    if pairs is None:
+        return mesh
+    from ._homogenize import _check_pairs
+
+    try:
+        pairs = np.concatenate(_orient_pairs(pts, (H, W), pairs))
+        _check_pairs(mesh, pairs)
+    except ValueError as exc:
+        raise ValueError(f"{path}: its periodic node pairs are not the mesh's: {exc}") from None
+    return dataclasses.replace(mesh, periodic_pairs=pairs)
+
+
+def _msh_node_tags(path: Path):
+    """The node tags of an ASCII Gmsh 2.2 or 4.1 file in the order of its nodes (the order of
+    meshio's points), or None for a binary file."""
+    with open(path, "rb") as f:
+        lines = iter(f)
+        for line in lines:
+            if line.startswith(b"$MeshFormat"):
+                version, binary = next(lines).split()[:2]
+                if binary != b"0":
+                    return None
+            elif line.startswith(b"$Nodes"):
+                break
+        else:
+            return None
+        head = next(lines).split()
+        if version.startswith(b"2"):
+            return np.array([int(next(lines).split()[0]) for _ in range(int(head[0]))])
+        tags = []
+        for _ in range(int(head[0])):
+            n = int(next(lines).split()[3])
+            tags += [int(next(lines)) for _ in range(n)]
+            for _ in range(n):
+                next(lines)
+        return np.array(tags, np.int64)
 
 
 def _read_meshio(path: Path, s: float, label_of: dict) -> Mesh:
@@ -1023,6 +1384,8 @@ def _read_meshio(path: Path, s: float, label_of: dict) -> Mesh:
     # tag -> label value, from the names the file carries (Gmsh, XDMF/VTU field data)
     value_of_tag = {}
     for name, data in (m.field_data or {}).items():
+        if name == "periodic_pairs":
+            continue
         data = np.asarray(data).ravel()
         if len(data) >= 2 and int(data[1]) == 2:
             v = label_of.get(name, _label_value(name))
@@ -1047,4 +1410,23 @@ def _read_meshio(path: Path, s: float, label_of: dict) -> Mesh:
             sides.append(np.where((tag >= base) & (tag < base + 4), tag - base, -1))
     e = np.concatenate(edges).astype(np.int64) if edges else np.zeros((0, 2), np.int64)
     side = np.concatenate(sides).astype(np.int8) if sides else np.zeros(0, np.int8)
-    return _mesh_from_physical(path, s, xy, np.concatenate(tris), np.concatenate(phase), e, side)
+    tri, phase = np.concatenate(tris), np.concatenate(phase)
+    pairs = (m.field_data or {}).get("periodic_pairs")  # VTU
+    if m.gmsh_periodic:  # Gmsh: (dim, (tag, master tag), affine, node tag - 1 pairs) per link
+        raw = [np.asarray(link[3], np.int64).reshape(-1, 2) for link in m.gmsh_periodic]
+        raw = np.concatenate(
+            [r for r, link in zip(raw, m.gmsh_periodic, strict=True) if link[0] <= 1]
+        )
+        tags = _msh_node_tags(path)
+        if tags is None:  # binary: meshio does not say which point a node tag is
+            from ._homogenize import periodic_pairs_of
+
+            mesh = _mesh_from_physical(path, s, xy, tri, phase, e, side)
+            pairs = periodic_pairs_of(mesh, tol=1e-9 * max(mesh.shape))
+            return dataclasses.replace(mesh, periodic_pairs=pairs)
+        index = np.full(max(int(tags.max()), int(raw.max()) + 1) + 1, -1, np.int64)
+        index[tags] = np.arange(len(tags))
+        pairs = index[raw + 1]
+        if (pairs < 0).any():
+            raise ValueError(f"{path}: $Periodic names nodes that are not in $Nodes")
+    return _mesh_from_physical(path, s, xy, tri, phase, e, side, pairs)
