@@ -12,6 +12,7 @@ import re
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -194,10 +195,11 @@ def test_vtu_field_data_and_xdmf_dataset(tmp_path, mesh):
     if not H5:
         return
     path = write_mesh(tmp_path / "a.xdmf", mesh, pixel_size=S)
-    info = ET.parse(path).getroot().find("Domain").find("Information")
-    assert info.get("Name") == "periodic_pairs" and info.get("Value") == "a.h5:/periodic_pairs"
-    with h5py.File(tmp_path / "a.h5") as f:
-        assert np.array_equal(f["periodic_pairs"][()], mesh.periodic_pairs)
+    item = ET.parse(path).getroot().find("Domain").find("DataItem")
+    assert item.get("Name") == "periodic_pairs" and item.get("Format") == "XML"
+    assert item.get("Dimensions") == f"{len(mesh.periodic_pairs)} 2"
+    values = np.array(item.text.split(), dtype=np.int64).reshape(-1, 2)
+    assert np.array_equal(values, mesh.periodic_pairs)
 
 
 # --- Abaqus ----------------------------------------------------------------------------------
@@ -439,3 +441,55 @@ EVOL
     rel = np.abs(C_ccx - C_ref).max() / np.abs(C_ref).max()
     print(f"plane strain: CalculiX {C_ccx.ravel()}, homogenize {C_ref.ravel()}, rel {rel:.1e}")
     assert rel < 1e-6
+
+
+# --- dolfinx (FEniCSx) -----------------------------------------------------------------------
+
+SYSTEM_PYTHON = "/usr/bin/python3"
+EXAMPLES = Path(__file__).resolve().parents[1] / "docs" / "examples"
+
+
+def _system_python_has(module: str) -> bool:
+    try:
+        out = subprocess.run(
+            [SYSTEM_PYTHON, "-c", f"import {module}"], capture_output=True, timeout=120
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return out.returncode == 0
+
+
+needs_dolfinx = pytest.mark.skipif(
+    not (_system_python_has("dolfinx") and _system_python_has("gmsh")),
+    reason="dolfinx and gmsh not installed for /usr/bin/python3 (python3-dolfinx, python3-gmsh)",
+)
+
+
+def _run(script, path):
+    out = subprocess.run(
+        [SYSTEM_PYTHON, str(EXAMPLES / script), str(path)],
+        cwd=path.parent,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    return out.stdout
+
+
+@needs_dolfinx
+def test_dolfinx_reads_the_periodic_files_and_their_pairs(tmp_path, mesh):
+    """dolfinx reads the periodic .xdmf and Gmsh 4.1 files as it reads the others (the same
+    flux in the docs' conduction example), and the docs' pairs example maps the file's pairs
+    to dolfinx's renumbered nodes: each right (top) node is its partner moved by W (H)."""
+    files = [
+        write_mesh(tmp_path / "p.xdmf", mesh, pixel_size=S),
+        write_mesh(tmp_path / "p.msh", mesh, pixel_size=S, gmsh_version="4.1"),
+    ]
+    plain = dataclasses.replace(mesh, periodic_pairs=None)
+    reference = _run("dolfinx_conduction.py", write_mesh(tmp_path / "n.xdmf", plain, pixel_size=S))
+    for path in files:
+        assert _run("dolfinx_conduction.py", path) == reference
+        out = _run("dolfinx_periodic_pairs.py", path)
+        assert f"{len(mesh.periodic_pairs)} periodic pairs of dolfinx nodes" in out
+        assert float(re.search(r"moved by the cell: (\S+)", out).group(1)) < 1e-12

@@ -974,10 +974,10 @@ def _write_xdmf(path: Path, h5_path: Path, h5_name: str, m, periodic_pairs=None)
     both use one geometry. `m` is `to_meshio`'s mesh; the heavy data goes to `h5_path`, which
     the XML names `h5_name`.
 
-    `periodic_pairs` ((K, 2) vertex indices, 0-based, as ``Mesh.periodic_pairs``) go to the
-    dataset ``periodic_pairs`` of the .h5 file, which an ``Information`` item of the domain,
-    ``periodic_pairs``, names (``<h5 name>:/periodic_pairs``); XDMF readers (dolfinx, ParaView)
-    skip it."""
+    `periodic_pairs` ((K, 2) vertex indices, 0-based, as ``Mesh.periodic_pairs``) go into the
+    XML itself, a ``DataItem`` of the domain named ``periodic_pairs`` (Format="XML"; a few
+    numbers per side vertex), so that reading them needs no HDF5 library; dolfinx reads the
+    grids by name and passes over it."""
     import xml.etree.ElementTree as ET
 
     import h5py
@@ -1000,8 +1000,6 @@ def _write_xdmf(path: Path, h5_path: Path, h5_name: str, m, periodic_pairs=None)
         f["mesh/phase"] = phase
         f["facet_tags/topology"] = lines
         f["facet_tags/values"] = ftag
-        if periodic_pairs is not None:
-            f["periodic_pairs"] = np.asarray(periodic_pairs, np.int64).reshape(-1, 2)
 
     def item(parent, dataset, shape, number, precision):
         d = ET.SubElement(
@@ -1031,14 +1029,18 @@ def _write_xdmf(path: Path, h5_path: Path, h5_name: str, m, periodic_pairs=None)
 
     root = ET.Element("Xdmf", Version="3.0")
     domain = ET.SubElement(root, "Domain")
-    if periodic_pairs is not None:
-        info = ET.SubElement(
-            domain, "Information", Name="periodic_pairs", Value=f"{h5_name}:/periodic_pairs"
+    if periodic_pairs is not None:  # left-right, then bottom-top vertex pairs, 0-based
+        pairs = np.asarray(periodic_pairs, np.int64).reshape(-1, 2)
+        d = ET.SubElement(
+            domain,
+            "DataItem",
+            Name="periodic_pairs",
+            Dimensions=f"{len(pairs)} 2",
+            NumberType="Int",
+            Precision="8",
+            Format="XML",
         )
-        info.text = (
-            "Periodic vertex pairs (0-based indices of the geometry): each left-side vertex with "
-            "its right-side partner, then each bottom-side vertex with its top-side partner"
-        )
+        d.text = "\n".join(f"{a} {b}" for a, b in pairs.tolist())
     # read_meshtags reads a grid's first attribute: the tags come first
     cell_attributes = [("cell_tags", "mesh/cell_tags", ctag), ("phase", "mesh/phase", phase)]
     grid("mesh", "Triangle", tri, 2, cell_attributes)
@@ -1078,11 +1080,9 @@ def _read_xdmf_grids(path: Path):
     ftag = np.asarray(attribute(facet_g, "facet_tags"), dtype=np.int64).ravel()
     name_of = {int(i.get("Value")): i.get("Name") for i in facet_g.findall("Information")}
     pairs = None
-    for info in domain.findall("Information"):
-        if info.get("Name") == "periodic_pairs":
-            item = ET.Element("DataItem")
-            item.text = info.get("Value")
-            pairs = np.asarray(_hdf_item(item, path), dtype=np.int64).reshape(-1, 2)
+    for item in domain.findall("DataItem"):
+        if item.get("Name") == "periodic_pairs":
+            pairs = np.array((item.text or "").split(), dtype=np.int64).reshape(-1, 2)
     return xy, tri, phase, edges, [name_of.get(int(t), "") for t in ftag], pairs
 
 
