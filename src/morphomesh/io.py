@@ -20,6 +20,12 @@ solver can use for materials and boundary conditions:
 ``.mesh``Medit: references = phase + 1 on triangles, edge set id on edges
 ======== ==================================================================================
 
+A periodic mesh (``Mesh.periodic_pairs``) carries its vertex pairs in every format but Medit:
+``$Periodic`` in Gmsh (``right`` a copy of ``left``, ``top`` of ``bottom``), field data
+``periodic_pairs`` in VTU, a ``DataItem`` ``periodic_pairs`` of the XDMF domain, node sets in
+partner order in Abaqus (and, on request, ``*EQUATION`` constraints); `read_mesh` gives them
+back.
+
 Writes are atomic: the file is written next to its destination under a temporary name, then
 renamed, so an error midway leaves no partial file (see `atomic_output`).
 """
@@ -621,7 +627,8 @@ def write_mesh(
         For ``.inp`` files of a periodic mesh: ``*EQUATION`` constraints that tie each
         right (top) node to its left (bottom) partner through two reference nodes, node sets
         ``ref_x`` and ``ref_y``, whose degrees of freedom are the jumps across the cell
-        (temperature, DOF 11; or in-plane displacement, DOFs 1 and 2). See `_write_abaqus`.
+        (temperature, DOF 11; or in-plane displacement, DOFs 1 and 2); see the Formats page
+        of the docs, "Periodic meshes".
 
     A periodic mesh (``mesh.periodic_pairs``) carries its vertex pairs in every format but
     Medit: ``$Periodic`` in Gmsh 2.2 and 4.1, field data ``periodic_pairs`` in VTU, the dataset
@@ -835,9 +842,11 @@ def _write_abaqus(
     equation. Prescribe the jumps: a macroscopic gradient G (strain E) is ``ref_x`` = W·G_x and
     ``ref_y`` = H·G_y (``ref_x`` DOFs 1, 2 = W·(E_xx, E_yx), ``ref_y`` = H·(E_xy, E_yy)), W and
     H the cell's width and height; fix ``bottom_left`` (the field is defined up to a constant,
-    or a translation). The reaction at ``ref_x`` is then the flux (force) through the right
-    side, H·t·(K G)_x for a thickness t, and at ``ref_y`` the flux through the top side,
-    W·t·(K G)_y.
+    or a translation). The mean flux (stress) over the cell is then K G (C E): in CalculiX
+    from ``*EL PRINT`` of HFL (S) and EVOL, which the tests compare with `homogenize`. (The
+    reactions at ``ref_x`` and ``ref_y`` would be the fluxes through the right and top sides in
+    Abaqus; CalculiX 2.20 prints 0 there, as it counts no constraint forces at a node of no
+    element.)
     """
     from . import __version__
 
