@@ -443,6 +443,48 @@ EVOL
     assert rel < 1e-6
 
 
+@needs_ccx
+def test_a_real_periodic_mesh_in_every_format_and_in_calculix(tmp_path):
+    """mesh_image(..., periodic=True) of discs cut by a side and a corner: every format gives
+    its pairs back, and CalculiX's periodic conduction on the .inp is homogenize's."""
+    r, c = np.mgrid[0:40, 0:48]
+    mask = (np.hypot(r - 8, c - 40) < 10) | (np.hypot(r - 25, c - 15) < 8)
+    mesh = morphomesh.mesh_image(mask, periodic=True, report=False).mesh
+    assert mesh.periodic
+    for name, kw in FILES:
+        back = read_mesh(write_mesh(tmp_path / name, mesh, pixel_size=S, **kw), pixel_size=S)
+        assert np.array_equal(back.periodic_pairs, periodic_pairs_of(back))
+        assert np.allclose(back.points[back.periodic_pairs], mesh.points[mesh.periodic_pairs])
+    k = {0: 1.0, 1: 10.0}
+    path = write_mesh(
+        tmp_path / "cell.inp", mesh, pixel_size=S, phase_names=NAMES,
+        periodic_constraints="temperature",
+    )  # fmt: skip
+    H, W = (float(v) * S for v in mesh.shape)
+    steps = ""
+    for gx, gy in ((1.0, 0.0), (0.0, 1.0)):
+        steps += f"""*STEP
+*HEAT TRANSFER, STEADY STATE
+*BOUNDARY, OP=NEW
+bottom_left, 11, 11, 0.0
+ref_x, 11, 11, {gx * W!r}
+ref_y, 11, 11, {gy * H!r}
+*EL PRINT, ELSET=CELL
+HFL
+*EL PRINT, ELSET=CELL
+EVOL
+*END STEP
+"""
+    dat = _ccx(
+        tmp_path, path.read_text() + _model({p: (k[p],) for p in k}, "*CONDUCTIVITY") + steps
+    )
+    K_ccx = -_mean_per_step(dat, "heat flux", [2, 3]).T
+    K_ref = _to_xy(morphomesh.homogenize(mesh, conductivity=k, element="P1").tensor)
+    rel = np.abs(K_ccx - K_ref).max() / np.abs(K_ref).max()
+    print(f"mesh_image periodic: CalculiX {K_ccx.ravel()}, homogenize {K_ref.ravel()}, {rel:.1e}")
+    assert rel < 1e-6
+
+
 # --- dolfinx (FEniCSx) -----------------------------------------------------------------------
 
 SYSTEM_PYTHON = "/usr/bin/python3"
