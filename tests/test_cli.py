@@ -509,9 +509,10 @@ def test_overlay_marks_the_pixels_in_the_wrong_phase(tmp_path):
 
 
 def test_homogenize_prints_the_effective_tensor(tmp_path):
-    """`morphomesh homogenize IMAGE --k ...`: a laminate of stripes along the rows gives the
-    arithmetic mean along them exactly (kinematic sides are exact along the layers) and a value
-    between the harmonic and arithmetic means across; --json for scripts; one line on error."""
+    """`morphomesh homogenize IMAGE --k ...`: by default a periodic mesh and periodic
+    fluctuations, so a laminate of stripes along the rows gives the arithmetic mean along them
+    and the harmonic mean across (exact); --dirichlet gives the kinematic tensor (exact along the
+    layers, above the harmonic mean across); --json says which; one line on error."""
     import numpy as np
     from PIL import Image
 
@@ -523,16 +524,74 @@ def test_homogenize_prints_the_effective_tensor(tmp_path):
         return subprocess.run([sys.executable, "-m", "morphomesh", "homogenize", *args],
                               capture_output=True, text=True, timeout=300, env=_env())  # fmt: skip
 
+    arithmetic, harmonic = 2 / 3 * 1 + 1 / 3 * 10, 1 / (2 / 3 / 1 + 1 / 3 / 10)
     out = run(str(tmp_path / "lam.png"), "--k", "1,10", "--json", "-q")
     assert out.returncode == 0, out.stderr
     res = json.loads(out.stdout)
     K = np.array(res["tensor"])
-    assert res["quantity"] == "conductivity" and res["boundary"] == "dirichlet"
-    assert abs(K[0, 0] - (2 / 3 * 1 + 1 / 3 * 10)) < 1e-9  # along the layers: arithmetic
-    harmonic = 1 / (2 / 3 / 1 + 1 / 3 / 10)
-    assert harmonic < K[1, 1] < 4.0
+    assert res["quantity"] == "conductivity" and res["boundary"] == "periodic"
+    assert res["periodic_mesh"] and res["side_pairs"] > 0
+    np.testing.assert_allclose(np.diag(K), [arithmetic, harmonic], rtol=1e-8)
+    assert abs(K[0, 1]) < 1e-8 * arithmetic
+    text = run(str(tmp_path / "lam.png"), "--k", "1,10", "-q", "--element", "P2")
+    assert text.returncode == 0, text.stderr
+    assert "periodic fluctuations (periodic mesh, " in text.stdout and ", P2," in text.stdout
+
+    for flag in (["--dirichlet"], ["--boundary", "dirichlet"]):
+        out = run(str(tmp_path / "lam.png"), "--k", "1,10", "--json", "-q", *flag)
+        assert out.returncode == 0, out.stderr
+        res = json.loads(out.stdout)
+        Kd = np.array(res["tensor"])
+        assert res["boundary"] == "dirichlet" and not res["periodic_mesh"]
+        assert abs(Kd[0, 0] - arithmetic) < 1e-9  # along the layers: arithmetic
+        assert harmonic * (1 + 1e-3) < Kd[1, 1] < 4.0  # across: above the periodic value
+    text = run(str(tmp_path / "lam.png"), "--k", "1,10", "-q", "--dirichlet")
+    assert "kinematic (Dirichlet) sides" in text.stdout
     bad = run(str(tmp_path / "lam.png"), "--k", "1", "-q")
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines() == [
         "morphomesh homogenize: error: --k needs 2 values (one per phase or label), got 1"
     ]
+    help_text = " ".join(run("--help").stdout.split())
+    assert "--dirichlet" in help_text and "--boundary {periodic,dirichlet}" in help_text
+    assert "--periodic " not in help_text  # homogenize picks the mesh from --boundary
+
+
+def test_periodic_flag_gives_a_mesh_whose_sides_match(tmp_path):
+    """`morphomesh IMAGE --periodic`: objects cut by the sides continue across them, the
+    summary says the sides match and how many vertex pairs; the written mesh's opposite sides
+    match vertex for vertex (read back, paired by coordinates)."""
+    import numpy as np
+
+    import morphomesh
+
+    seg = np.zeros((48, 64), np.uint8)
+    seg[:, 40:60] = 255  # a layer
+    seg[30:44, :12] = 255  # cut by the left side: it goes on at the right side
+    seg[30:44, 58:] = 255
+    _write_png(tmp_path / "seg.png", seg)
+    out = _run(str(tmp_path / "seg.png"), "-o", str(tmp_path / "p.msh"), "--periodic")
+    assert out.returncode == 0, out.stderr
+    line = [x for x in out.stdout.splitlines() if x.startswith("periodic:")]
+    assert len(line) == 1 and line[0].startswith("periodic: sides match (")
+    assert "topology on the torus kept" in out.stdout
+    back = morphomesh.read_mesh(tmp_path / "p.msh")
+    pairs = morphomesh.periodic_pairs_of(back)  # raises if a side vertex has no partner
+    assert f"({len(pairs)} side vertex pairs)" in line[0]
+    H, W = back.shape
+    left = np.isclose(back.points[:, 1], -0.5).sum()
+    bottom = np.isclose(back.points[:, 0], H - 0.5).sum()
+    assert len(pairs) == left + bottom and left >= 3 and bottom >= 3
+    # without --periodic the mesh of this image has unmatched sides
+    out = _run(str(tmp_path / "seg.png"), "-o", str(tmp_path / "w.msh"))
+    assert out.returncode == 0, out.stderr
+    assert "periodic:" not in out.stdout
+    with pytest.raises(ValueError, match="not periodic"):
+        morphomesh.periodic_pairs_of(morphomesh.read_mesh(tmp_path / "w.msh"))
+    # --no-report still says it
+    out = _run(str(tmp_path / "seg.png"), "-o", str(tmp_path / "q.msh"), "--periodic",
+               "--no-report")  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "side vertex pairs (not checked)" in out.stdout
+    help_text = " ".join(_run("--help").stdout.split())
+    assert "--periodic" in help_text and "one tile of a periodic medium" in help_text

@@ -283,8 +283,9 @@ class _Version(argparse.Action):
         parser.exit()
 
 
-def _common_options(ap: argparse.ArgumentParser) -> None:
-    """Options shared by the single-image command and `morphomesh batch`."""
+def _common_options(ap: argparse.ArgumentParser, periodic: bool = True) -> None:
+    """Options shared by the single-image command and `morphomesh batch` (and, but for
+    ``--periodic``, `morphomesh homogenize`)."""
     inp = ap.add_argument_group("input")
     inp.add_argument(
         "--threshold",
@@ -327,6 +328,14 @@ def _common_options(ap: argparse.ArgumentParser) -> None:
         if name in PARAM_CHOICES:
             kw.update(choices=PARAM_CHOICES[name], metavar=None)
         par.add_argument(_opt(name), **kw)
+    if periodic:
+        par.add_argument(
+            "--periodic",
+            action="store_true",
+            help="the image is one tile of a periodic medium (a representative volume element): "
+            "objects cut by a side continue on the opposite side, and the mesh's opposite sides "
+            "match vertex for vertex",
+        )
     other = ap.add_argument_group("other")
     other.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     other.add_argument("-v", "--verbose", action="store_true", help="print the time of every step")
@@ -336,6 +345,8 @@ def _common_options(ap: argparse.ArgumentParser) -> None:
 def _mesh_params(args) -> dict:
     """The mesh parameters given, checked now (a UserError naming the option)."""
     params = {n: getattr(args, n) for n in PARAM_HELP if getattr(args, n, None) is not None}
+    if getattr(args, "periodic", False):
+        params["periodic"] = True
     from ._pipeline import MeshParams
 
     try:
@@ -515,17 +526,34 @@ def _homogenize_parser() -> argparse.ArgumentParser:
         prog="morphomesh homogenize",
         formatter_class=_Help,
         description="Mesh an image and print its effective conductivity (2x2) or plane-strain "
-        "stiffness (3x3, Voigt) from unit macroscopic loads, with kinematic (Dirichlet) "
-        "conditions on the sides: the apparent tensor of the window (periodic meshing is not "
-        "there yet). Values are per phase or label, in increasing label order.",
+        "stiffness (3x3, Voigt) from unit macroscopic loads. By default the image is taken as "
+        "one tile of a periodic medium: it is meshed periodically and the fluctuations are "
+        "periodic (the effective tensor of the periodic medium); with --dirichlet the image "
+        "is meshed as a window and the fluctuations vanish on its sides (kinematic "
+        "conditions: the apparent tensor, an upper bound of the periodic one). Values are per "
+        "phase or label, in increasing label order.",
     )
     ap.add_argument("image", help="PNG or TIFF segmentation")
     ap.add_argument("--k", metavar="K0,K1,...", help="conductivity of each phase or label")
     ap.add_argument("--E", metavar="E0,E1,...", help="Young's modulus of each phase or label")
     ap.add_argument("--nu", metavar="NU0,NU1,...", help="Poisson's ratio of each (with --E)")
     ap.add_argument("--element", default="P1", choices=["P1", "P2"], help="finite element")
+    ap.add_argument(
+        "--boundary",
+        default="periodic",
+        choices=["periodic", "dirichlet"],
+        help="periodic: periodic mesh and periodic fluctuations; dirichlet: the image meshed "
+        "as a window, zero fluctuation on its sides (kinematic conditions)",
+    )
+    ap.add_argument(
+        "--dirichlet",
+        dest="boundary",
+        action="store_const",
+        const="dirichlet",
+        help="the same as --boundary dirichlet",
+    )
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
-    _common_options(ap)
+    _common_options(ap, periodic=False)
     return ap
 
 
@@ -566,13 +594,14 @@ def _run_homogenize(argv) -> int:
     from ._pipeline import mesh_image, mesh_labels
 
     progress = None if args.quiet else _progress_bar(sys.stderr)
+    periodic = args.boundary == "periodic"
     mesh = (mesh_labels if args.labels else mesh_image)(
-        array, progress=progress, report=not args.no_report, **params
+        array, progress=progress, report=not args.no_report, periodic=periodic, **params
     )
     if mesh.report is not None and not mesh.report.ok:
         raise UserError("the mesh failed its fidelity report: " + mesh.report.summary())
     res = homogenize(
-        mesh.mesh, boundary="dirichlet", element=args.element, pixel_size=pixel_size, **kw
+        mesh.mesh, boundary=args.boundary, element=args.element, pixel_size=pixel_size, **kw
     )
     tensor = np.asarray(res.tensor)
     what = "conductivity" if args.k is not None else "stiffness (Voigt: 11, 22, 12)"
@@ -581,7 +610,9 @@ def _run_homogenize(argv) -> int:
             json.dumps(
                 {
                     "quantity": "conductivity" if args.k is not None else "stiffness",
-                    "boundary": "dirichlet",
+                    "boundary": args.boundary,
+                    "periodic_mesh": periodic,
+                    "side_pairs": 0 if not periodic else len(mesh.mesh.periodic_pairs),
                     "element": args.element,
                     "tensor": tensor.tolist(),
                     "volume_fractions": {str(k): v for k, v in res.volume_fractions.items()},
@@ -590,7 +621,13 @@ def _run_homogenize(argv) -> int:
             )
         )
     else:
-        print(f"effective {what}, kinematic (Dirichlet) sides, {args.element}, "
+        sides = (
+            f"periodic fluctuations (periodic mesh, {len(mesh.mesh.periodic_pairs)} side "
+            "vertex pairs)"
+            if periodic
+            else "kinematic (Dirichlet) sides"
+        )
+        print(f"effective {what}, {sides}, {args.element}, "
               f"{mesh.mesh.n_triangles} triangles, frame (row, column):")  # fmt: skip
         for row in tensor:
             print("  " + "  ".join(f"{v: .6g}" for v in row))
@@ -779,6 +816,8 @@ def _run(args) -> int:
         else:
             m = result.mesh
             print(f"{m.n_triangles} triangles, {m.n_points} points; report skipped (--no-report)")
+            if m.periodic_pairs is not None:
+                print(f"periodic: {len(m.periodic_pairs)} side vertex pairs (not checked)")
         times = ", ".join(f"{k} {result.timings[k]:.2f}s" for k in STAGES if k in result.timings)
         print(f"time: {result.timings['total']:.2f} s ({times})")
     what = {str(p): opt for p, opt in destinations}
