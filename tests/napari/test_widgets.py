@@ -283,3 +283,91 @@ def test_effective_properties_widget_shows_the_tensor_and_the_fluctuations(
     assert fl.metadata["morphomesh_effective"]["kind"] == "conductivity"
     w._values.value = "1"  # wrong count: an error, no worker
     assert w.compute() is None
+
+
+def test_periodic_mesh_then_effective_properties_give_the_laminate_means(
+    make_napari_viewer, qtbot, monkeypatch
+):
+    """Mesh segmentation with 'periodic (RVE)' on, then Effective properties (periodic by
+    default on that mesh): a laminate gives the arithmetic mean along the layers and the
+    harmonic mean across. Periodic off: the kinematic tensor, above the periodic one in the
+    Loewner order (equal along the layers). A mesh that is not periodic with periodic asked:
+    a message saying to mesh with periodic on."""
+    from morphomesh._napari._widgets import EffectivePropertiesWidget
+
+    viewer = make_napari_viewer()
+    m = np.zeros((40, 60), np.uint8)
+    m[:, 20:40] = 1  # layers normal to the columns
+    viewer.add_labels(m, name="lam")
+    mw = w.MeshWidget(viewer)
+    mw._layer.value = viewer.layers["lam"]
+    mw._periodic.value = True
+    assert mw.params().periodic
+    mw.run()
+    qtbot.waitUntil(lambda: not mw.running, timeout=120_000)
+    res = mw.result
+    assert res is not None and res.report.ok, mw._report.value
+    assert res.mesh.periodic_pairs is not None and len(res.mesh.periodic_pairs) > 0
+    assert "periodic: sides match" in mw._report.value
+    assert "topology on the torus kept" in mw._report.value
+    rem = viewer.layers["lam remarkable points"].data  # shifted back onto the tile
+    assert np.all(rem >= -0.5) and np.all(rem <= np.array(m.shape) - 0.5)
+    mesh_layer = viewer.layers["lam mesh"]
+    assert mesh_layer.metadata["morphomesh_mesh"].periodic_pairs is not None
+
+    ew = EffectivePropertiesWidget(viewer)
+    ew._layer.reset_choices()
+    ew._layer.value = mesh_layer
+    assert ew._periodic.value  # on by default for a periodic mesh
+    ew._values.value = "1, 10"
+
+    def solve():
+        assert ew.compute() is not None
+        qtbot.waitUntil(lambda: ew._run.enabled and ew._result.value != "", timeout=60_000)
+        meta = viewer.layers["lam mesh fluctuation"].metadata["morphomesh_effective"]
+        return np.array(meta["tensor"]), meta["boundary"], ew._boundary.value
+
+    arithmetic, harmonic = 2 / 3 + 10 / 3, 1 / (2 / 3 + 1 / 30)
+    K, boundary, words = solve()
+    assert boundary == "periodic" and words == "periodic fluctuations"
+    np.testing.assert_allclose(np.diag(K), [arithmetic, harmonic], rtol=1e-8)
+    assert abs(K[0, 1]) < 1e-8
+    ew._result.value = ""
+    ew._periodic.value = False
+    Kd, boundary, words = solve()
+    assert boundary == "dirichlet" and words == "kinematic (Dirichlet) sides"
+    assert abs(Kd[0, 0] - arithmetic) < 1e-8 * arithmetic  # along the layers: the same
+    assert Kd[1, 1] > harmonic * (1 + 1e-3)  # across: the kinematic sides stiffen it
+    gap = np.linalg.eigvalsh(0.5 * (Kd - K + (Kd - K).T))
+    assert gap.min() > -1e-10 * arithmetic  # Dirichlet >= periodic (Loewner order)
+
+    # a mesh that is not periodic: periodic off by default, and refused if asked for
+    shown = []
+    monkeypatch.setattr(w, "show_error", lambda msg: shown.append(msg))
+    plain = morphomesh.mesh_image(m.astype(bool), report=False).mesh
+    data, meta, _ = cv.mesh_surface_tuple(plain, "window", {})
+    viewer.add_surface(data, **meta)
+    ew._layer.reset_choices()
+    ew._layer.value = viewer.layers["window mesh"]
+    assert not ew._periodic.value
+    ew._periodic.value = True
+    assert ew.compute() is None
+    assert shown and "not periodic" in shown[-1] and "'periodic (RVE)' on" in shown[-1]
+
+
+def test_the_stage_chain_refuses_the_layers_of_a_periodic_mesh():
+    """The stage widgets mesh windows: the layers of a periodic mesh (their metadata says
+    periodic) get a message, not a mesh whose sides do not match."""
+    from morphomesh._napari import _chain
+
+    m = np.zeros((40, 60), bool)
+    m[:, 20:40] = True
+    res = morphomesh.mesh_image(m, periodic=True, report=False)
+    p = res.params
+    kw = dict(base="x", meta={}, segmentation={"layer": "x"}, sources={"segmentation": "x"})
+    for gen in (
+        _chain.interior_stage(m, False, res.pslg, params=p, **kw),
+        _chain.triangulation_stage(res.pslg, res.interior, params=p, **kw),
+    ):
+        with pytest.raises(ValueError, match="meshes windows only.*periodic"):
+            _chain.run(gen)

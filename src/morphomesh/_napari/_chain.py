@@ -49,6 +49,17 @@ def params_from(info: dict | None) -> MeshParams:
     return MeshParams(**{k: v for k, v in info.get("params", {}).items() if k in fields})
 
 
+def _windows_only(params: MeshParams, stage: str) -> None:
+    """The stage chain meshes windows: the periodic PSLG is cut from the wrapped image and its
+    sides are matched in the triangulation, which the layers do not carry."""
+    if params.periodic:
+        raise ValueError(
+            f"the {stage} stage meshes windows only: these layers come from a periodic mesh "
+            "('periodic (RVE)' on in Mesh segmentation), which cannot be edited stage by stage; "
+            "run Mesh segmentation again, or mesh with 'periodic (RVE)' off to edit the stages"
+        )
+
+
 def stage_params(upstream: MeshParams, stage: str, values: dict) -> MeshParams:
     """`upstream` with the fields of `stage` set to `values` (checked by `MeshParams`)."""
     unknown = set(values) - set(cv.STAGE_FIELDS[stage])
@@ -145,6 +156,7 @@ def pslg_stage(
     The boundary graph and the thin zones are computed again from the segmentation (cheap);
     the remarkable points are the layer's (`_convert.remarkable_from_points`).
     """
+    _windows_only(params, "PSLG")
     lab = _labels(data, is_labels)
     yield "contour"
     order, thin = _ranks_and_thin(lab, params)
@@ -170,6 +182,7 @@ def interior_stage(
     data, is_labels, pslg, *, params: MeshParams, base, meta, segmentation, sources, edited=()
 ):
     """Segmentation + PSLG (as edited) → interior points of every region."""
+    _windows_only(params, "interior points")
     if tuple(pslg.shape) != tuple(np.shape(data)):
         raise ValueError(
             f"the PSLG is of a {pslg.shape[0]}x{pslg.shape[1]} image but the segmentation "
@@ -201,6 +214,7 @@ def triangulation_stage(
     colours=None,
 ):
     """PSLG (as edited) + interior points (as edited) → the mesh."""
+    _windows_only(params, "triangulation")
     yield "triangulation"
     mesh = pl.triangulation_stage(pslg, interior, params, int(pslg.values[0]))
     chain = cv.chain_metadata("triangulation", params.to_dict(), segmentation, sources, edited)

@@ -392,12 +392,33 @@ def result_tuples(
             meta,
             chain={**chain("interior points"), "pslg_key": fingerprint(result.pslg.vertices)},
         ),
-        remarkable_tuple(result.remarkable, base, meta, chain=chain("remarkable points")),
+        remarkable_tuple(_tile_remarkable(result), base, meta, chain=chain("remarkable points")),
         junction_tuple(result.pslg, base, meta),
     ]
     if with_shapes and result.mesh.n_triangles <= MAX_SHAPES_TRIANGLES:
         out.append(mesh_shapes_tuple(result.mesh, base, meta, colours))
     return out
+
+
+def _tile_remarkable(result):
+    """The remarkable points over the image: those of a periodic mesh were found on the image
+    wrapped by a margin (``result.pslg.stats['periodic_margin']``); shifted back, the ones on
+    the tile are kept."""
+    rem = result.remarkable
+    m = (getattr(result.pslg, "stats", None) or {}).get("periodic_margin")
+    if not m or rem is None:
+        return rem
+    H, W = np.shape(result.labels)
+    pos = rem.position - m
+    keep = np.all((pos >= -0.5) & (pos <= np.array([H, W]) - 0.5), axis=1)
+    return replace(
+        rem,
+        position=pos[keep],
+        origin=(np.asarray(rem.origin).reshape(-1, 2) - m)[keep],
+        kind=rem.kind[keep],
+        edge=np.asarray(rem.edge)[keep],
+        label=None if rem.label is None else np.asarray(rem.label)[keep],
+    )
 
 
 # --- the chain of stage layers: metadata, and layers read back into the core's inputs --------

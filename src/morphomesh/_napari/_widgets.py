@@ -666,6 +666,7 @@ class MeshWidget(Container):
             tooltip="a Labels layer: mesh each label as its own region, or foreground "
             "(label > 0) vs background",
         )
+        self._periodic = CheckBox(value=False, label="periodic (RVE)", tooltip=_tooltip("periodic"))
         self._otsu = CheckBox(value=True, label="otsu (grey images)")
         self._threshold = FloatSpinBox(value=0.5, min=-1e9, max=1e9, label="threshold")
         self._shapes = CheckBox(value=False, label="triangles as shapes")
@@ -681,6 +682,7 @@ class MeshWidget(Container):
                 *self._params.values(),
                 self._connectivity,
                 self._triangulator,
+                self._periodic,
                 self._mode,
                 self._otsu,
                 self._threshold,
@@ -707,6 +709,7 @@ class MeshWidget(Container):
         values = {k: w.value for k, w in self._params.items()}
         values["connectivity"] = _CONNECTIVITY[self._connectivity.value]
         values["triangulator"] = self._triangulator.value
+        values["periodic"] = bool(self._periodic.value)
         return MeshParams(**values)
 
     def run(self, *_):
@@ -799,8 +802,13 @@ def _tooltip(name: str) -> str:
 class EffectivePropertiesWidget(Container):
     """Effective properties of a meshed image: one conductivity (or E, ν) per phase or label,
     the tensor shown in the widget, the fluctuation field of the first load case drawn as the
-    values of a Surface layer over the image. Kinematic (Dirichlet) conditions on the sides:
-    the apparent tensor of the window (periodic meshing is not built yet)."""
+    values of a Surface layer over the image.
+
+    With "periodic" on (the default for a periodic mesh: "periodic (RVE)" on in Mesh
+    segmentation), the fluctuations are periodic: the effective tensor of the periodic medium
+    the image is one tile of. Off, they vanish on the sides (kinematic, Dirichlet conditions):
+    the apparent tensor of the window, above the periodic one. A mesh that is not periodic
+    takes kinematic conditions only."""
 
     def __init__(self, viewer: napari.Viewer):
         super().__init__(labels=True)
@@ -813,17 +821,32 @@ class EffectivePropertiesWidget(Container):
         self._values = create_widget(label="k or E per label", annotation=str, value="1, 10")
         self._nu = create_widget(label="ν per label (stiffness)", annotation=str, value="0.3, 0.3")
         self._element = ComboBox(label="element", choices=["P1", "P2"])
+        self._periodic = CheckBox(
+            label="periodic",
+            value=False,
+            tooltip="periodic fluctuations (a mesh meshed with 'periodic (RVE)' on); off: "
+            "kinematic (Dirichlet) conditions on the sides",
+        )
         self._run = PushButton(text="Compute")
         self._result = Label(label="tensor", value="")
-        self.extend([self._layer, self._kind, self._values, self._nu, self._element, self._run,
-                     self._result])  # fmt: skip
+        self._boundary = Label(label="conditions", value="")
+        self.extend([self._layer, self._kind, self._values, self._nu, self._element,
+                     self._periodic, self._run, self._result, self._boundary])  # fmt: skip
         self._run.changed.connect(self.compute)
+        self._layer.changed.connect(self._on_layer)
+        self._on_layer()
         viewer.layers.events.inserted.connect(lambda e: self._layer.reset_choices())
         viewer.layers.events.removed.connect(lambda e: self._layer.reset_choices())
         self.worker = None
 
     def _mesh_layers(self, _=None):
         return [ly for ly in self.viewer.layers if "morphomesh_mesh" in ly.metadata]
+
+    def _on_layer(self, *_):
+        """Periodic on for a periodic mesh, off otherwise (the user may change it)."""
+        layer = self._layer.value
+        mesh = None if layer is None else layer.metadata.get("morphomesh_mesh")
+        self._periodic.value = getattr(mesh, "periodic_pairs", None) is not None
 
     @staticmethod
     def _numbers(text: str, what: str, n: int) -> list[float]:
@@ -858,6 +881,18 @@ class EffectivePropertiesWidget(Container):
             show_error(f"morphomesh: {exc}")
             return None
         element, name = self._element.value, layer.name
+        boundary = "periodic" if self._periodic.value else "dirichlet"
+        if boundary == "periodic" and getattr(mesh, "periodic_pairs", None) is None:
+            show_error(
+                f"morphomesh: the mesh of '{name}' is not periodic (its sides do not match): "
+                "mesh the segmentation with 'periodic (RVE)' on in Mesh segmentation, or turn "
+                "'periodic' off here for kinematic (Dirichlet) conditions"
+            )
+            return None
+        words = {
+            "periodic": "periodic fluctuations",
+            "dirichlet": "kinematic (Dirichlet) sides",
+        }[boundary]
 
         def done(res):
             t = np.asarray(res.tensor)
@@ -869,20 +904,28 @@ class EffectivePropertiesWidget(Container):
             )
             data = (mesh.points, mesh.triangles, np.asarray(field, float))
             out = f"{name} fluctuation"
-            meta = {"morphomesh_effective": {"tensor": t.tolist(), "kind": res.kind}}
+            self._boundary.value = words
+            meta = {
+                "morphomesh_effective": {
+                    "tensor": t.tolist(),
+                    "kind": res.kind,
+                    "boundary": res.boundary,
+                    "element": res.element,
+                }
+            }
             if out in self.viewer.layers:
                 self.viewer.layers[out].data = data
                 self.viewer.layers[out].metadata.update(meta)
             else:
                 self.viewer.add_surface(data, name=out, colormap="viridis", metadata=meta,
                                         scale=layer.scale)  # fmt: skip
-            show_info(f"morphomesh: effective {res.kind} (Dirichlet sides): {self._result.value}")
+            show_info(f"morphomesh: effective {res.kind} ({words}): {self._result.value}")
 
         self._run.enabled = False
         self.worker = create_worker(
             homogenize,
             mesh,
-            boundary="dirichlet",
+            boundary=boundary,
             element=element,
             pixel_size=pixel_size,
             **kw,
