@@ -491,3 +491,31 @@ def test_periodic_mesh_of_the_square_inclusion_matches_the_fft_reference():
         assert mesh.periodic_pairs is not None
     assert errors[0] > errors[1] > errors[2]
     assert errors[0] < 1e-2 and errors[2] < 1e-3
+
+
+@pytest.mark.parametrize("shape, across", [((32, 48), 0), ((32, 32), 1), ((40, 60), 1)])
+def test_periodic_mesh_image_laminates_give_the_means_and_bracket(shape, across):
+    """`mesh_image(..., periodic=True)` on small laminates (sides split at one or two points):
+    the report passes on the torus, homogenize takes the mesh's pairs by itself and gives the
+    harmonic mean across the layers and the arithmetic mean along them; the kinematic tensor
+    of the same mesh is above it in the Loewner order."""
+    mask = np.zeros(shape, dtype=bool)
+    n = shape[across]
+    sl = slice(n // 4, n // 4 + 3 * n // 8)
+    if across == 0:
+        mask[sl] = True
+    else:
+        mask[:, sl] = True
+    res = morphomesh.mesh_image(mask, periodic=True, seed=0)
+    assert res.report.ok, res.report.summary()
+    assert res.report.periodic["match"] and res.report.topology["on"] == "torus"
+    assert res.report.topology["mesh"][1] == {"components": 1, "euler": 0}  # an annulus
+    f = mask.mean()
+    arithmetic, harmonic = (1 - f) * K1 + f * K2, 1 / ((1 - f) / K1 + f / K2)
+    want = [harmonic, arithmetic] if across == 0 else [arithmetic, harmonic]
+    for element in ("P2", "P1"):
+        K = homogenize(res.mesh, conductivity={0: K1, 1: K2}, element=element).tensor
+        np.testing.assert_allclose(np.diag(K), want, rtol=1e-9)
+    kin = homogenize(res.mesh, conductivity={0: K1, 1: K2}, boundary="dirichlet").tensor  # P1
+    gap = np.linalg.eigvalsh(0.5 * (kin - K + (kin - K).T))
+    assert gap.min() > -1e-10 * arithmetic and gap.max() > 1e-3
