@@ -40,3 +40,16 @@ def test_labels_example_gives_a_bounded_conductivity(capsys):
     k = ns["main"]()
     assert 1.0 < k < 20.0
     assert "effective conductivity" in capsys.readouterr().out
+
+
+def test_periodic_figure_script_runs(tmp_path):
+    pytest.importorskip("matplotlib")
+    env = dict(os.environ, MORPHOMESH_FIGURES_OUT=str(tmp_path))
+    script = DOCS / "figures" / "make_periodic_figure.py"
+    out = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    png = tmp_path / "periodic.png"
+    assert png.exists() and png.stat().st_size < 300_000
+    assert "554 triangles" in out.stdout  # the figure's numbers, quoted on its page
