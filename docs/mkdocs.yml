@@ -15,7 +15,7 @@ nav:
   - Labelled images: labels.md
   - Parameters: parameters.md
   - Formats and solvers: formats.md
-  - Effective properties: homogenization.md
+  - Representative volume elements: homogenization.md
   - Benchmarks: benchmarks.md
   - API reference: api.md
 markdown_extensions:
