@@ -78,10 +78,12 @@ class FidelityReport:
     def summary(self) -> str:
         """A few lines for a terminal or a widget: worst values and where they occur."""
         t = self.topology
+        torus = t.get("on") == "torus"  # periodic: components and Euler characteristic
+        second, word = ("euler", "Euler") if torus else ("holes", "holes")
         if self.n_labels <= 4:
             ph = ", ".join(
-                f"label {p}: {t['image'][p]['components']} comp/{t['image'][p]['holes']} holes "
-                f"(mesh {t['mesh'][p]['components']}/{t['mesh'][p]['holes']})"
+                f"label {p}: {t['image'][p]['components']} comp/{t['image'][p][second]} {word} "
+                f"(mesh {t['mesh'][p]['components']}/{t['mesh'][p][second]})"
                 for p in sorted(t["image"])
             )
         else:
@@ -103,8 +105,22 @@ class FidelityReport:
             f"{100 * self.min_angle['fraction_below_20']:.2f} %" + _below_bound(self.min_angle),
             f"Hausdorff: to contour pixel centres {self.hausdorff_contour:.3f} px, "
             f"to inter-pixel boundary {self.hausdorff_interpixel:.3f} px{worst}",
-            f"topology {'kept' if t['match'] else 'CHANGED'}: {ph}",
+            f"topology{' on the torus' if torus else ''} "
+            f"{'kept' if t['match'] else 'CHANGED'}: {ph}",
         ]
+        if self.periodic is not None:
+            s = self.periodic
+            lines.append(
+                f"periodic: sides {'match' if s['match'] else 'DO NOT MATCH'} "
+                f"({s['pairs']} side vertex pairs"
+                + (
+                    f"; {s['unmatched_vertices']} vertices and {s['unmatched_side_edges']} "
+                    "side edges without a partner"
+                    if not s["match"]
+                    else ""
+                )
+                + ")"
+            )
         if self.adjacency and self.n_labels > 2:
             a, j = self.adjacency, self.junctions
             lines.append(
