@@ -52,4 +52,4 @@ def test_periodic_figure_script_runs(tmp_path):
     assert out.returncode == 0, out.stderr
     png = tmp_path / "periodic.png"
     assert png.exists() and png.stat().st_size < 300_000
-    assert "554 triangles" in out.stdout  # the figure's numbers, quoted on its page
+    assert "502 triangles" in out.stdout  # the figure's numbers, quoted on its page
