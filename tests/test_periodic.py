@@ -235,3 +235,55 @@ def test_refined_mesh_keeps_geometry_phases_and_periodicity():
     assert len(fine.edges) == 2 * len(mesh.edges)
     plain = morphomesh.mesh_image(mask, seed=0).mesh.refined()
     assert plain.periodic_pairs is None and morphomesh.fidelity_report(plain, mask).ok
+
+
+def test_random_periodic_images_at_drawn_parameters():
+    """Random masks and label images (noise, smooth fields, tiles as narrow as 8 px) with the
+    parameters drawn over their range: every periodic mesh passes its report on the torus and
+    has exact partners; CDT may refuse by name (it cannot be kept from splitting the sides)."""
+    from scipy import ndimage as ndi
+
+    rng = np.random.default_rng(2026)
+    refused = 0
+    for _ in range(40):
+        H, W = (int(v) for v in rng.integers(8, 70, 2))
+        kind = rng.integers(0, 4)
+        if kind == 0:
+            img = rng.random((H, W)) < rng.uniform(0.2, 0.8)
+        elif kind in (1, 2):
+            g = ndi.gaussian_filter(rng.random((H, W)), rng.uniform(1, 5), mode="wrap")
+            img = g > np.quantile(g, rng.uniform(0.2, 0.8))
+            if kind == 2:
+                img = np.digitize(g, np.quantile(g, [0.3, 0.6, 0.8]))
+        else:
+            img = rng.integers(0, int(rng.integers(2, 6)), (H, W))
+        params = dict(
+            seed=int(rng.integers(0, 100)),
+            spacing=float(rng.uniform(2, 20)),
+            interior_spacing=float(rng.uniform(3, 20)),
+            thin_factor=float(rng.choice([1, 2, 3])),
+            min_angle=float(rng.choice([0, 20, 28, 30])),
+            connectivity=int(rng.choice([1, 2])),
+            smoothing=int(rng.choice([0, 3])),
+            triangulator=str(rng.choice(["triangle", "triangle", "triangle", "cdt"])),
+        )
+        if params["triangulator"] == "cdt" and not _has_cdt():
+            params["triangulator"] = "triangle"
+        fn = morphomesh.mesh_image if img.dtype == bool else morphomesh.mesh_labels
+        try:
+            res = fn(img, periodic=True, **params)
+        except ValueError as exc:
+            assert params["triangulator"] == "cdt" and "triangulator='triangle'" in str(exc)
+            refused += 1
+            continue
+        _check_periodic(res.mesh)
+        assert res.report.ok, (H, W, kind, params, res.report.checks)
+    assert refused <= 6
+
+
+def _has_cdt():
+    try:
+        import pythoncdt  # noqa: F401
+    except ImportError:
+        return False
+    return True
