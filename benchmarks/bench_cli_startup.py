@@ -32,13 +32,13 @@ BASELINE = "import numpy, scipy.ndimage, skimage.measure, triangle, meshio"
 SRC = Path(__file__).resolve().parent.parent / "src"
 
 
-def _env(bytecode: bool) -> dict:
+def _env(bytecode: bool, src: Path) -> dict:
     env = dict(os.environ)
     if bytecode:  # as an installed package: compiled once, then read from __pycache__
         env.pop("PYTHONDONTWRITEBYTECODE", None)
     else:  # every morphomesh module compiled from source in every process
         env["PYTHONDONTWRITEBYTECODE"] = "1"
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(SRC), env.get("PYTHONPATH")) if p)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(src), env.get("PYTHONPATH")) if p)
     return env
 
 
@@ -71,6 +71,9 @@ def main(argv=None) -> int:
     ap.add_argument("--importtime", action="store_true", help="list what (b) imports beyond (a)")
     ap.add_argument("--top", type=int, default=25, help="modules shown with --importtime")
     ap.add_argument(
+        "--src", type=Path, default=SRC, help="the morphomesh sources run (default: %(default)s)"
+    )
+    ap.add_argument(
         "--no-bytecode-cache",
         action="store_true",
         help="as with PYTHONDONTWRITEBYTECODE=1 and no __pycache__: morphomesh's modules are "
@@ -82,9 +85,9 @@ def main(argv=None) -> int:
     from PIL import Image
     from skimage import data
 
-    env = _env(not args.no_bytecode_cache)
+    env = _env(not args.no_bytecode_cache, args.src.resolve())
     if args.no_bytecode_cache:
-        cache = SRC / "morphomesh"
+        cache = args.src / "morphomesh"
         for d in [cache / "__pycache__", *cache.glob("*/__pycache__")]:
             for f in d.glob("*.pyc"):
                 f.unlink()

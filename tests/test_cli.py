@@ -336,6 +336,9 @@ from morphomesh.cli import main
 rc = main(sys.argv[1:])
 heavy = sorted({m.split(".")[0] for m in sys.modules} & {"matplotlib", "napari", "dask",
                "distributed", "numba", "imageio", "qtpy", "PyQt5", "pandas"})
+# what the command needs of these is loaded without them (see morphomesh._light)
+heavy += sorted(set(sys.modules) & {"scipy.spatial", "scipy.sparse.csgraph", "scipy.linalg",
+                "scipy.sparse.linalg", "skimage.morphology"})
 print("HEAVY", ",".join(heavy), file=sys.stderr)
 raise SystemExit(rc)
 """
@@ -354,7 +357,9 @@ def test_the_command_imports_only_what_it_uses(tmp_path):
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
     heavy = out.stderr.strip().splitlines()[-1]
-    assert heavy == "HEAVY", heavy  # no matplotlib for the overlay, no numba for a small image
+    # no matplotlib for the overlay, no numba for a small image, no scipy.spatial, csgraph or
+    # linalg, no skimage.morphology
+    assert heavy == "HEAVY", heavy
     out = subprocess.run(
         [sys.executable, "-c", "import sys, morphomesh; morphomesh.__version__; "
          "print(sorted(m for m in ('numpy', 'scipy', 'skimage', 'meshio') if m in sys.modules))"],

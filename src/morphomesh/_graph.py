@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
+from ._light import connected_components
 from ._validate import check_connectivity
 
 __all__ = ["BoundaryGraph", "LabelOrder", "boundary_graph", "label_order", "saddle_joins"]

@@ -16,12 +16,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from ._accel import kernels
 from ._centres import near_centre_distance
 from ._geometry import ragged_ranges, sample_segments, segment_distance, triangle_pixels
+from ._light import cKDTree, connected_components
 from ._mesh import Mesh
 from ._morphology import inner_gradient
 from ._validate import check_connectivity

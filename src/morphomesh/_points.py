@@ -15,11 +15,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ._accel import kernels
 from ._geometry import cell_lists
 from ._geometry import sample_segments as _sample
+from ._light import cKDTree
 from ._validate import as_mask, check_positive
 
 __all__ = [
@@ -332,7 +332,6 @@ def _thin_clearance(R, thin, vertices, segments, radius, beta, spacing):
     enough for it.
     """
     from scipy import ndimage as ndi
-    from scipy.spatial import cKDTree
 
     from ._geometry import sample_segments as samples_of
 

@@ -12,11 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage as ndi
-from scipy.spatial import cKDTree
-from skimage.morphology import skeletonize
 
 from ._contour import ContourLoops, geodesic_loops
 from ._graph import BoundaryGraph, LabelOrder
+from ._light import cKDTree, skeletonize
 from ._morphology import _differs_within
 from ._validate import as_mask, check_connectivity, check_positive
 

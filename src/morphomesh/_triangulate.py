@@ -13,10 +13,10 @@ from __future__ import annotations
 import numpy as np
 import triangle as tr
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ._accel import kernels
 from ._geometry import cross
+from ._light import connected_components
 from ._mesh import BORDER, INTERFACE, Mesh
 from ._points import InteriorPoints
 from ._pslg import PSLG
