@@ -163,8 +163,13 @@ def hit_and_run(
     off = np.arange(-kk, kk + 1)
     dr, dc = np.meshgrid(off, off, indexing="ij")
     dr, dc = dr.ravel(), dc.ravel()
+    # the numpy code looks only at the cells that may hold a point nearer than θ (the rest of
+    # the square of side 2·kk + 1 is farther: a third fewer lookups, the same points)
+    gap = np.maximum(np.abs(dr) - 1, 0) ** 2 + np.maximum(np.abs(dc) - 1, 0) ** 2
+    near_cells = gap * cell * cell < (theta * (1.0 + 1e-6)) ** 2
+    dr_near, dc_near = dr[near_cells], dc[near_cells]
     K = kernels(len(flat) // 4)
-    tree = None
+    tree = bound = None
     if K is not None:
         # the avoided points bucketed in cells of the largest avoidance distance (CSR layout)
         a_cell = avoid_factor * theta
@@ -176,6 +181,8 @@ def hit_and_run(
         buf_r = np.zeros(1024)
     elif avoid is not None and len(avoid):
         tree = cKDTree(avoid)
+        if H * W <= _MAX_BOUND_PIXELS:
+            bound = _distance_bound(avoid, H, W)
 
     kept_pts = np.zeros((0, 2))
     kept_r = np.zeros(0)
@@ -248,7 +255,9 @@ def hit_and_run(
             kept_r = buf_r[: len(kept_pts)]
             kept_thin = np.concatenate([kept_thin, is_thin[idx]])
         else:
-            idx = _repulse(cand, r, ad, tree, theta, grid, cell, dr, dc, kept_pts, kept_r)
+            idx = _repulse(
+                cand, r, ad, tree, theta, grid, cell, dr_near, dc_near, kept_pts, kept_r, bound
+            )
             if len(idx):
                 base = len(kept_pts)
                 kept_pts = np.concatenate([kept_pts, cand[idx]])
@@ -276,21 +285,51 @@ def _buckets(pts: np.ndarray, cell: float, H: int, W: int):
     return starts, np.ascontiguousarray(pts[order]), gw
 
 
-def _repulse(cand, r, ad, tree, theta, grid, cell, dr, dc, kept_pts, kept_r):
+#: The numpy code bounds the distance to the avoided points by a distance map up to this image
+#: size (pixels; a float per pixel), and asks the KD-tree only where the bounds do not decide.
+_MAX_BOUND_PIXELS = 1 << 22
+
+
+def _distance_bound(avoid: np.ndarray, H: int, W: int):
+    """The distance from each pixel centre to the nearest pixel holding an avoided point, and
+    the farthest an avoided point lies from its pixel's centre. A point p in pixel c is then
+    between ``D[c] - |p - c| - slack`` and ``D[c] + |p - c| + slack`` from the avoided points
+    (the triangle inequality, twice)."""
+    from scipy import ndimage as ndi
+
+    ai = np.clip(np.rint(avoid[:, 0]), 0, H - 1)
+    aj = np.clip(np.rint(avoid[:, 1]), 0, W - 1)
+    er, ec = avoid[:, 0] - ai, avoid[:, 1] - aj
+    slack = float(np.sqrt(er * er + ec * ec).max())
+    free = np.ones((H, W), bool)
+    free[ai.astype(np.int64), aj.astype(np.int64)] = False
+    return ndi.distance_transform_edt(free), slack
+
+
+def _repulse(cand, r, ad, tree, theta, grid, cell, dr, dc, kept_pts, kept_r, bound=None):
     """Indices of the candidates kept: far enough from the PSLG, the kept points and each other.
 
     Numpy version of the ``repulse`` kernel: the earlier candidate of a close pair in the batch
-    wins, whether or not it is kept itself.
+    wins, whether or not it is kept itself. The two tests of a candidate alone (the PSLG, the
+    kept points) are independent, so they run cheapest first: the distance map's bounds
+    (`bound`, see `_distance_bound`) decide most candidates, the kept points the next, and the
+    KD-tree of the PSLG's points sees only the candidates still undecided; the result is the
+    same as with the KD-tree alone.
     """
     gh, gw = grid.shape
+    H, W = bound[0].shape if bound is not None else (0, 0)
     ok = np.ones(len(cand), bool)
-    # --- repulsion from the PSLG ------------------------------------------------------------
-    if tree is not None:
-        _, near = tree.query(cand, distance_upper_bound=float(ad.max()))
-        found = near < tree.n
-        q = tree.data[np.minimum(near, tree.n - 1)]
-        er, ec = q[:, 0] - cand[:, 0], q[:, 1] - cand[:, 1]
-        ok &= ~found | (np.sqrt(er * er + ec * ec) >= ad)
+    unsure = np.full(len(cand), tree is not None)
+    # --- repulsion from the PSLG: lower and upper bounds of the distance --------------------
+    if tree is not None and bound is not None:
+        D, slack = bound
+        pi = np.clip(np.rint(cand[:, 0]), 0, H - 1)
+        pj = np.clip(np.rint(cand[:, 1]), 0, W - 1)
+        er, ec = cand[:, 0] - pi, cand[:, 1] - pj
+        d0 = D[pi.astype(np.int64), pj.astype(np.int64)]
+        s = np.sqrt(er * er + ec * ec) + slack + 1e-6 * (1.0 + d0)  # a margin for rounding
+        ok = d0 + s >= ad  # d0 + s < ad: nearer than ad for sure
+        unsure = ok & (d0 - s < ad)  # d0 - s >= ad: far enough for sure
     # --- repulsion from kept points (grid), for the candidates still in the running ------------
     idx = np.flatnonzero(ok)
     if len(idx) and len(kept_pts):
@@ -309,17 +348,62 @@ def _repulse(cand, r, ad, tree, theta, grid, cell, dr, dc, kept_pts, kept_r):
             taken = np.zeros(len(idx), bool)
             taken[rows[close]] = True
             idx = idx[~taken]
+    # --- repulsion from the PSLG: the KD-tree, where the bounds did not decide ----------------
+    ask = idx[unsure[idx]]
+    if len(ask):
+        _, near = tree.query(cand[ask], distance_upper_bound=float(ad.max()))
+        found = near < tree.n
+        q = tree.data[np.minimum(near, tree.n - 1)]
+        er, ec = q[:, 0] - cand[ask, 0], q[:, 1] - cand[ask, 1]
+        bad = found & (np.sqrt(er * er + ec * ec) < ad[ask])
+        if bad.any():
+            idx = np.setdiff1d(idx, ask[bad], assume_unique=True)
     # --- conflicts inside the batch: the earlier candidate wins --------------------------------
     if len(idx) > 1:
-        pairs = cKDTree(cand[idx]).query_pairs(theta, output_type="ndarray")
-        if len(pairs):
-            a, b = pairs[:, 0], pairs[:, 1]
-            er = cand[idx[a], 0] - cand[idx[b], 0]
-            ec = cand[idx[a], 1] - cand[idx[b], 1]
-            close = np.sqrt(er * er + ec * ec) < np.minimum(r[idx[a]], r[idx[b]])
-            drop = np.unique(np.maximum(a[close], b[close]))
-            idx = np.delete(idx, drop)
+        idx = idx[~_earlier_conflict(cand[idx], r[idx], theta)]
     return idx
+
+
+def _close(c, r, a, b):
+    """Which pairs (a, b) of points `c` are nearer than the smaller of their radii `r`."""
+    er = c[a, 0] - c[b, 0]
+    ec = c[a, 1] - c[b, 1]
+    return np.sqrt(er * er + ec * ec) < np.minimum(r[a], r[b])
+
+
+def _earlier_conflict(c: np.ndarray, r: np.ndarray, theta: float) -> np.ndarray:
+    """For each point, whether an earlier point lies nearer than the smaller of their radii
+    (all at most `theta`).
+
+    The same as testing every pair within θ (``query_pairs``), with far fewer pairs: late
+    points nearly all have such a neighbour among the first ones. The first ``m`` points are
+    tested pair by pair; a later point is settled by the nearest of the first ``m`` if that one
+    conflicts with it; the few others are tested against every earlier point.
+    """
+    n = len(c)
+    drop = np.zeros(n, bool)
+    m = n if n <= 1024 else max(1024, n // 8)
+    head = cKDTree(c[:m])
+    pairs = head.query_pairs(theta, output_type="ndarray")
+    if len(pairs):
+        a, b = pairs[:, 0], pairs[:, 1]
+        drop[np.maximum(a, b)[_close(c, r, a, b)]] = True
+    if m == n:
+        return drop
+    _, near = head.query(c[m:], distance_upper_bound=theta)
+    later = np.flatnonzero(near < m)
+    a, b = near[later], m + later
+    drop[b[_close(c, r, a, b)]] = True
+    rest = m + np.flatnonzero(~drop[m:])
+    if len(rest):
+        found = cKDTree(c[rest]).sparse_distance_matrix(
+            cKDTree(c[: rest[-1]]), theta, output_type="ndarray"
+        )
+        b, a = rest[found["i"]], found["j"].astype(np.int64)
+        earlier = a < b
+        a, b = a[earlier], b[earlier]
+        drop[b[_close(c, r, a, b)]] = True
+    return drop
 
 
 def _thin_clearance(R, thin, vertices, segments, radius, beta, spacing):
