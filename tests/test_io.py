@@ -342,3 +342,16 @@ def test_xdmf_has_a_triangle_grid_and_a_facet_grid(tmp_path, mesh):
         "matrix": 1, "particles": 2, "interface": 200,
         "top": 100, "right": 101, "bottom": 102, "left": 103,
     }  # fmt: skip
+
+
+@pytest.mark.parametrize("sample", ["article", "nuclei"])
+def test_gmsh22_is_meshios_bytes(tmp_path, sample):
+    """write_mesh writes ASCII Gmsh 2.2 itself, a block at a time: the bytes meshio writes."""
+    img = morphomesh.load_sample(sample)
+    fn = morphomesh.mesh_image if sample == "article" else morphomesh.mesh_labels
+    mesh = fn(img, report=False).mesh
+    names = {0: "matrix", 1: "fibre"} if sample == "article" else None
+    write_mesh(tmp_path / "fast.msh", mesh, pixel_size=0.37, phase_names=names)
+    m = to_meshio(mesh, pixel_size=0.37, phase_names=names, file_format="gmsh")
+    m.write(tmp_path / "meshio.msh", file_format="gmsh22", binary=False)
+    assert (tmp_path / "fast.msh").read_bytes() == (tmp_path / "meshio.msh").read_bytes()
