@@ -336,9 +336,10 @@ from morphomesh.cli import main
 rc = main(sys.argv[1:])
 heavy = sorted({m.split(".")[0] for m in sys.modules} & {"matplotlib", "napari", "dask",
                "distributed", "numba", "imageio", "qtpy", "PyQt5", "pandas"})
-# what the command needs of these is loaded without them (see morphomesh._light)
+# what the command needs of these is loaded without them (see morphomesh._light), and .msh
+# files are written without meshio
 heavy += sorted(set(sys.modules) & {"scipy.spatial", "scipy.sparse.csgraph", "scipy.linalg",
-                "scipy.sparse.linalg", "skimage.morphology"})
+                "scipy.sparse.linalg", "skimage.morphology", "meshio"})
 print("HEAVY", ",".join(heavy), file=sys.stderr)
 raise SystemExit(rc)
 """
@@ -358,7 +359,7 @@ def test_the_command_imports_only_what_it_uses(tmp_path):
     assert out.returncode == 0, out.stderr
     heavy = out.stderr.strip().splitlines()[-1]
     # no matplotlib for the overlay, no numba for a small image, no scipy.spatial, csgraph or
-    # linalg, no skimage.morphology
+    # linalg, no skimage.morphology, no meshio for a .msh file
     assert heavy == "HEAVY", heavy
     out = subprocess.run(
         [sys.executable, "-c", "import sys, morphomesh; morphomesh.__version__; "

@@ -423,6 +423,19 @@ def to_meshio(
     """
     import meshio
 
+    return meshio.Mesh(
+        **_meshio_parts(
+            mesh,
+            pixel_size=pixel_size,
+            phase_names=phase_names,
+            gmsh_version=gmsh_version,
+            file_format=file_format,
+        )
+    )
+
+
+def _meshio_parts(mesh: Mesh, *, pixel_size, phase_names, gmsh_version, file_format) -> dict:
+    """The arguments of `meshio.Mesh` for `to_meshio` (see there), without importing meshio."""
     s = _check_pixel_size(pixel_size)
     H, _ = mesh.shape
     xy = np.c_[(mesh.points[:, 1] + 0.5) * s, (H - mesh.points[:, 0] - 0.5) * s]
@@ -479,9 +492,9 @@ def to_meshio(
             if kind == "line":
                 dim_tags[data.ravel()] = (1, t)
         point_data["gmsh:dim_tags"] = dim_tags
-    return meshio.Mesh(
-        xy,
-        blocks,
+    return dict(
+        points=xy,
+        cells=blocks,
         point_data=point_data,
         cell_data=cell_data,
         field_data=field_data,
@@ -542,7 +555,7 @@ def write_mesh(
             f"abaqus_element must be one of {_ABAQUS_TRIANGLES}, got {abaqus_element!r}"
         )
     fmt = FORMATS[suffix]
-    m = to_meshio(
+    parts = _meshio_parts(
         mesh,
         pixel_size=pixel_size,
         phase_names=phase_names,
@@ -559,43 +572,52 @@ def write_mesh(
     with atomic_output(path) as tmp:
         if fmt == "abaqus":
             _write_abaqus(tmp, mesh, pixel_size, phase_names, abaqus_element)
-        elif fmt == "xdmf":  # the heavy data goes to a .h5 file beside it, atomic as well
-            h5 = mesh_files(path)[1]
-            with atomic_output(h5) as h5tmp:
-                _write_xdmf(tmp, h5tmp, h5.name, m)
-        elif fmt == "gmsh22" and _fast_gmsh22(tmp, m):
-            pass
-        elif fmt in ("gmsh22", "gmsh"):
-            m.write(tmp, file_format=fmt, binary=False)
+        elif fmt == "gmsh22" and _fast_gmsh22(tmp, parts):
+            pass  # without importing meshio
         else:
-            m.write(tmp, file_format=fmt)
+            import meshio
+
+            m = meshio.Mesh(**parts)
+            if fmt == "xdmf":  # the heavy data goes to a .h5 file beside it, atomic as well
+                h5 = mesh_files(path)[1]
+                with atomic_output(h5) as h5tmp:
+                    _write_xdmf(tmp, h5tmp, h5.name, m)
+            elif fmt in ("gmsh22", "gmsh"):
+                m.write(tmp, file_format=fmt, binary=False)
+            else:
+                m.write(tmp, file_format=fmt)
     return path
 
 
 _GMSH_TYPES = {"triangle": 2, "line": 1}
+_GMSH22_PARTS = {"points", "cells", "point_data", "cell_data", "field_data", "cell_sets",
+                 "point_sets"}  # fmt: skip
 
 
-def _fast_gmsh22(path, m) -> bool:
-    """Write the meshio mesh `m` as meshio writes ASCII Gmsh 2.2 (the same bytes), a block at
-    a time instead of a line at a time (3300 triangles: 3 ms instead of 30 ms). Only for what
-    `to_meshio` makes of a mesh (triangle and line blocks, physical and geometrical tags,
-    physical names); False, and nothing written, for anything else (meshio writes it)."""
-    tags = m.cell_data
+def _fast_gmsh22(path, parts: dict) -> bool:
+    """Write the mesh of `parts` (the arguments of `meshio.Mesh`, see `_meshio_parts`) as
+    meshio writes ASCII Gmsh 2.2 (the same bytes), a block at a time instead of a line at a
+    time and without importing meshio (3300 triangles: 7 ms instead of 36 ms, and meshio's
+    import, 0.05 s). Only for triangle and line blocks with physical and geometrical tags and
+    physical names; False, and nothing written, for anything else (meshio writes it)."""
+    tags = parts.get("cell_data") or {}
+    pts = np.asarray(parts["points"])
+    cells = [(kind, np.asarray(data)) for kind, data in parts["cells"]]
     if (
-        set(tags) != {"gmsh:physical", "gmsh:geometrical"}
-        or m.point_data
-        or getattr(m, "gmsh_periodic", None) is not None
-        or any(b.type not in _GMSH_TYPES for b in m.cells)
-        or m.points.ndim != 2
-        or m.points.shape[1] not in (2, 3)
-        or m.points.dtype.kind != "f"
+        not set(parts) <= _GMSH22_PARTS  # a field meshio would write (periodic nodes, ...)
+        or set(tags) != {"gmsh:physical", "gmsh:geometrical"}
+        or parts.get("point_data")
+        or any(kind not in _GMSH_TYPES for kind, _ in cells)
+        or pts.ndim != 2
+        or pts.shape[1] not in (2, 3)
+        or pts.dtype.kind != "f"
     ):
         return False
     try:
-        names = sorted((int(dim), int(num), name) for name, (num, dim) in m.field_data.items())
+        field_data = parts.get("field_data") or {}
+        names = sorted((int(dim), int(num), name) for name, (num, dim) in field_data.items())
     except (TypeError, ValueError):
         return False
-    pts = m.points
     if pts.shape[1] == 2:
         pts = np.column_stack([pts, np.zeros_like(pts[:, 0])])
     n = len(pts)
@@ -610,17 +632,16 @@ def _fast_gmsh22(path, m) -> bool:
     out.append(f"$Nodes\n{n}\n")
     out.append(("%d %.16e %.16e %.16e\n" * n) % tuple(rows.ravel().tolist()))
     out.append("$EndNodes\n")
-    out.append(f"$Elements\n{sum(len(b) for b in m.cells)}\n")
+    out.append(f"$Elements\n{sum(len(data) for _, data in cells)}\n")
     first = 1
-    for k, block in enumerate(m.cells):
-        data = np.asarray(block.data)
+    for k, (kind, data) in enumerate(cells):
         if data.dtype.kind not in "iu":
             return False
         ids = np.arange(first, first + len(data), dtype=np.int64)[:, None]
         phys = np.asarray(tags["gmsh:physical"][k]).astype(np.int32)[:, None]
         geom = np.asarray(tags["gmsh:geometrical"][k]).astype(np.int32)[:, None]
         table = np.hstack([ids, phys, geom, data.astype(np.int64) + 1])
-        line = f"%d {_GMSH_TYPES[block.type]} 2" + " %d" * (table.shape[1] - 1) + "\n"
+        line = f"%d {_GMSH_TYPES[kind]} 2" + " %d" * (table.shape[1] - 1) + "\n"
         out.append((line * len(table)) % tuple(table.ravel().tolist()))
         first += len(data)
     out.append("$EndElements\n")
