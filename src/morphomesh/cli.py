@@ -14,7 +14,9 @@ Exit status: 0 on success, 1 if the files were written but a fidelity check fail
 input (with a one-line message, never a traceback).
 
 Only what a command uses is imported: dask for ``batch`` alone, numba for large images only,
-matplotlib and napari never (the overlay is drawn with numpy and Pillow).
+matplotlib and napari never (the overlay is drawn with numpy and Pillow), meshio for formats
+other than .msh, and neither scipy.spatial, scipy.sparse.csgraph, scipy.linalg nor
+skimage.morphology (`morphomesh._light`). ``-v`` prints the time of every step.
 """
 
 from __future__ import annotations
