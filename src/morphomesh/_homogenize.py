@@ -155,9 +155,10 @@ def homogenize(
     >>> res = morphomesh.homogenize(mesh, conductivity={0: 1.0, 1: 10.0}, boundary="dirichlet")
     >>> round(float(res.tensor[1, 1]), 6)      # along the layer: the arithmetic mean
     5.5
-    >>> pairs = morphomesh.periodic_pairs_of(periodic_mesh)  # doctest: +SKIP
-    >>> morphomesh.homogenize(periodic_mesh, stiffness={0: (1.0, 0.3), 1: (10.0, 0.2)},
-    ...                       periodic_pairs=pairs, element="P2").tensor  # doctest: +SKIP
+    >>> cell = morphomesh.mesh_image(mask, periodic=True, seed=0).mesh  # its own pairs
+    >>> K = morphomesh.homogenize(cell, conductivity={0: 1.0, 1: 10.0}).tensor
+    >>> round(float(K[0, 0]), 6), round(float(K[1, 1]), 6)  # across (harmonic), along
+    (1.818182, 5.5)
     """
     if (conductivity is None) == (stiffness is None):
         raise ValueError(
