@@ -1093,7 +1093,10 @@ def fidelity_report(
     if periodic:
         from ._torus import torus_checks
 
-        torus = timed("torus", torus_checks, mesh, R, values, conn, rank_of_tri, comp, component, h)
+        torus = timed(
+            "torus", torus_checks, mesh, R, values, conn, rank_of_tri, comp, component, h,
+            binary=L == 2 and bool(np.all(known)),
+        )  # fmt: skip
         interfaces, topo = torus["interfaces"], torus["topology"]
         topo["match"] = bool(topo["match"] and np.all(known))
         match = topo["match"]

@@ -35,6 +35,8 @@ __all__ = [
 #: Rounds of "add the partners of the side points, triangulate again" before giving up on
 #: refinement along the sides (Triangle is then told not to split the sides).
 MAX_SIDE_ROUNDS = 6
+#: The same for CDT, which has no such switch: more rounds, then a ValueError.
+MAX_SIDE_ROUNDS_CDT = 12
 
 
 def periodic_margin(p) -> int:
@@ -286,8 +288,9 @@ def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
     the splits of one copy on both (`_side_splits`), and the tile is triangulated again, until
     no side point lacks its partner (usually one or two more rounds). After
     `MAX_SIDE_ROUNDS` Triangle meshes the tile once more without splitting the sides (CDT,
-    which cannot be told so, gives up with a ValueError). `triangulate` is
-    `triangulate_pslg`, `kw` its keywords. Returns the mesh with `periodic_pairs` set.
+    which cannot be told so, gives up with a ValueError after `MAX_SIDE_ROUNDS_CDT`).
+    `triangulate` is `triangulate_pslg`, `kw` its keywords. Returns the mesh with
+    `periodic_pairs` set.
     """
     H, W = cut.shape
     rows, cols = cut.rows, cut.cols
@@ -303,8 +306,9 @@ def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
         ):
             break
         rounds += 1
-        if rounds > MAX_SIDE_ROUNDS:
-            if kw.get("triangulator", "triangle") != "triangle":
+        cdt = kw.get("triangulator", "triangle") != "triangle"
+        if rounds > (MAX_SIDE_ROUNDS_CDT if cdt else MAX_SIDE_ROUNDS):
+            if cdt:
                 raise ValueError(
                     "periodic meshing: the triangulation kept adding points on the sides; use "
                     "triangulator='triangle' or a lower min_angle"
