@@ -287,3 +287,23 @@ def _has_cdt():
     except ImportError:
         return False
     return True
+
+
+@pytest.mark.parametrize(
+    "img",
+    [
+        np.zeros((20, 30), bool),
+        np.full((10, 10), 7),
+        np.random.default_rng(0).random((1, 50)) < 0.5,
+        np.random.default_rng(1).random((40, 1)) < 0.5,
+        np.random.default_rng(2).random((3, 3)) < 0.5,
+        np.array([[1, 0], [0, 1]], bool),  # a saddle on every corner of the torus
+    ],
+    ids=["one label", "one label value 7", "1 x 50", "40 x 1", "3 x 3", "2 x 2 saddle"],
+)
+def test_periodic_limit_images(img):
+    fn = morphomesh.mesh_image if img.dtype == bool else morphomesh.mesh_labels
+    res = fn(img, periodic=True, seed=0)
+    _check_periodic(res.mesh)
+    assert res.report.ok, [k for k, v in res.report.checks.items() if not v]
+    assert res.report.topology["image"] == res.report.topology["mesh"]
