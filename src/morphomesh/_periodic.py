@@ -29,7 +29,6 @@ __all__ = [
     "seams",
     "periodic_pslg",
     "triangulate_periodic",
-    "side_pairs",
 ]
 
 #: Rounds of "add the partners of the side points, triangulate again" before giving up on
@@ -243,28 +242,6 @@ def _chain_pieces(wrapped: PSLG, used, kept):
     return cv, co, cc
 
 
-def side_pairs(points: np.ndarray, shape):
-    """Left-right then bottom-top vertex pairs at exactly the same row (column): (pairs, the
-    side points of each copy that have no partner, as (rows to add, cols to add))."""
-    H, W = shape
-    r0, r1, c0, c1 = -0.5, H - 0.5, -0.5, W - 0.5
-    out = []
-    missing = []
-    for axis, lo, hi in ((1, c0, c1), (0, r1, r0)):
-        other = 1 - axis
-        A = np.flatnonzero(points[:, axis] == lo)
-        B = np.flatnonzero(points[:, axis] == hi)
-        ka, kb = points[A, other], points[B, other]
-        both = np.intersect1d(ka, kb)
-        missing.append(np.setdiff1d(np.union1d(ka, kb), both))
-        ia = A[np.argsort(ka, kind="stable")]
-        ib = B[np.argsort(kb, kind="stable")]
-        sa, sb = np.sort(ka), np.sort(kb)
-        ma, mb = np.isin(sa, both), np.isin(sb, both)
-        out.append(np.stack([ia[ma], ib[mb]], 1))
-    return np.concatenate(out).astype(np.int64), (missing[0], missing[1])
-
-
 def _side_splits(current: np.ndarray, new_a: np.ndarray, new_b: np.ndarray) -> np.ndarray:
     """Points to add on a pair of sides whose current points are `current` (sorted), where
     the triangulator split copy a at `new_a` and copy b at `new_b`: each piece between two
@@ -320,7 +297,9 @@ def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
         add_c = _side_splits(cols, np.setdiff1d(top, cols), np.setdiff1d(bottom, cols))
         rows, cols = np.union1d(rows, add_r), np.union1d(cols, add_c)
         current = cut.assemble(rows, cols)
-    pairs, _ = side_pairs(mesh.points, cut.shape)
+    from ._homogenize import periodic_pairs_of
+
+    pairs = periodic_pairs_of(mesh, tol=0.0)
     info = dict(mesh.info, periodic_side_rounds=rounds, periodic_pairs=int(len(pairs)))
     return replace(mesh, periodic_pairs=pairs, info=info)
 

@@ -82,34 +82,18 @@ def side_match(mesh: Mesh, tol: float = 0.0):
         between a vertex moved by a side length and its partner), ``pairs``.
     tedges : _TorusEdges
     """
+    from ._homogenize import _side_pairs
+
     H, W = mesh.shape
     p = mesh.points
-    pairs = []
-    unmatched = 0
-    max_off = 0.0
-    for axis, lo, hi in ((1, -0.5, W - 0.5), (0, H - 0.5, -0.5)):
-        other = 1 - axis
-        A = np.flatnonzero(np.abs(p[:, axis] - lo) <= tol)
-        B = np.flatnonzero(np.abs(p[:, axis] - hi) <= tol)
-        a_sorted = A[np.argsort(p[A, other], kind="stable")]
-        b_sorted = B[np.argsort(p[B, other], kind="stable")]
-        ka, kb = p[a_sorted, other], p[b_sorted, other]
-        pos = np.clip(np.searchsorted(kb, ka), 0, max(len(kb) - 1, 0))
-        if len(kb):
-            lo_pos = np.clip(pos - 1, 0, len(kb) - 1)
-            pick = np.where(np.abs(kb[lo_pos] - ka) < np.abs(kb[pos] - ka), lo_pos, pos)
-            ok = np.abs(kb[pick] - ka) <= tol
-        else:
-            pick = pos
-            ok = np.zeros(len(ka), bool)
-        unmatched += int(np.count_nonzero(~ok)) + (len(kb) - len(np.unique(pick[ok])))
-        ia, ib = a_sorted[ok], b_sorted[pick[ok]]
-        if len(ia):
-            off = p[ib] - p[ia]
-            off[:, axis] -= hi - lo
-            max_off = max(max_off, float(np.abs(off).max()))
-        pairs.append(np.stack([ia, ib], 1))
-    P = np.concatenate(pairs).reshape(-1, 2)
+    P, unmatched = _side_pairs(p, (H, W), tol)
+    unmatched = int(sum(unmatched))
+    off = p[P[:, 1]] - p[P[:, 0]]
+    # left-right pairs (moved by W along columns): from column -0.5 to column W - 0.5
+    lr = (np.abs(p[P[:, 0], 1] + 0.5) <= tol) & (np.abs(p[P[:, 1], 1] - (W - 0.5)) <= tol)
+    off[:, 1] -= np.where(lr, W, 0.0)
+    off[:, 0] += np.where(lr, 0.0, H)  # bottom-top pairs: moved by -H along rows
+    max_off = float(np.abs(off).max(initial=0.0))
     n = len(p)
     g = coo_matrix((np.ones(len(P)), (P[:, 0], P[:, 1])), shape=(n, n))
     cls = connected_components(g, directed=False)[1].astype(np.int64)
