@@ -178,7 +178,9 @@ z = np.zeros((0, 2), np.int64)
 m = Mesh(points=pts, triangles=tri, phase=np.zeros(len(tri), np.int64), edges=z,
          edge_kind=np.zeros(0, np.int8), edge_side=np.zeros(0, np.int8), edge_phase=z,
          shape=(n - 1, n - 1), info={})
-write_mesh(sys.argv[1], m)
+# Gmsh 4.1 goes through meshio, which writes as it goes (2.2 is written in one call, too fast
+# to be caught mid-write)
+write_mesh(sys.argv[1], m, gmsh_version="4.1")
 """
 
 
