@@ -80,25 +80,65 @@ def _fill(fixed: np.ndarray, lo: float, hi: float, spacing: float) -> np.ndarray
 
 @dataclass(frozen=True, eq=False)
 class TileCut:
-    """How a tile's PSLG was cut out of its wrapped image's: enough to assemble it again with
-    more points on the sides."""
+    """A tile's PSLG without its sides: the interface vertices and segments (with what the
+    PSLG says of them), and the points of the sides, enough to assemble the PSLG again with
+    more points on the sides (`assemble`)."""
 
-    wrapped: PSLG
-    verts: np.ndarray
-    isegs: np.ndarray
-    kept: np.ndarray
-    used: np.ndarray
-    rows: np.ndarray
-    cols: np.ndarray
+    verts: np.ndarray  # (V, 2) interface vertices
+    isegs: np.ndarray  # (S, 2) interface segments
+    seg_ranks: np.ndarray  # (S, 2)
+    remarkable: np.ndarray  # (V,) int8
+    junction: np.ndarray  # (V,) bool
+    chains: tuple  # (chain_vertices, chain_offsets, chain_closed) over verts
+    values: np.ndarray
+    stats: dict
+    rows: np.ndarray  # the points of the left and right sides
+    cols: np.ndarray  # the points of the top and bottom sides
     margin: int
     shape: tuple
 
     def assemble(self, rows=None, cols=None) -> PSLG:
         return _with_sides(
-            self.wrapped, self.verts, self.isegs, self.kept, self.used,
-            self.rows if rows is None else rows, self.cols if cols is None else cols,
-            self.shape, self.margin,
-        )  # fmt: skip
+            self, self.rows if rows is None else rows, self.cols if cols is None else cols
+        )
+
+    @classmethod
+    def from_tile(cls, pslg: PSLG) -> TileCut:
+        """The cut of a tile's PSLG (as `periodic_pslg` made it, or edited): its interface
+        part, and the points of each pair of opposite sides (the union of both copies')."""
+        H, W = pslg.shape
+        V = pslg.vertices
+        ifs = np.flatnonzero(pslg.kind == INTERFACE)
+        used = np.unique(pslg.segments[ifs].ravel())
+        new_id = np.full(len(V), -1, np.int64)
+        new_id[used] = np.arange(len(used))
+        cv = new_id[np.asarray(pslg.chain_vertices, np.int64)]
+        co, cc = np.asarray(pslg.chain_offsets, np.int64), np.asarray(pslg.chain_closed, bool)
+        if np.any(cv < 0):  # a chain through a vertex that no interface segment uses: drop it
+            ok = np.ones(len(co) - 1, bool)
+            ok[np.unique(np.searchsorted(co, np.flatnonzero(cv < 0), side="right") - 1)] = False
+            lens = np.diff(co)[ok]
+            starts = co[:-1][ok]
+            idx = np.repeat(starts, lens) + (
+                np.arange(lens.sum()) - np.repeat(np.cumsum(lens) - lens, lens)
+            )
+            cv, co, cc = cv[idx], np.r_[0, np.cumsum(lens)].astype(np.int64), cc[ok]
+        lr = (V[:, 1] == -0.5) | (V[:, 1] == W - 0.5)
+        tb = (V[:, 0] == -0.5) | (V[:, 0] == H - 0.5)
+        return cls(
+            verts=V[used],
+            isegs=new_id[pslg.segments[ifs]],
+            seg_ranks=np.asarray(pslg.segment_ranks)[ifs],
+            remarkable=np.asarray(pslg.remarkable)[used],
+            junction=np.asarray(pslg.junction)[used],
+            chains=(cv, co, cc),
+            values=np.asarray(pslg.values, np.int64),
+            stats=dict(pslg.stats),
+            rows=np.union1d(np.unique(V[lr, 0]), [-0.5, H - 0.5]),
+            cols=np.union1d(np.unique(V[tb, 1]), [-0.5, W - 0.5]),
+            margin=int(pslg.stats.get("periodic_margin", 0)),
+            shape=(int(H), int(W)),
+        )
 
 
 def periodic_pslg(wrapped: PSLG, m: int, shape, border_spacing: float) -> tuple[PSLG, TileCut]:
@@ -137,15 +177,29 @@ def periodic_pslg(wrapped: PSLG, m: int, shape, border_spacing: float) -> tuple[
     new_id[used] = np.arange(len(used))
     verts = V[used]
     isegs = new_id[S[kept]]
-    cut = TileCut(wrapped, verts, isegs, kept, used, rows, cols, int(m), (int(H), int(W)))
+    cut = TileCut(
+        verts=verts,
+        isegs=isegs,
+        seg_ranks=wrapped.segment_ranks[kept],
+        remarkable=wrapped.remarkable[used],
+        junction=wrapped.junction[used],
+        chains=_chain_pieces(wrapped, used, kept),
+        values=np.asarray(wrapped.values, np.int64),
+        stats=dict(wrapped.stats),
+        rows=rows,
+        cols=cols,
+        margin=int(m),
+        shape=(int(H), int(W)),
+    )
     pslg = cut.assemble()
     check_tile(pslg)
     return pslg, cut
 
 
-def _with_sides(wrapped, verts, isegs, kept, used, rows, cols, shape, m) -> PSLG:
+def _with_sides(cut: TileCut, rows, cols) -> PSLG:
     """Assemble the tile PSLG: interface vertices and segments, then the four sides split at
     `rows` (left and right) and `cols` (top and bottom)."""
+    verts, isegs, shape, m = cut.verts, cut.isegs, cut.shape, cut.margin
     H, W = shape
     r0, r1, c0, c1 = -0.5, H - 0.5, -0.5, W - 0.5
     # side points, going round clockwise on screen from the top-left corner
@@ -177,14 +231,14 @@ def _with_sides(wrapped, verts, isegs, kept, used, rows, cols, shape, m) -> PSLG
     kind = np.r_[np.zeros(len(isegs), np.int8), np.ones(len(bsegs), np.int8)]
     side = np.r_[np.full(len(isegs), -1, np.int8), side_of_seg]
     seg_ranks = np.full((len(segs), 2), -1, np.int32)
-    seg_ranks[: len(isegs)] = wrapped.segment_ranks[kept]
+    seg_ranks[: len(isegs)] = cut.seg_ranks
     n_all = len(all_verts)
     rem = np.full(n_all, -1, np.int8)
-    rem[: len(used)] = wrapped.remarkable[used]
+    rem[: len(verts)] = cut.remarkable
     junction = np.zeros(n_all, bool)
-    junction[: len(used)] = wrapped.junction[used]
-    cv, co, cc = _chain_pieces(wrapped, used, kept)
-    stats = dict(wrapped.stats)
+    junction[: len(verts)] = cut.junction
+    cv, co, cc = cut.chains
+    stats = dict(cut.stats)
     stats.update(
         periodic_margin=int(m),
         vertices=int(n_all),
@@ -203,7 +257,7 @@ def _with_sides(wrapped, verts, isegs, kept, used, rows, cols, shape, m) -> PSLG
         shape=(int(H), int(W)),
         stats=stats,
         segment_ranks=seg_ranks,
-        values=np.asarray(wrapped.values, np.int64),
+        values=cut.values,
         junction=junction,
     )
 
@@ -258,7 +312,7 @@ def _side_splits(current: np.ndarray, new_a: np.ndarray, new_b: np.ndarray) -> n
     return np.sort(np.r_[new_a[use_a[sa]], new_b[~use_a[sb]]])
 
 
-def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
+def triangulate_periodic(cut: TileCut | PSLG, interior, triangulate, **kw):
     """Triangulate the tile so that opposite sides match vertex for vertex.
 
     Quality refinement may split side segments: each piece split on either copy of a side gets
@@ -266,9 +320,11 @@ def triangulate_periodic(cut: TileCut, interior, triangulate, **kw):
     no side point lacks its partner (usually one or two more rounds). After
     `MAX_SIDE_ROUNDS` Triangle meshes the tile once more without splitting the sides (CDT,
     which cannot be told so, gives up with a ValueError after `MAX_SIDE_ROUNDS_CDT`).
-    `triangulate` is `triangulate_pslg`, `kw` its keywords. Returns the mesh with
-    `periodic_pairs` set.
+    `cut` is a `TileCut`, or a tile's PSLG (`TileCut.from_tile` cuts it); `triangulate` is
+    `triangulate_pslg`, `kw` its keywords. Returns the mesh with `periodic_pairs` set.
     """
+    if isinstance(cut, PSLG):  # a tile's PSLG (e.g. edited in napari): its cut
+        cut = TileCut.from_tile(cut)
     H, W = cut.shape
     rows, cols = cut.rows, cut.cols
     current = cut.assemble()
