@@ -501,6 +501,27 @@ def _steps(lab, x, p, report, until):
     return MeshResult(**fields)
 
 
+def periodic_pslg_stage(graph_w, remarkable_w, thin_w: ThinZones, p: MeshParams, shape):
+    """Stage 'pslg' of a periodic tile: the chains of the wrapped image (`graph_w`, with its
+    remarkable points and thin zones) simplified with the tile's sides as seams, then cut to
+    the tile. Returns the tile's PSLG and its `TileCut`."""
+    from . import _periodic as per
+
+    m = per.periodic_margin(p)
+    lam = min(p.spacing, float(graph_w.n_edges + 2 * (shape[0] + shape[1]) + 2))
+    wrapped = build_pslg(
+        graph_w,
+        remarkable=remarkable_w,
+        thin_contour=thin_w.contour,
+        spacing=p.spacing,
+        thin_factor=p.thin_factor,
+        tolerance=p.tolerance,
+        k_max=p.k_max,
+        seams=per.seams(m, shape),
+    )
+    return per.periodic_pslg(wrapped, m, shape, border_spacing=2.0 * lam)
+
+
 def _periodic_table(lab, order, p: MeshParams, d: dict, fidelity):
     """The stages on a periodic tile: the morphology on the image wrapped around its sides,
     the PSLG cut to the tile with matching sides, the interior points and the triangulation on
@@ -533,18 +554,7 @@ def _periodic_table(lab, order, p: MeshParams, d: dict, fidelity):
         )
 
     def pslg():
-        lam = min(p.spacing, float(d["graph"].n_edges + 2 * (shape[0] + shape[1]) + 2))
-        wrapped = build_pslg(
-            d["graph"],
-            remarkable=d["remarkable"],
-            thin_contour=d["_thin_w"].contour,
-            spacing=p.spacing,
-            thin_factor=p.thin_factor,
-            tolerance=p.tolerance,
-            k_max=p.k_max,
-            seams=per.seams(m, shape),
-        )
-        tile, cut = per.periodic_pslg(wrapped, m, shape, border_spacing=2.0 * lam)
+        tile, cut = periodic_pslg_stage(d["graph"], d["remarkable"], d["_thin_w"], p, shape)
         d["_cut"] = cut
         return dict(pslg=tile)
 

@@ -357,6 +357,38 @@ def test_one_click_layers_chain_too(make_napari_viewer, qtbot):
     assert viewer.layers["seg mesh"].metadata["morphomesh"]["params"]["tolerance"] == 0.8
 
 
+def test_periodic_layers_chain_to_the_same_periodic_mesh(make_napari_viewer, qtbot):
+    """Mesh segmentation with 'periodic (RVE)' on, then the PSLG, interior points and
+    triangulation stages on its layers: the same periodic mesh, exactly (the remarkable points
+    on the tile go back to the wrapped image's graph, the sides are matched again)."""
+    viewer = make_napari_viewer()
+    yy, xx = np.mgrid[:60, :80]
+    mask = (np.minimum(yy, 60 - yy) ** 2 + np.minimum(xx, 80 - xx) ** 2 < 15**2) | (
+        (yy - 30) ** 2 + (xx - 40) ** 2 < 8**2
+    )
+    seg = viewer.add_labels(mask.astype(np.uint8), name="seg")
+    widget = w.MeshWidget(viewer)
+    widget._layer.value = seg
+    widget._periodic.value = True
+    widget.run()
+    qtbot.waitUntil(lambda: not widget.running, timeout=120_000)
+    ref = widget.result.mesh
+    assert ref.periodic_pairs is not None
+    run(qtbot, w.pslg_widget(), seg, viewer.layers["seg remarkable points"])
+    run(qtbot, w.interior_points_widget(), seg, viewer.layers["seg PSLG"])
+    run(
+        qtbot,
+        w.triangulation_widget(),
+        viewer.layers["seg PSLG"],
+        viewer.layers["seg interior points"],
+    )
+    mesh = mesh_of(viewer, "seg")
+    assert_same_mesh(mesh, ref)
+    assert np.array_equal(mesh.periodic_pairs, ref.periodic_pairs)
+    rep = morphomesh.fidelity_report(mesh, mask)
+    assert rep.ok and rep.periodic["match"]
+
+
 # --- the widgets' own behaviour ---------------------------------------------------------------
 
 

@@ -355,19 +355,22 @@ def test_periodic_mesh_then_effective_properties_give_the_laminate_means(
     assert shown and "not periodic" in shown[-1] and "'periodic (RVE)' on" in shown[-1]
 
 
-def test_the_stage_chain_refuses_the_layers_of_a_periodic_mesh():
-    """The stage widgets mesh windows: the layers of a periodic mesh (their metadata says
-    periodic) get a message, not a mesh whose sides do not match."""
+def test_the_stage_chain_meshes_periodic_layers_as_the_pipeline_does():
+    """The layers of a periodic mesh (their metadata says periodic) chain too: the interior
+    points and the triangulation of the periodic PSLG are the pipeline's, exactly, and the mesh
+    is periodic."""
     from morphomesh._napari import _chain
 
-    m = np.zeros((40, 60), bool)
-    m[:, 20:40] = True
+    yy, xx = np.mgrid[:40, :60]
+    m = (np.minimum(yy, 40 - yy) ** 2 + np.minimum(xx, 60 - xx) ** 2) < 12**2  # cut by a corner
     res = morphomesh.mesh_image(m, periodic=True, report=False)
     p = res.params
     kw = dict(base="x", meta={}, segmentation={"layer": "x"}, sources={"segmentation": "x"})
-    for gen in (
-        _chain.interior_stage(m, False, res.pslg, params=p, **kw),
-        _chain.triangulation_stage(res.pslg, res.interior, params=p, **kw),
-    ):
-        with pytest.raises(ValueError, match="meshes windows only.*periodic"):
-            _chain.run(gen)
+    (tup,), _ = _chain.run(_chain.interior_stage(m, False, res.pslg, params=p, **kw))
+    assert np.array_equal(tup[0], res.interior.points)
+    (tup,), _ = _chain.run(_chain.triangulation_stage(res.pslg, res.interior, params=p, **kw))
+    mesh = tup[1]["metadata"]["morphomesh_mesh"]
+    assert np.array_equal(mesh.points, res.mesh.points)
+    assert np.array_equal(mesh.triangles, res.mesh.triangles)
+    assert np.array_equal(mesh.periodic_pairs, res.mesh.periodic_pairs)
+    assert morphomesh.fidelity_report(mesh, m).ok

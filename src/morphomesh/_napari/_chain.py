@@ -49,17 +49,6 @@ def params_from(info: dict | None) -> MeshParams:
     return MeshParams(**{k: v for k, v in info.get("params", {}).items() if k in fields})
 
 
-def _windows_only(params: MeshParams, stage: str) -> None:
-    """The stage chain meshes windows: the periodic PSLG is cut from the wrapped image and its
-    sides are matched in the triangulation, which the layers do not carry."""
-    if params.periodic:
-        raise ValueError(
-            f"the {stage} stage meshes windows only: these layers come from a periodic mesh "
-            "('periodic (RVE)' on in Mesh segmentation), which cannot be edited stage by stage; "
-            "run Mesh segmentation again, or mesh with 'periodic (RVE)' off to edit the stages"
-        )
-
-
 def stage_params(upstream: MeshParams, stage: str, values: dict) -> MeshParams:
     """`upstream` with the fields of `stage` set to `values` (checked by `MeshParams`)."""
     unknown = set(values) - set(cv.STAGE_FIELDS[stage])
@@ -72,6 +61,19 @@ def _ranks_and_thin(lab, p: MeshParams):
     order = label_order(lab)
     contour = label_contour(order.ranks)
     return order, pl.thin_stage(order, contour, p)
+
+
+def _wrapped(lab, p: MeshParams):
+    """For a periodic tile: the margin, the tile's label order, and the wrapped image's order,
+    thin zones and boundary graph (as `mesh_labels(..., periodic=True)` computes them)."""
+    from .. import _periodic as per
+
+    m = per.periodic_margin(p)
+    order = label_order(lab)
+    order_w = per.wrapped_order(order, m)
+    thin_w = pl.thin_stage(order_w, label_contour(order_w.ranks), p)
+    graph_w = boundary_graph(per.wrap(lab, m), connectivity=p.connectivity, order=order_w)
+    return m, order, thin_w, graph_w
 
 
 def _labels(data, is_labels):
@@ -131,6 +133,13 @@ def skeletons_stage(data, is_labels, *, base, meta):
 def remarkable_stage(data, is_labels, *, params: MeshParams, base, meta, segmentation):
     """Segmentation → remarkable points (the core pipeline up to that stage)."""
     res = yield from _core_until(data, is_labels, "remarkable points", params)
+    if params.periodic:  # found on the wrapped image: the tile's, in its coordinates
+        from .._periodic import periodic_margin
+
+        res = replace(
+            res,
+            remarkable=cv.tile_remarkable(res.remarkable, periodic_margin(params), np.shape(data)),
+        )
     chain = cv.chain_metadata(
         "remarkable points", params.to_dict(), segmentation, {"segmentation": segmentation["layer"]}
     )
@@ -156,16 +165,24 @@ def pslg_stage(
     The boundary graph and the thin zones are computed again from the segmentation (cheap);
     the remarkable points are the layer's (`_convert.remarkable_from_points`).
     """
-    _windows_only(params, "PSLG")
     lab = _labels(data, is_labels)
     yield "contour"
-    order, thin = _ranks_and_thin(lab, params)
-    yield "boundary graph"
-    graph = boundary_graph(lab, connectivity=params.connectivity, order=order)
+    if params.periodic:  # the chains of the wrapped image, cut to the tile (see `_periodic`)
+        m, _, thin_w, graph = _wrapped(lab, params)
+        yield "boundary graph"
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 2) + m
+        features = cv.shifted_origins(features, m)
+    else:
+        order, thin = _ranks_and_thin(lab, params)
+        yield "boundary graph"
+        graph = boundary_graph(lab, connectivity=params.connectivity, order=order)
     yield "remarkable points"
     rem, info = cv.remarkable_from_points(points, features, graph)
     yield "pslg"
-    pslg = pl.pslg_stage(graph, rem, thin, params)
+    if params.periodic:
+        pslg, _ = pl.periodic_pslg_stage(graph, rem, thin_w, params, np.shape(lab))
+    else:
+        pslg = pl.pslg_stage(graph, rem, thin, params)
     chain = cv.chain_metadata("pslg", params.to_dict(), segmentation, sources, edited)
     chain["remarkable"] = info
     msg = f"PSLG: {len(pslg.vertices)} vertices, {len(pslg.segments)} segments"
@@ -182,7 +199,6 @@ def interior_stage(
     data, is_labels, pslg, *, params: MeshParams, base, meta, segmentation, sources, edited=()
 ):
     """Segmentation + PSLG (as edited) → interior points of every region."""
-    _windows_only(params, "interior points")
     if tuple(pslg.shape) != tuple(np.shape(data)):
         raise ValueError(
             f"the PSLG is of a {pslg.shape[0]}x{pslg.shape[1]} image but the segmentation "
@@ -190,7 +206,17 @@ def interior_stage(
         )
     lab = _labels(data, is_labels)
     yield "contour"
-    order, thin = _ranks_and_thin(lab, params)
+    if params.periodic:  # the thin zones of the wrapped image, on the tile
+        from .._morphology import ThinZones
+        from .._periodic import crop
+
+        m, order, thin_w, _ = _wrapped(lab, params)
+        shape = np.shape(lab)
+        thin = ThinZones(
+            crop(thin_w.region, m, shape), crop(thin_w.contour, m, shape), thin_w.radius
+        )
+    else:
+        order, thin = _ranks_and_thin(lab, params)
     yield "thin zones"
     yield "interior points"
     interior = pl.interior_stage(order, pslg, thin, params)
@@ -214,9 +240,18 @@ def triangulation_stage(
     colours=None,
 ):
     """PSLG (as edited) + interior points (as edited) → the mesh."""
-    _windows_only(params, "triangulation")
     yield "triangulation"
-    mesh = pl.triangulation_stage(pslg, interior, params, int(pslg.values[0]))
+    if params.periodic:  # the sides matched vertex for vertex (see `_periodic`)
+        from .._periodic import triangulate_periodic
+        from .._triangulate import triangulate_pslg
+
+        mesh = triangulate_periodic(
+            pslg, interior, triangulate_pslg, min_angle=params.min_angle,
+            default_phase=int(pslg.values[0]), smoothing=params.smoothing,
+            triangulator=params.triangulator,
+        )  # fmt: skip
+    else:
+        mesh = pl.triangulation_stage(pslg, interior, params, int(pslg.values[0]))
     chain = cv.chain_metadata("triangulation", params.to_dict(), segmentation, sources, edited)
     chain["pslg_key"] = cv.fingerprint(pslg.vertices)
     msg = f"mesh: {mesh.n_triangles} triangles, {mesh.n_points} points"

@@ -408,7 +408,13 @@ def _tile_remarkable(result):
     m = (getattr(result.pslg, "stats", None) or {}).get("periodic_margin")
     if not m or rem is None:
         return rem
-    H, W = np.shape(result.labels)
+    return tile_remarkable(rem, m, np.shape(result.labels))
+
+
+def tile_remarkable(rem, m: int, shape):
+    """Remarkable points of the image wrapped by `m` pixels, shifted back onto the tile of
+    `shape`: those on the tile."""
+    H, W = shape
     pos = rem.position - m
     keep = np.all((pos >= -0.5) & (pos <= np.array([H, W]) - 0.5), axis=1)
     return replace(
@@ -492,6 +498,22 @@ def _column(features, name, n):
         return None
     col = np.asarray(features[name])
     return col if len(col) == n else None
+
+
+def shifted_origins(features, m: int):
+    """The features of a remarkable-points layer with ``origin_row`` / ``origin_col`` moved by
+    `m` pixels (into the wrapped image of a periodic tile); the others as they are."""
+    if features is None:
+        return None
+    out = {
+        k: np.asarray(features[k])
+        for k in (features.columns if hasattr(features, "columns") else features)
+    }
+    for k in ("origin_row", "origin_col"):
+        if k in out:
+            v = out[k].astype(np.int64)
+            out[k] = np.where(v >= 0, v + m, v)
+    return out
 
 
 def remarkable_from_points(points, features, graph, *, max_snap: float = 2.0):
