@@ -389,6 +389,22 @@ def test_periodic_layers_chain_to_the_same_periodic_mesh(make_napari_viewer, qtb
     assert rep.ok and rep.periodic["match"]
 
 
+def test_periodic_chain_from_a_segmentation_gives_the_periodic_mesh(make_napari_viewer, qtbot):
+    """'periodic (RVE)' in the remarkable points stage: the whole chain is periodic, and gives
+    `mesh_image(..., periodic=True)`'s mesh exactly."""
+    viewer = make_napari_viewer()
+    yy, xx = np.mgrid[:50, :70]
+    mask = (xx - yy) % 70 < 6  # a band across the sides
+    seg = viewer.add_labels(mask.astype(np.uint8), name="seg")
+    chain(qtbot, viewer, seg, rem={"periodic": True})
+    ref = morphomesh.mesh_image(mask, periodic=True, report=False)
+    mesh = mesh_of(viewer, "seg")
+    assert_same_mesh(mesh, ref.mesh)
+    assert np.array_equal(mesh.periodic_pairs, ref.mesh.periodic_pairs)
+    assert viewer.layers["seg mesh"].metadata["morphomesh"]["params"]["periodic"] is True
+    assert morphomesh.fidelity_report(mesh, mask).ok
+
+
 # --- the widgets' own behaviour ---------------------------------------------------------------
 
 

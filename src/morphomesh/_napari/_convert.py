@@ -434,7 +434,7 @@ CHAIN_KEY = "morphomesh"
 
 #: The `MeshParams` fields each chained stage sets; the others come from its input layers.
 STAGE_FIELDS = {
-    "remarkable points": ("connectivity", "max_depth"),
+    "remarkable points": ("connectivity", "max_depth", "periodic"),
     "pslg": ("spacing", "thin_radius", "thin_factor", "tolerance", "k_max"),
     "interior points": ("interior_spacing", "avoid_factor", "seed"),
     "triangulation": ("min_angle", "smoothing", "triangulator"),

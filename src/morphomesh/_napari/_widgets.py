@@ -306,6 +306,7 @@ def skeletons_widget(
     call_button="Remarkable points",
     connectivity={"choices": list(_CONNECTIVITY)},
     max_depth={"min": 0.5, "max": 50.0},
+    periodic={"label": "periodic (RVE)"},
     mode={"choices": _MODES},
     widget_init=_init_segmentation_stage,
 )
@@ -313,6 +314,7 @@ def remarkable_points_widget(
     layer: Layer,
     connectivity: str = "objects 8-connected (background 4)",
     max_depth: float = _DEFAULTS.max_depth,
+    periodic: bool = False,
     mode: str = cv.EACH_LABEL,
     otsu: bool = False,
     threshold: float = 0.5,
@@ -333,6 +335,9 @@ def remarkable_points_widget(
         Which phase joins pixels that touch only at a corner (used by every later stage).
     max_depth : float
         End points farther than this from the contour (pixels) are not remarkable.
+    periodic : bool
+        The segmentation is one tile of a periodic medium: the chain meshes it periodically
+        (its later stages take this from the layers).
     mode : str
         A Labels layer: each label its own region, or foreground vs background.
     otsu : bool
@@ -344,7 +349,11 @@ def remarkable_points_widget(
     params = _chain.stage_params(
         MeshParams(),
         "remarkable points",
-        {"connectivity": _CONNECTIVITY[connectivity], "max_depth": max_depth},
+        {
+            "connectivity": _CONNECTIVITY[connectivity],
+            "max_depth": max_depth,
+            "periodic": bool(periodic),
+        },
     )
     gen = _chain.remarkable_stage(
         data,
