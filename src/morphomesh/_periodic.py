@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ._geometry import ragged_ranges
 from ._graph import LabelOrder
 from ._mesh import INTERFACE
 from ._pslg import PSLG
@@ -72,9 +73,8 @@ def _fill(fixed: np.ndarray, lo: float, hi: float, spacing: float) -> np.ndarray
     f = np.unique(np.r_[fixed, lo, hi])
     gaps = np.diff(f)
     n_fill = np.maximum(np.ceil(gaps / spacing - 1e-9).astype(np.int64) - 1, 0)
-    rep = np.repeat(np.arange(len(gaps)), n_fill)
-    k = np.arange(len(rep)) - np.repeat(np.cumsum(n_fill) - n_fill, n_fill) + 1
-    s = np.round((f[rep] + gaps[rep] * k / (n_fill[rep] + 1)) * 2.0) / 2.0
+    rep, k = ragged_ranges(n_fill)
+    s = np.round((f[rep] + gaps[rep] * (k + 1) / (n_fill[rep] + 1)) * 2.0) / 2.0
     return np.unique(np.r_[f, s])
 
 
@@ -117,12 +117,8 @@ class TileCut:
         if np.any(cv < 0):  # a chain through a vertex that no interface segment uses: drop it
             ok = np.ones(len(co) - 1, bool)
             ok[np.unique(np.searchsorted(co, np.flatnonzero(cv < 0), side="right") - 1)] = False
-            lens = np.diff(co)[ok]
-            starts = co[:-1][ok]
-            idx = np.repeat(starts, lens) + (
-                np.arange(lens.sum()) - np.repeat(np.cumsum(lens) - lens, lens)
-            )
-            cv, co, cc = cv[idx], np.r_[0, np.cumsum(lens)].astype(np.int64), cc[ok]
+            cv, co = _runs(cv, co[:-1][ok], np.diff(co)[ok])
+            cc = cc[ok]
         lr = (V[:, 1] == -0.5) | (V[:, 1] == W - 0.5)
         tb = (V[:, 0] == -0.5) | (V[:, 0] == H - 0.5)
         return cls(
@@ -262,6 +258,12 @@ def _with_sides(cut: TileCut, rows, cols) -> PSLG:
     )
 
 
+def _runs(values: np.ndarray, starts: np.ndarray, lens: np.ndarray):
+    """``values[starts[i] : starts[i] + lens[i]]`` one after the other, and their offsets."""
+    owner, k = ragged_ranges(lens)
+    return values[starts[owner] + k], np.r_[0, np.cumsum(lens)].astype(np.int64)
+
+
 def _chain_pieces(wrapped: PSLG, used, kept):
     """The wrapped chains cut to the tile: maximal runs of kept segments, as vertex lists."""
     new_id = np.full(len(wrapped.vertices), -1, np.int64)
@@ -273,24 +275,20 @@ def _chain_pieces(wrapped: PSLG, used, kept):
     # segment t of the flat list joins cv_w[t] and cv_w[t + 1] within a chain
     seg_chain = np.repeat(np.arange(K), np.diff(off))
     same = np.r_[seg_chain[1:] == seg_chain[:-1], False]
-    n_s = len(wrapped.segments)
+    n = len(wrapped.vertices)
     a, b = cv_w, np.r_[cv_w[1:], cv_w[-1]]
     keyset = np.zeros(0, np.int64)
     if len(kept):
         S = wrapped.segments[kept]
-        keyset = np.sort(S[:, 0] * (n_s + len(wrapped.vertices)) + S[:, 1])
-    k = a * (n_s + len(wrapped.vertices)) + b
+        keyset = np.sort(S[:, 0] * n + S[:, 1])
+    k = a * n + b
     pos = np.clip(np.searchsorted(keyset, k), 0, max(len(keyset) - 1, 0))
     ok = same & (keyset[pos] == k) if len(keyset) else np.zeros(len(k), bool)
     # runs of ok segments
     starts = np.flatnonzero(ok & ~np.r_[False, ok[:-1]])
     ends = np.flatnonzero(ok & ~np.r_[ok[1:], False])  # last ok segment of each run
     lens = ends - starts + 2  # vertices per piece
-    idx = np.repeat(starts, lens) + (
-        np.arange(lens.sum()) - np.repeat(np.cumsum(lens) - lens, lens)
-    )
-    cv = new_id[cv_w[idx]]
-    co = np.r_[0, np.cumsum(lens)].astype(np.int64)
+    cv, co = _runs(new_id[cv_w], starts, lens)
     whole = np.diff(off)[seg_chain[starts]] == lens
     cc = wrapped.chain_closed[seg_chain[starts]] & whole
     return cv, co, cc
