@@ -793,25 +793,42 @@ def _image_euler(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
     )
     E = 4 * F - shared
     P = np.pad(R, 1, constant_values=-1)
-    a, b, c, d = P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]  # the pixels around each corner
-    # each label present around a corner counts once: at its first place among a, b, c, d
-    V = (
+    V = _corner_labels(P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:], L)
+    tl, tr, bl, br = R[:-1, :-1], R[:-1, 1:], R[1:, :-1], R[1:, 1:]
+    V += _split_diagonals(tl, tr, bl, br, *saddle_joins(R, connectivity), L)
+    return V - E + F
+
+
+def _corner_labels(a, b, c, d, L: int) -> np.ndarray:
+    """(L,) how many pixel corners each label touches, from the four pixels around every
+    corner (a b / c d; -1 outside the image): each label present counts once, at its first
+    place among a, b, c, d."""
+    return (
         np.bincount(a[a >= 0], minlength=L)
         + np.bincount(b[(b >= 0) & (b != a)], minlength=L)
         + np.bincount(c[(c >= 0) & (c != a) & (c != b)], minlength=L)
         + np.bincount(d[(d >= 0) & (d != a) & (d != b) & (d != c)], minlength=L)
     )
-    tl, tr = R[:-1, :-1], R[:-1, 1:]
-    bl, br = R[1:, :-1], R[1:, 1:]
+
+
+def _split_diagonals(tl, tr, bl, br, main, anti, L: int) -> np.ndarray:
+    """(L,) per label, the corners where two of its diagonal pixels meet and the saddle rule
+    (`main`, `anti`: `saddle_joins`) does not join them: each such corner is two vertices."""
     d_main = (tl == br) & (tl != tr) & (tl != bl)
     d_anti = (tr == bl) & (tr != tl) & (tr != br)
-    main, anti = saddle_joins(R, connectivity)
-    V = (
-        V
-        + np.bincount(tl[d_main & ~main], minlength=L)
-        + np.bincount(tr[d_anti & ~anti], minlength=L)
+    return np.bincount(tl[d_main & ~main], minlength=L) + np.bincount(
+        tr[d_anti & ~anti], minlength=L
     )
-    return V - E + F
+
+
+def _junction_corners(a, b, c, d) -> np.ndarray:
+    """The corners (a b / c d around each) where three or four labels meet, three-label
+    saddles excepted (the diagonal label bridges them)."""
+    n_distinct = (
+        1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
+    )
+    saddle = ((a == d) & (a != b) & (a != c)) | ((b == c) & (b != a) & (b != d))
+    return (n_distinct >= 3) & ~saddle
 
 
 def _one_to_one(img_comp, n_img, component, n_comp) -> bool:
@@ -898,13 +915,7 @@ def _image_junctions(R: np.ndarray) -> np.ndarray:
     """(J, 2) corners where three or four labels meet (three-label saddles excepted: the
     diagonal label bridges them), and where an interface meets the image border."""
     H, W = R.shape
-    a, b = R[:-1, :-1], R[:-1, 1:]
-    c, d = R[1:, :-1], R[1:, 1:]
-    n_distinct = (
-        1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
-    )
-    saddle = ((a == d) & (a != b) & (a != c)) | ((b == c) & (b != a) & (b != d))
-    i, j = np.nonzero((n_distinct >= 3) & ~saddle)
+    i, j = np.nonzero(_junction_corners(R[:-1, :-1], R[:-1, 1:], R[1:, :-1], R[1:, 1:]))
     inner = np.c_[i + 0.5, j + 0.5]
     top = np.flatnonzero(R[0, :-1] != R[0, 1:])
     bottom = np.flatnonzero(R[-1, :-1] != R[-1, 1:])
@@ -1095,7 +1106,7 @@ def fidelity_report(
 
         torus = timed(
             "torus", torus_checks, mesh, R, values, conn, rank_of_tri, comp, component, h,
-            binary=L == 2 and bool(np.all(known)),
+            binary=L == 2 and bool(np.all(known)), table=table,
         )  # fmt: skip
         interfaces, topo = torus["interfaces"], torus["topology"]
         topo["match"] = bool(topo["match"] and np.all(known))

@@ -32,11 +32,12 @@ class _TorusEdges:
     on the opposite side counted as one edge (matched by their end rows or columns, not by
     their vertices: on a narrow tile two different edges may join the same two vertices)."""
 
-    def __init__(self, mesh: Mesh):
+    def __init__(self, mesh: Mesh, table=None):
         from ._metrics import edge_table
 
         H, W = mesh.shape
-        self.edges, self.etri, count = edge_table(mesh.triangles, mesh.n_points)
+        table = table if table is not None else edge_table(mesh.triangles, mesh.n_points)
+        self.edges, self.etri, count = table
         side = np.flatnonzero(count == 1)
         p = mesh.points[self.edges[side]]  # (S, 2 ends, 2 coords)
         lo_hi = []
@@ -70,7 +71,7 @@ class _TorusEdges:
         return t0, t1
 
 
-def side_match(mesh: Mesh, tol: float = 0.0):
+def side_match(mesh: Mesh, tol: float = 0.0, table=None):
     """Partners of the side vertices by their coordinates, and of the side edges.
 
     Returns
@@ -97,7 +98,7 @@ def side_match(mesh: Mesh, tol: float = 0.0):
     n = len(p)
     g = coo_matrix((np.ones(len(P)), (P[:, 0], P[:, 1])), shape=(n, n))
     cls = connected_components(g, directed=False)[1].astype(np.int64)
-    te = _TorusEdges(mesh)
+    te = _TorusEdges(mesh, table)
     info = {
         "pairs": int(len(P)),
         "unmatched_vertices": int(unmatched),
@@ -145,27 +146,15 @@ def _image_components_torus(R: np.ndarray, connectivity: int):
 def _image_euler_torus(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
     """(L,) Euler characteristic of each label's closed pixel squares on the torus."""
     from ._graph import saddle_joins
+    from ._metrics import _corner_labels, _split_diagonals
 
     F = np.bincount(R.ravel(), minlength=L)
     down, right = np.roll(R, -1, 0), np.roll(R, -1, 1)
     E = 4 * F - np.bincount(R[R == down], minlength=L) - np.bincount(R[R == right], minlength=L)
-    a, b = R, right
-    c, d = down, np.roll(right, -1, 0)  # the pixels around corner (i + 1/2, j + 1/2)
-    V = (
-        np.bincount(a.ravel(), minlength=L)
-        + np.bincount(b[b != a], minlength=L)
-        + np.bincount(c[(c != a) & (c != b)], minlength=L)
-        + np.bincount(d[(d != a) & (d != b) & (d != c)], minlength=L)
-    )
-    ext = np.pad(R, ((0, 1), (0, 1)), mode="wrap")
-    main, anti = saddle_joins(ext, connectivity)
-    d_main = (a == d) & (a != b) & (a != c)
-    d_anti = (b == c) & (b != a) & (b != d)
-    V = (
-        V
-        + np.bincount(a[d_main & ~main], minlength=L)
-        + np.bincount(b[d_anti & ~anti], minlength=L)
-    )
+    diag = np.roll(right, -1, 0)  # around corner (i + 1/2, j + 1/2): R, right / down, diag
+    V = _corner_labels(R, right, down, diag, L)
+    main, anti = saddle_joins(np.pad(R, ((0, 1), (0, 1)), mode="wrap"), connectivity)
+    V += _split_diagonals(R, right, down, diag, main, anti, L)
     return V - E + F
 
 
@@ -221,14 +210,11 @@ def _torus_segments(mesh: Mesh, rank_of_tri, LL: int, te: _TorusEdges):
 def _junctions_torus(R, mesh: Mesh, rank_of_tri, L: int, cls) -> dict:
     from scipy.spatial import cKDTree
 
+    from ._metrics import _junction_corners
+
     H, W = R.shape
-    a, b = R, np.roll(R, -1, 1)
-    c, d = np.roll(R, -1, 0), np.roll(b, -1, 0)
-    n_distinct = (
-        1 + (b != a).astype(np.int8) + ((c != a) & (c != b)) + ((d != a) & (d != b) & (d != c))
-    )
-    saddle = ((a == d) & (a != b) & (a != c)) | ((b == c) & (b != a) & (b != d))
-    i, j = np.nonzero((n_distinct >= 3) & ~saddle)
+    right = np.roll(R, -1, 1)
+    i, j = np.nonzero(_junction_corners(R, right, np.roll(R, -1, 0), np.roll(right, -1, 0)))
     ji = np.c_[i + 0.5, j + 0.5]
     vl = np.unique(cls[mesh.triangles].ravel() * L + np.repeat(rank_of_tri, 3))
     n_lab = np.bincount(vl // L, minlength=int(cls.max()) + 1)
@@ -256,13 +242,23 @@ def _junctions_torus(R, mesh: Mesh, rank_of_tri, L: int, cls) -> dict:
 
 
 def torus_checks(
-    mesh: Mesh, R, values, connectivity, rank_of_tri, comp, component, h, binary=False
+    mesh: Mesh,
+    R,
+    values,
+    connectivity,
+    rank_of_tri,
+    comp,
+    component,
+    h,
+    binary=False,
+    table=None,
 ) -> dict:
     """The checks of a periodic mesh that see across its sides (see the module docstring).
 
     `comp` is the (tile) component of every triangle and `component` the tile component under
     every pixel centre (-1 where the pixel is not in a triangle of its label), as the report's
-    pixel check found them.
+    pixel check found them; `table` its `edge_table` of the mesh, if computed. `binary`: two
+    labels, every triangle's label in the image (the faster interface sweep).
     """
     from ._metrics import _adjacency, _crack_pairs, _interface_distances, _one_to_one
     from ._periodic import wrap
@@ -270,7 +266,7 @@ def torus_checks(
     H, W = R.shape
     L = len(values)
     LL = L + 1
-    cls, sides, te = side_match(mesh)
+    cls, sides, te = side_match(mesh, table=table)
 
     # topology on the torus
     img_comp, n_img = _image_components_torus(R, connectivity)
