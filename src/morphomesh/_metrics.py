@@ -1045,15 +1045,18 @@ def fidelity_report(
     conformity = timed("conformity", _conformity, mesh, area_t, ang, table, forward, known)
     area = _areas(R, values, rank_of_tri, area_t)
 
-    # the mesh's edges between two labels and the image's cracks
-    both = etri[:, 1] >= 0
-    ra = rank_of_tri[etri[:, 0]]
-    rb = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
-    differ = both & (ra != rb)
-    m_pair = (np.minimum(ra, rb) * LL + np.maximum(ra, rb))[differ]
-    ma, mb = mesh.points[edges[differ, 0]], mesh.points[edges[differ, 1]]
-    crack, c_pair, c_pix = timed("cracks", _crack_pairs, R)
-    c_pair = (c_pair // L) * LL + c_pair % L  # same pair code as the mesh's
+    # the mesh's edges between two labels and the image's cracks (a periodic mesh's are
+    # found on the torus, by `torus_checks`)
+    periodic = getattr(mesh, "periodic_pairs", None) is not None
+    if not periodic:
+        both = etri[:, 1] >= 0
+        ra = rank_of_tri[etri[:, 0]]
+        rb = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
+        differ = both & (ra != rb)
+        m_pair = (np.minimum(ra, rb) * LL + np.maximum(ra, rb))[differ]
+        ma, mb = mesh.points[edges[differ, 0]], mesh.points[edges[differ, 1]]
+        crack, c_pair, c_pix = timed("cracks", _crack_pairs, R)
+        c_pair = (c_pair // L) * LL + c_pair % L  # same pair code as the mesh's
     comp, n_comp = timed("mesh components", _triangle_components, mesh, table)
 
     def pixels():
@@ -1083,7 +1086,6 @@ def fidelity_report(
 
     # side by side in threads, except on large images where the checks' working memory would
     # add up: one after the other, the peak is that of the largest
-    periodic = getattr(mesh, "periodic_pairs", None) is not None
     executor = ThreadPoolExecutor(max_workers=2) if H * W <= SIDE_BY_SIDE_PIXELS else _InOrder()
     with executor as pool:
         f_px = pool.submit(timed, "pixels", pixels)
