@@ -20,6 +20,7 @@ import numpy as np
 from ._geometry import ragged_ranges
 from ._graph import LabelOrder
 from ._mesh import INTERFACE
+from ._morphology import ThinZones
 from ._pslg import PSLG
 from ._pslg._intersections import segment_intersections
 
@@ -56,6 +57,11 @@ def crop(a: np.ndarray | None, m: int, shape) -> np.ndarray | None:
     if a is None:
         return None
     return a[m : m + shape[0], m : m + shape[1]]
+
+
+def crop_thin(thin: ThinZones, m: int, shape) -> ThinZones:
+    """The tile's thin zones out of those of the wrapped image."""
+    return ThinZones(crop(thin.region, m, shape), crop(thin.contour, m, shape), thin.radius)
 
 
 def wrapped_order(order: LabelOrder, m: int) -> LabelOrder:

@@ -522,6 +522,22 @@ def periodic_pslg_stage(graph_w, remarkable_w, thin_w: ThinZones, p: MeshParams,
     return per.periodic_pslg(wrapped, m, shape, border_spacing=2.0 * lam)
 
 
+def periodic_triangulation_stage(cut, interior, p: MeshParams, default_phase: int) -> Mesh:
+    """Stage 'triangulation' of a periodic tile: `triangulation_stage`, with the sides matched
+    vertex for vertex (`cut`: the `TileCut` or the tile's PSLG; see `triangulate_periodic`)."""
+    from ._periodic import triangulate_periodic
+
+    return triangulate_periodic(
+        cut,
+        interior,
+        triangulate_pslg,
+        min_angle=p.min_angle,
+        default_phase=default_phase,
+        smoothing=p.smoothing,
+        triangulator=p.triangulator,
+    )
+
+
 def _periodic_table(lab, order, p: MeshParams, d: dict, fidelity):
     """The stages on a periodic tile: the morphology on the image wrapped around its sides,
     the PSLG cut to the tile with matching sides, the interior points and the triangulation on
@@ -540,11 +556,8 @@ def _periodic_table(lab, order, p: MeshParams, d: dict, fidelity):
         return dict(contour=per.crop(d["_contour_w"], m, shape))
 
     def thin():
-        t = thin_stage(order_w, d["_contour_w"], p)
-        d["_thin_w"] = t
-        return dict(
-            thin=ThinZones(per.crop(t.region, m, shape), per.crop(t.contour, m, shape), t.radius)
-        )
+        d["_thin_w"] = thin_stage(order_w, d["_contour_w"], p)
+        return dict(thin=per.crop_thin(d["_thin_w"], m, shape))
 
     def skeletons():
         found = label_skeletons(order_w, max_depth=p.max_depth)
@@ -559,16 +572,9 @@ def _periodic_table(lab, order, p: MeshParams, d: dict, fidelity):
         return dict(pslg=tile)
 
     def triangulation():
-        mesh = per.triangulate_periodic(
-            d["_cut"],
-            d["interior"],
-            triangulate_pslg,
-            min_angle=p.min_angle,
-            default_phase=int(order.values[0]),
-            smoothing=p.smoothing,
-            triangulator=p.triangulator,
+        return dict(
+            mesh=periodic_triangulation_stage(d["_cut"], d["interior"], p, int(order.values[0]))
         )
-        return dict(mesh=mesh)
 
     return {
         "contour": contour,

@@ -64,16 +64,14 @@ def _ranks_and_thin(lab, p: MeshParams):
 
 
 def _wrapped(lab, p: MeshParams):
-    """For a periodic tile: the margin, the tile's label order, and the wrapped image's order,
-    thin zones and boundary graph (as `mesh_labels(..., periodic=True)` computes them)."""
+    """For a periodic tile: the margin, the tile's label order, and the order and thin zones of
+    the wrapped image (as `mesh_labels(..., periodic=True)` computes them)."""
     from .. import _periodic as per
 
     m = per.periodic_margin(p)
     order = label_order(lab)
     order_w = per.wrapped_order(order, m)
-    thin_w = pl.thin_stage(order_w, label_contour(order_w.ranks), p)
-    graph_w = boundary_graph(per.wrap(lab, m), connectivity=p.connectivity, order=order_w)
-    return m, order, thin_w, graph_w
+    return m, order, order_w, pl.thin_stage(order_w, label_contour(order_w.ranks), p)
 
 
 def _labels(data, is_labels):
@@ -168,8 +166,11 @@ def pslg_stage(
     lab = _labels(data, is_labels)
     yield "contour"
     if params.periodic:  # the chains of the wrapped image, cut to the tile (see `_periodic`)
-        m, _, thin_w, graph = _wrapped(lab, params)
+        from .._periodic import wrap
+
+        m, _, order_w, thin_w = _wrapped(lab, params)
         yield "boundary graph"
+        graph = boundary_graph(wrap(lab, m), connectivity=params.connectivity, order=order_w)
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2) + m
         features = cv.shifted_origins(features, m)
     else:
@@ -207,14 +208,10 @@ def interior_stage(
     lab = _labels(data, is_labels)
     yield "contour"
     if params.periodic:  # the thin zones of the wrapped image, on the tile
-        from .._morphology import ThinZones
-        from .._periodic import crop
+        from .._periodic import crop_thin
 
-        m, order, thin_w, _ = _wrapped(lab, params)
-        shape = np.shape(lab)
-        thin = ThinZones(
-            crop(thin_w.region, m, shape), crop(thin_w.contour, m, shape), thin_w.radius
-        )
+        m, order, _, thin_w = _wrapped(lab, params)
+        thin = crop_thin(thin_w, m, np.shape(lab))
     else:
         order, thin = _ranks_and_thin(lab, params)
     yield "thin zones"
@@ -242,14 +239,7 @@ def triangulation_stage(
     """PSLG (as edited) + interior points (as edited) → the mesh."""
     yield "triangulation"
     if params.periodic:  # the sides matched vertex for vertex (see `_periodic`)
-        from .._periodic import triangulate_periodic
-        from .._triangulate import triangulate_pslg
-
-        mesh = triangulate_periodic(
-            pslg, interior, triangulate_pslg, min_angle=params.min_angle,
-            default_phase=int(pslg.values[0]), smoothing=params.smoothing,
-            triangulator=params.triangulator,
-        )  # fmt: skip
+        mesh = pl.periodic_triangulation_stage(pslg, interior, params, int(pslg.values[0]))
     else:
         mesh = pl.triangulation_stage(pslg, interior, params, int(pslg.values[0]))
     chain = cv.chain_metadata("triangulation", params.to_dict(), segmentation, sources, edited)
