@@ -1260,8 +1260,9 @@ def _read_abaqus(path: Path):
                 elements[v[0]], etype[v[0]] = v[1:], current
                 if params.get("ELSET"):
                     elsets[params["ELSET"].upper()].append(v[0])
-            elif mode == "ELSET":
-                target = elsets[params["ELSET"].upper()]
+            elif mode in ("ELSET", "NSET"):  # members, ranges, or the members of other sets
+                sets = elsets if mode == "ELSET" else nsets
+                target = sets[params[mode].upper()]
                 if generate:
                     a, b, *step = (int(x) for x in fields)
                     target.extend(range(a, b + 1, step[0] if step else 1))
@@ -1270,18 +1271,7 @@ def _read_abaqus(path: Path):
                         if x.lstrip("-").isdigit():
                             target.append(int(x))
                         else:
-                            target.extend(elsets.get(x.upper(), []))
-            elif mode == "NSET":
-                target = nsets[params["NSET"].upper()]
-                if generate:
-                    a, b, *step = (int(x) for x in fields)
-                    target.extend(range(a, b + 1, step[0] if step else 1))
-                else:
-                    for x in fields:
-                        if x.lstrip("-").isdigit():
-                            target.append(int(x))
-                        else:
-                            target.extend(nsets.get(x.upper(), []))
+                            target.extend(sets.get(x.upper(), []))
             elif mode == "SURFACE":
                 ref, face = fields[0], fields[1].upper() if len(fields) > 1 else ""
                 k = int(face[1:]) if face[:1] == "S" and face[1:].isdigit() else 0
