@@ -358,15 +358,10 @@ def _to_xy(K):
     return R @ K @ R.T
 
 
-@needs_ccx
-@pytest.mark.parametrize("image", ["stripes", "stripes_t", "square"])
-def test_calculix_periodic_heat_gives_homogenize_conductivity(tmp_path, image):
-    """Macroscopic gradients e_x, e_y through ref_x = W, ref_y = H: the mean heat flux is
-    -K_eff e_j, the same as homogenize's P1 tensor on the mesh; for a laminate, the arithmetic
-    mean along the layers and the harmonic mean across them."""
-    img = {"stripes": stripes(), "stripes_t": stripes().T, "square": square_inclusion()}[image]
-    mesh = grid_mesh(img, sub=2)
-    k = {0: 1.0, 1: 10.0}
+def _ccx_periodic_conductivity(tmp_path, mesh, k: dict) -> np.ndarray:
+    """CalculiX's effective conductivity of a periodic mesh: the .inp with its periodic
+    constraints, macroscopic gradients e_x then e_y through ref_x = W, ref_y = H; step j's
+    mean heat flux is -K_eff e_j."""
     path = write_mesh(
         tmp_path / "cell.inp", mesh, pixel_size=S, phase_names=NAMES,
         periodic_constraints="temperature",
@@ -389,8 +384,19 @@ EVOL
     dat = _ccx(
         tmp_path, path.read_text() + _model({p: (k[p],) for p in k}, "*CONDUCTIVITY") + steps
     )
-    q = _mean_per_step(dat, "heat flux", [2, 3])  # step j: the mean (q_x, q_y) for e_j
-    K_ccx = -q.T
+    return -_mean_per_step(dat, "heat flux", [2, 3]).T  # step j: the mean (q_x, q_y) for e_j
+
+
+@needs_ccx
+@pytest.mark.parametrize("image", ["stripes", "stripes_t", "square"])
+def test_calculix_periodic_heat_gives_homogenize_conductivity(tmp_path, image):
+    """Macroscopic gradients e_x, e_y through ref_x = W, ref_y = H: the mean heat flux is
+    -K_eff e_j, the same as homogenize's P1 tensor on the mesh; for a laminate, the arithmetic
+    mean along the layers and the harmonic mean across them."""
+    img = {"stripes": stripes(), "stripes_t": stripes().T, "square": square_inclusion()}[image]
+    mesh = grid_mesh(img, sub=2)
+    k = {0: 1.0, 1: 10.0}
+    K_ccx = _ccx_periodic_conductivity(tmp_path, mesh, k)
     K_ref = _to_xy(morphomesh.homogenize(mesh, conductivity=k, element="P1").tensor)
     rel = np.abs(K_ccx - K_ref).max() / np.abs(K_ref).max()
     print(f"{image}: CalculiX {K_ccx.ravel()}, homogenize {K_ref.ravel()}, rel {rel:.1e}")
@@ -456,29 +462,7 @@ def test_a_real_periodic_mesh_in_every_format_and_in_calculix(tmp_path):
         assert np.array_equal(back.periodic_pairs, periodic_pairs_of(back))
         assert np.allclose(back.points[back.periodic_pairs], mesh.points[mesh.periodic_pairs])
     k = {0: 1.0, 1: 10.0}
-    path = write_mesh(
-        tmp_path / "cell.inp", mesh, pixel_size=S, phase_names=NAMES,
-        periodic_constraints="temperature",
-    )  # fmt: skip
-    H, W = (float(v) * S for v in mesh.shape)
-    steps = ""
-    for gx, gy in ((1.0, 0.0), (0.0, 1.0)):
-        steps += f"""*STEP
-*HEAT TRANSFER, STEADY STATE
-*BOUNDARY, OP=NEW
-bottom_left, 11, 11, 0.0
-ref_x, 11, 11, {gx * W!r}
-ref_y, 11, 11, {gy * H!r}
-*EL PRINT, ELSET=CELL
-HFL
-*EL PRINT, ELSET=CELL
-EVOL
-*END STEP
-"""
-    dat = _ccx(
-        tmp_path, path.read_text() + _model({p: (k[p],) for p in k}, "*CONDUCTIVITY") + steps
-    )
-    K_ccx = -_mean_per_step(dat, "heat flux", [2, 3]).T
+    K_ccx = _ccx_periodic_conductivity(tmp_path, mesh, k)
     K_ref = _to_xy(morphomesh.homogenize(mesh, conductivity=k, element="P1").tensor)
     rel = np.abs(K_ccx - K_ref).max() / np.abs(K_ref).max()
     print(f"mesh_image periodic: CalculiX {K_ccx.ravel()}, homogenize {K_ref.ravel()}, {rel:.1e}")
