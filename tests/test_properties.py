@@ -33,7 +33,8 @@ def test_random_masks_keep_every_invariant(x, connectivity, seed):
 
 def test_smoothing_never_flattens_a_triangle_even_without_a_quality_bound():
     """With min_angle=0 (no refinement) and small interior spacing and keep-away, smoothing
-    keeps every triangle at least min(its angle before, 10°); nothing degenerate passes."""
+    keeps every triangle at least min(its angle before, 10°), and coarsening keeps the smallest
+    angle at least min(the smallest before, 10°); nothing degenerate passes."""
     import morphomesh
 
     rng = np.random.default_rng(11)
@@ -42,13 +43,16 @@ def test_smoothing_never_flattens_a_triangle_even_without_a_quality_bound():
     for i in range(40):
         H, W = rng.integers(3, 30, 2)
         m = rng.random((H, W)) < 0.5
-        before = morphomesh.mesh_image(m, seed=i, smoothing=0, report=False, **kw).mesh
-        after = morphomesh.mesh_image(m, seed=i, smoothing=3, **kw)
-        assert np.array_equal(before.triangles, after.mesh.triangles)
-        a0 = before.angles().min(1)
+        before = morphomesh.mesh_image(m, seed=i, smoothing=0, coarsen=False, report=False, **kw)
+        after = morphomesh.mesh_image(m, seed=i, smoothing=3, coarsen=False, **kw)
+        assert np.array_equal(before.mesh.triangles, after.mesh.triangles)
+        a0 = before.mesh.angles().min(1)
         a1 = after.mesh.angles().min(1)
         assert np.all(a1 >= np.minimum(a0, 10.0) - 1e-9), i
         assert after.report.conformity["degenerate_triangles"] == 0, i
+        coarse = morphomesh.mesh_image(m, seed=i, smoothing=3, coarsen=True, **kw)
+        assert coarse.mesh.angles().min() >= min(a0.min(), 10.0) - 1e-9, i
+        assert coarse.report.ok, (i, coarse.report.summary())
 
 
 @st.composite

@@ -6,6 +6,7 @@
 - ``repulse``: the repulsion tests of one hit-and-run batch (`points._repulse`);
 - ``smooth``: one round of guarded smoothing (`triangulate._smooth`);
 - ``sample_segments``: points every h along segments (`_geometry.sample_segments`);
+- ``coarsen_round``: one round of vertex removal (`_coarsen._round`);
 - ``near_segments``, ``near_crack``: the fidelity report's exact distances to the mesh's phase
   boundary and to the inter-pixel boundary (`metrics._NearSegments`, `metrics._NearCrack`);
 - ``near_pair_segments``, ``near_pair_centres``: the same per pair of labels, and the distance
@@ -141,12 +142,17 @@ def _smoke(K: dict) -> None:
     K["near_pair_centres"](pos[:1], ras, z, z + 1, d)
     ns = np.array([2], np.int64)
     K["sample_segments"](pos[:1], pos[1:2], ns, np.zeros((2, 2)), np.zeros(2, np.int64))
+    no = np.zeros(4, bool)
+    K["coarsen_round"](pts, tri, no, np.ones(4), np.ones(4), 0.88, np.inf, 12, no.copy(),
+                       no[:2].copy(), np.zeros((2, 3), np.int64))  # fmt: skip
 
 
 def _build(numba, cache: bool) -> dict:
     jit = numba.njit(cache=cache, nogil=True)
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
     globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
+    globals()["_max_cos3_jit"] = jit(_max_cos3)
+    globals()["_coarsen_dp_jit"] = jit(_coarsen_dp_kernel)
     globals()["_near_pair_segments_kernel"] = pair_segments = jit(_near_pair_segments_kernel)
     return {
         "near_pair_segments": pair_segments,
@@ -159,6 +165,7 @@ def _build(numba, cache: bool) -> dict:
         "near_segments": jit(_near_segments_kernel),
         "near_crack": jit(_near_crack_kernel),
         "sample_segments": jit(_sample_segments_kernel),
+        "coarsen_round": jit(_coarsen_round_kernel),
     }
 
 
@@ -342,6 +349,164 @@ def _tri_max_cos(P, i0, i1, i2):
 
 
 _tri_max_cos_jit = _tri_max_cos  # replaced by its compiled version in `_build`
+
+
+def _coarsen_dp_kernel(P, poly, max_edge, max_area, best_out, tris_out):
+    """`_coarsen._best_triangulations` of polygons of one size, into the out arrays."""
+    m, k = poly.shape
+    inf = 3.0
+    best = np.empty((k, k))
+    choice = np.zeros((k, k), np.int64)
+    stack_i = np.empty(k, np.int64)
+    stack_j = np.empty(k, np.int64)
+    for p in range(m):
+        cap2 = max_edge[p] * max_edge[p]
+        for i in range(k):
+            for j in range(k):
+                best[i, j] = inf
+        for i in range(k - 1):
+            best[i, i + 1] = -inf
+        for g in range(2, k):
+            for i in range(k - g):
+                j = i + g
+                vi, vj = poly[p, i], poly[p, j]
+                xi, yi, xj, yj = P[vi, 0], P[vi, 1], P[vj, 0], P[vj, 1]
+                dx, dy = xi - xj, yi - yj
+                diag = (i == 0 and j == k - 1) or dx * dx + dy * dy <= cap2
+                bv = inf
+                bm = i + 1
+                for mm in range(i + 1, j):
+                    vm = poly[p, mm]
+                    xm, ym = P[vm, 0], P[vm, 1]
+                    c = _max_cos3_jit(xi, yi, xm, ym, xj, yj)
+                    area = 0.5 * ((xm - xi) * (yj - yi) - (ym - yi) * (xj - xi))
+                    if area > max_area or not diag:
+                        c = inf
+                    val = max(max(best[i, mm], best[mm, j]), c)
+                    if val < bv:
+                        bv = val
+                        bm = mm
+                best[i, j] = bv
+                choice[i, j] = bm
+        best_out[p] = best[0, k - 1]
+        stack_i[0] = 0
+        stack_j[0] = k - 1
+        top = 1
+        for t in range(k - 2):
+            top -= 1
+            i, j = stack_i[top], stack_j[top]
+            mm = choice[i, j]
+            tris_out[p, t, 0] = poly[p, i]
+            tris_out[p, t, 1] = poly[p, mm]
+            tris_out[p, t, 2] = poly[p, j]
+            if mm - i >= 2:
+                stack_i[top], stack_j[top] = i, mm
+                top += 1
+            if j - mm >= 2:
+                stack_i[top], stack_j[top] = mm, j
+                top += 1
+
+
+def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring, gone, dead,
+                          new):  # fmt: skip
+    """One round of `_coarsen._round`: fills `gone` (vertices), `dead` (triangles) and the first
+    rows of `new`; returns how many new triangles."""
+    n = pts.shape[0]
+    T = tri.shape[0]
+    deg = np.zeros(n, np.int64)
+    for t in range(T):
+        for q in range(3):
+            deg[tri[t, q]] += 1
+    pri = np.empty(n)
+    for v in range(n):
+        pri[v] = h[v] if (free[v] and deg[v] <= max_ring) else -1.0
+    lose = np.zeros(n, np.bool_)
+    for v in range(n):
+        lose[v] = pri[v] < 0
+    for t in range(T):
+        for q in range(3):
+            v, a = tri[t, q], tri[t, (q + 1) % 3]
+            if pri[a] >= pri[v]:
+                lose[v] = True
+    # the corners of the picked vertices, grouped by vertex, in triangle order
+    start = np.zeros(n + 1, np.int64)
+    for t in range(T):
+        for q in range(3):
+            v = tri[t, q]
+            if not lose[v]:
+                start[v + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:n].copy()
+    ca = np.empty(start[n], np.int64)
+    cb = np.empty(start[n], np.int64)
+    ct = np.empty(start[n], np.int64)
+    for t in range(T):
+        for q in range(3):
+            v = tri[t, q]
+            if not lose[v]:
+                ca[fill[v]] = tri[t, (q + 1) % 3]
+                cb[fill[v]] = tri[t, (q + 2) % 3]
+                ct[fill[v]] = t
+                fill[v] += 1
+    poly = np.empty((1, max_ring), np.int64)
+    cap = np.empty(1)
+    best = np.empty(1)
+    tris = np.empty((1, max_ring - 2, 3), np.int64)
+    n_new = 0
+    for v in range(n):
+        s0, k = start[v], start[v + 1] - start[v]
+        if lose[v] or k == 0:
+            continue
+        worst = -1.0
+        ref = ca[s0]
+        for c in range(s0, s0 + k):
+            t = ct[c]
+            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+            w = _max_cos3_jit(pts[i0, 0], pts[i0, 1], pts[i1, 0], pts[i1, 1], pts[i2, 0],
+                              pts[i2, 1])  # fmt: skip
+            worst = max(worst, w)
+            ref = min(ref, ca[c])
+        # the ring from its smallest neighbour, each corner followed by the one whose a is its b
+        cur = ref
+        for step in range(k):
+            poly[0, step] = cur
+            for c in range(s0, s0 + k):
+                if ca[c] == cur:
+                    cur = cb[c]
+                    break
+        cap[0] = max_edge[v]
+        _coarsen_dp_jit(pts, poly[:, :k], cap, max_area, best, tris[:, : k - 2])
+        if best[0] <= max(cos_q, worst):
+            gone[v] = True
+            for q in range(k - 2):
+                for z in range(3):
+                    new[n_new, z] = tris[0, q, z]
+                n_new += 1
+    for t in range(T):
+        dead[t] = gone[tri[t, 0]] or gone[tri[t, 1]] or gone[tri[t, 2]]
+    return n_new
+
+
+def _max_cos3(ax, ay, bx, by, cx, cy):
+    """`_coarsen._max_cos3` of one triangle."""
+    e0x, e0y = cx - bx, cy - by
+    e1x, e1y = ax - cx, ay - cy
+    e2x, e2y = bx - ax, by - ay
+    l0 = e0x * e0x + e0y * e0y
+    l1 = e1x * e1x + e1y * e1y
+    l2 = e2x * e2x + e2y * e2y
+    c0 = -(e1x * e2x + e1y * e2y) / math.sqrt(max(l1 * l2, 1e-300))
+    c1 = -(e2x * e0x + e2y * e0y) / math.sqrt(max(l2 * l0, 1e-300))
+    c2 = -(e0x * e1x + e0y * e1y) / math.sqrt(max(l0 * l1, 1e-300))
+    c = max(max(c0, c1), c2)
+    if not (e2x * (-e1y) - e2y * (-e1x) > 0):
+        c = 2.0
+    return c
+
+
+_max_cos3_jit = _max_cos3  # replaced by its compiled version in `_build`
+_coarsen_dp_jit = _coarsen_dp_kernel  # replaced by its compiled version in `_build`
 
 
 def _smooth_kernel(pts, tri, a, b, fixed, deg, cos_q, out):

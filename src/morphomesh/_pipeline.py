@@ -89,6 +89,13 @@ class MeshParams:
         The image is one tile of a periodic medium: objects cut by a side continue on the
         opposite side, and the mesh's opposite sides match vertex for vertex
         (``mesh.periodic_pairs``).
+    coarsen : bool
+        After refinement, remove the free vertices (interior points, Steiner points off the
+        segments) that the quality bound does not need, while every angle stays above
+        `min_angle` and no new edge is longer than 2θ (2θ/f in thin zones): 6–10 % fewer
+        triangles with Triangle, 15–20 % with CDT, the boundary untouched (see
+        `triangulate_pslg`). It costs about 0.5 s at 2048², so it is off by default; off,
+        every interior point is a mesh vertex.
     """
 
     spacing: float = 10.0
@@ -105,6 +112,7 @@ class MeshParams:
     seed: int = 0
     triangulator: str = "triangle"
     periodic: bool = False
+    coarsen: bool = False
 
     def __post_init__(self):
         for name in (
@@ -162,8 +170,9 @@ class MeshParams:
             raise TypeError(f"seed must be an integer, got {type(self.seed).__name__}")
         if self.seed < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
-        if not isinstance(self.periodic, bool | np.bool_):
-            raise TypeError(f"periodic must be True or False, got {self.periodic!r}")
+        for name in ("periodic", "coarsen"):
+            if not isinstance(getattr(self, name), bool | np.bool_):
+                raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
         from ._triangulate import TRIANGULATORS
 
         if self.triangulator not in TRIANGULATORS:
@@ -350,7 +359,15 @@ def triangulation_stage(pslg: PSLG, interior, p: MeshParams, default_phase: int)
         default_phase=default_phase,
         smoothing=p.smoothing,
         triangulator=p.triangulator,
+        **_coarsening(p),
     )
+
+
+def _coarsening(p: MeshParams) -> dict:
+    """`triangulate_pslg`'s coarsening keywords for `p`."""
+    if not p.coarsen:
+        return {}
+    return {"coarsen_edge": 2.0 * p.interior_spacing, "thin_factor": p.thin_factor}
 
 
 #: Peak memory per pixel of the whole pipeline with its report (measured: 1.9 GB at 4096²,
@@ -535,6 +552,7 @@ def periodic_triangulation_stage(cut, interior, p: MeshParams, default_phase: in
         default_phase=default_phase,
         smoothing=p.smoothing,
         triangulator=p.triangulator,
+        **_coarsening(p),
     )
 
 
@@ -626,6 +644,7 @@ def mesh_labels(
     seed: int = 0,
     triangulator: str = "triangle",
     periodic: bool = False,
+    coarsen: bool = False,
     params: MeshParams | None = None,
     progress: Callable[[str, float], None] | None = None,
     report: bool = True,
@@ -677,6 +696,11 @@ def mesh_labels(
         morphology wraps around the sides, and the mesh is periodic: every vertex on a side
         has a partner at the same place on the opposite side (``mesh.periodic_pairs``), and
         each label's components are those of the image on the torus.
+    coarsen : bool
+        Remove the free vertices the quality bound does not need after refinement (no angle
+        under `min_angle`, no new edge over 2θ; the boundary untouched): 6–10 % fewer
+        triangles with Triangle, 15–20 % with CDT, for about 0.5 s at 2048². Off by default:
+        every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.
@@ -728,6 +752,7 @@ def mesh_image(
     seed: int = 0,
     triangulator: str = "triangle",
     periodic: bool = False,
+    coarsen: bool = False,
     params: MeshParams | None = None,
     progress: Callable[[str, float], None] | None = None,
     report: bool = True,
@@ -777,6 +802,11 @@ def mesh_image(
         morphology wraps around the sides, and the mesh is periodic: every vertex on a side
         has a partner at the same place on the opposite side (``mesh.periodic_pairs``), and
         each label's components are those of the image on the torus.
+    coarsen : bool
+        Remove the free vertices the quality bound does not need after refinement (no angle
+        under `min_angle`, no new edge over 2θ; the boundary untouched): 6–10 % fewer
+        triangles with Triangle, 15–20 % with CDT, for about 0.5 s at 2048². Off by default:
+        every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.

@@ -41,6 +41,8 @@ def triangulate_pslg(
     default_phase: int = 0,
     smoothing: int = 0,
     triangulator: str = "triangle",
+    coarsen_edge: float | None = None,
+    thin_factor: float = 1.0,
 ) -> Mesh:
     """Constrained Delaunay triangulation of the PSLG and the interior points.
 
@@ -71,6 +73,19 @@ def triangulate_pslg(
         CDT library through `pythoncdt` (MPL-2.0, free for commercial use; ``pip install
         morphomesh[cdt]``), refined to the same smallest angle; `max_area` and
         `boundary_steiner=False` are Triangle's only.
+    coarsen_edge : float, optional
+        After refinement (and smoothing), remove the free vertices that the quality bound does
+        not need (`morphomesh._coarsen`): a vertex goes when its star, triangulated again
+        without it, keeps every angle at least min(max(`min_angle`, 10°), the star's smallest
+        angle)
+        and has no new edge longer than `coarsen_edge` (px; divided by `thin_factor` within
+        that distance of an interior point in a thin zone). The PSLG's vertices, the
+        refiner's points on segments and the image border stay, so the boundary and its
+        fidelity are the same. `mesh_image(..., coarsen=True)` passes twice the interior
+        spacing θ (the longest edge its point process makes); None (the default) removes
+        nothing.
+    thin_factor : float
+        f, for `coarsen_edge` in thin zones.
 
     Returns
     -------
@@ -111,6 +126,13 @@ def triangulate_pslg(
     n_smooth = int(smoothing)
     if n_smooth < 0:
         raise ValueError(f"smoothing must be >= 0, got {smoothing}")
+    n_removed = 0
+    if coarsen_edge is not None:  # passes of coarsening, smoothed between them
+        pts, tri, osegs, n_removed = _coarsen_mesh(
+            pts, tri, osegs, interior, len(pslg.vertices), coarsen_edge, thin_factor,
+            max(ma, SMOOTHING_FLOOR), max_area, n_smooth,
+        )  # fmt: skip
+        nbr = _neighbours(tri, len(pts))
     if n_smooth:  # even with no quality bound, smoothing never flattens a triangle
         pts = _smooth(pts, tri, osegs, n_smooth, max(ma, SMOOTHING_FLOOR))
     T = len(tri)
@@ -176,7 +198,8 @@ def triangulate_pslg(
     info = {
         "triangle_switches": opts,
         "input_vertices": int(len(V)),
-        "steiner_points": int(N - len(V)),
+        "steiner_points": int(N - len(V) + n_removed),
+        "coarsened_vertices": n_removed,
         "faces": int(n_faces),
         "smoothing_rounds": n_smooth,
     }
@@ -191,6 +214,43 @@ def triangulate_pslg(
         shape=tuple(pslg.shape),
         info=info,
     )
+
+
+#: Passes of coarsening, smoothed between them (each removes fewer than the one before:
+#: measured at 2048², 2.0 %, then 3.4 %, then 1.7 % of the triangles, the first on the mesh
+#: before any smoothing).
+COARSEN_PASSES = 3
+
+
+def _coarsen_mesh(pts, tri, segs, interior, n_pslg, edge, thin_factor, min_angle, max_area,
+                  n_smooth):  # fmt: skip
+    """`coarsen` the refined mesh in passes, smoothed between them (not after the last: the
+    caller smooths the result as it would have smoothed the refined mesh); returns the points,
+    triangles, constrained edges (renumbered) and how many vertices went."""
+    from ._coarsen import coarsen
+
+    edge = check_positive(edge, "coarsen_edge")
+    n = len(pts)
+    locked = np.zeros(n, bool)
+    locked[:n_pslg] = True  # the PSLG's vertices (those on segments stay anyway)
+    cap = np.full(n, float(edge))
+    if interior is not None and len(interior) and interior.thin.any() and thin_factor > 1:
+        from ._light import cKDTree
+
+        thin_pts = interior.points[interior.thin]
+        d, _ = cKDTree(thin_pts).query(pts, distance_upper_bound=edge)
+        cap[d <= edge] = edge / float(thin_factor)
+    before = n
+    for k in range(COARSEN_PASSES):
+        if k and n_smooth:  # the last pass is smoothed by the caller
+            pts = _smooth(pts, tri, segs, n_smooth, min_angle)
+        pts, tri, segs, alive = coarsen(
+            pts, tri, segs, locked, min_angle, max_edge=cap, max_area=max_area
+        )
+        locked, cap = locked[alive], cap[alive]
+        if alive.all():
+            break
+    return pts, tri, segs, before - len(pts)
 
 
 def _max_cos(P: np.ndarray) -> np.ndarray:

@@ -338,6 +338,12 @@ def _common_options(ap: argparse.ArgumentParser, periodic: bool = True) -> None:
             "objects cut by a side continue on the opposite side, and the mesh's opposite sides "
             "match vertex for vertex",
         )
+    par.add_argument(
+        "--coarsen",
+        action="store_true",
+        help="remove the vertices the quality bound does not need after refinement (6-10 %% "
+        "fewer triangles with Triangle, 15-20 %% with CDT; the boundary untouched; slower)",
+    )
     other = ap.add_argument_group("other")
     other.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     other.add_argument("-v", "--verbose", action="store_true", help="print the time of every step")
@@ -349,6 +355,8 @@ def _mesh_params(args) -> dict:
     params = {n: getattr(args, n) for n in PARAM_HELP if getattr(args, n, None) is not None}
     if getattr(args, "periodic", False):
         params["periodic"] = True
+    if getattr(args, "coarsen", False):
+        params["coarsen"] = True
     from ._pipeline import MeshParams
 
     try:

@@ -80,7 +80,7 @@ WIDGET_PARAMS = {
     "rem": {"connectivity": "objects 4-connected (background 8)", "max_depth": 3.0},
     "pslg": {"spacing": 8.0, "thin_radius": 3.0, "thin_factor": 2.5, "tolerance": 0.8},
     "interior": {"interior_spacing": 10.0, "seed": 3},
-    "tri": {"min_angle": 25.0, "smoothing": 2},
+    "tri": {"min_angle": 25.0, "smoothing": 2, "coarsen": True},
 }
 CORE_PARAMS = dict(
     connectivity=1,
@@ -93,6 +93,7 @@ CORE_PARAMS = dict(
     seed=3,
     min_angle=25.0,
     smoothing=2,
+    coarsen=True,
 )
 
 

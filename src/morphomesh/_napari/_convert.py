@@ -437,7 +437,7 @@ STAGE_FIELDS = {
     "remarkable points": ("connectivity", "max_depth", "periodic"),
     "pslg": ("spacing", "thin_radius", "thin_factor", "tolerance", "k_max"),
     "interior points": ("interior_spacing", "avoid_factor", "seed"),
-    "triangulation": ("min_angle", "smoothing", "triangulator"),
+    "triangulation": ("min_angle", "smoothing", "triangulator", "coarsen"),
 }
 
 

@@ -509,6 +509,7 @@ def triangulation_widget(
     min_angle: float = _DEFAULTS.min_angle,
     smoothing: int = _DEFAULTS.smoothing,
     triangulator: str = _DEFAULTS.triangulator,
+    coarsen: bool = _DEFAULTS.coarsen,
     viewer: napari.Viewer = None,
 ) -> GeneratorWorker:
     """The constrained Delaunay triangulation of the PSLG (as edited) and the interior points
@@ -530,6 +531,10 @@ def triangulation_widget(
         they are).
     triangulator : str
         'triangle' (Shewchuk's Triangle) or 'cdt' (the CDT library, MPL-2.0).
+    coarsen : bool
+        Remove the vertices the quality bound does not need after refinement (fewer
+        triangles, the boundary untouched; the edited interior points may then not all be
+        vertices).
     """
     if pslg is None or interior is None:
         raise ValueError("choose the PSLG layer (Shapes) and a Points layer of interior points")
@@ -557,7 +562,7 @@ def triangulation_widget(
     params = _chain.stage_params(
         params,
         "triangulation",
-        dict(min_angle=min_angle, smoothing=smoothing, triangulator=triangulator),
+        dict(min_angle=min_angle, smoothing=smoothing, triangulator=triangulator, coarsen=coarsen),
     )
     seg = _seg(info)
     base = seg.get("layer") or pslg.name
@@ -676,6 +681,9 @@ class MeshWidget(Container):
             "(label > 0) vs background",
         )
         self._periodic = CheckBox(value=False, label="periodic (RVE)", tooltip=_tooltip("periodic"))
+        self._coarsen = CheckBox(
+            value=_DEFAULTS.coarsen, label="coarsen", tooltip=_tooltip("coarsen")
+        )
         self._otsu = CheckBox(value=True, label="otsu (grey images)")
         self._threshold = FloatSpinBox(value=0.5, min=-1e9, max=1e9, label="threshold")
         self._shapes = CheckBox(value=False, label="triangles as shapes")
@@ -692,6 +700,7 @@ class MeshWidget(Container):
                 self._connectivity,
                 self._triangulator,
                 self._periodic,
+                self._coarsen,
                 self._mode,
                 self._otsu,
                 self._threshold,
@@ -719,6 +728,7 @@ class MeshWidget(Container):
         values["connectivity"] = _CONNECTIVITY[self._connectivity.value]
         values["triangulator"] = self._triangulator.value
         values["periodic"] = bool(self._periodic.value)
+        values["coarsen"] = bool(self._coarsen.value)
         return MeshParams(**values)
 
     def run(self, *_):

@@ -1,0 +1,161 @@
+"""Coarsening: fewer vertices at the same quality bound, the boundary untouched."""
+
+import numpy as np
+import pytest
+from skimage import data
+from skimage.filters import threshold_otsu
+
+import morphomesh
+from morphomesh import _accel
+from morphomesh._coarsen import _best_triangulations, coarsen
+
+
+def _images():
+    coins = data.coins()
+    yield "horse", ~data.horse().astype(bool), False
+    yield "coins", coins > threshold_otsu(coins), False
+    yield "micrograph", morphomesh.synthetic_micrograph((320, 320), n_particles=60, seed=1), False
+    yield "grains", morphomesh.load_sample("grains"), True
+
+
+def _edge_set(mesh):
+    """Every edge of the mesh as a pair of coordinate pairs (independent of the numbering)."""
+    T = mesh.triangles
+    E = np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1)
+    P = mesh.points
+    return {tuple(np.r_[P[a], P[b]]) for a, b in np.unique(E, axis=0)}
+
+
+def _lengths(mesh):
+    T = mesh.triangles
+    E = np.unique(np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), 1), axis=0)
+    return E, np.linalg.norm(mesh.points[E[:, 0]] - mesh.points[E[:, 1]], axis=1)
+
+
+@pytest.mark.parametrize("name,img,labelled", list(_images()), ids=[n for n, *_ in _images()])
+def test_coarsening_keeps_the_boundary_and_the_bound(name, img, labelled):
+    fn = morphomesh.mesh_labels if labelled else morphomesh.mesh_image
+    fine = fn(img, seed=0)
+    coarse = fn(img, seed=0, coarsen=True)
+    a, b = fine.mesh, coarse.mesh
+    # fewer triangles: at least 4 % (measured 6-10 % on these)
+    assert b.n_triangles <= 0.96 * a.n_triangles, (a.n_triangles, b.n_triangles)
+    assert b.info["coarsened_vertices"] == a.n_points - b.n_points > 0
+    # the boundary is the same: the same constrained edges, same kinds and phases on each side
+    ka = np.c_[a.points[a.edges].reshape(-1, 4), a.edge_kind, a.edge_phase]
+    kb = np.c_[b.points[b.edges].reshape(-1, 4), b.edge_kind, b.edge_phase]
+    np.testing.assert_array_equal(ka, kb)
+    # the quality bound holds: no triangle under min(28°, the finer mesh's smallest angle)
+    bound = min(28.0, a.angles().min())
+    assert b.angles().min() >= bound - 1e-9
+    # no edge longer than 2θ or than the finer mesh's longest (smoothing moves vertices after
+    # the cap was checked, so allow it 2 %)
+    cap = max(_lengths(a)[1].max(), 2 * coarse.params.interior_spacing)
+    assert _lengths(b)[1].max() <= 1.02 * cap
+    # every fidelity figure the same, every check passing
+    ra, rb = fine.report, coarse.report
+    assert rb.ok, rb.summary()
+    assert rb.hausdorff_interpixel == ra.hausdorff_interpixel
+    assert rb.hausdorff_contour == ra.hausdorff_contour
+    assert rb.topology == ra.topology
+    assert rb.pixel_disagreement == 0.0
+    assert np.isclose(b.areas().sum(), img.size)
+
+
+def test_thin_zones_keep_their_denser_cap():
+    """Beside interior points in thin zones no new edge is longer than 2θ/f: the same points
+    flagged thin keep every vertex that the cap of 2θ lets go."""
+    from dataclasses import replace
+
+    from morphomesh import triangulate_pslg
+
+    mask = np.zeros((120, 160), bool)
+    mask[20:100, 30:130] = True
+    res = morphomesh.mesh_image(mask, seed=0, report=False, until="interior points")
+    kw = dict(min_angle=28, smoothing=3, coarsen_edge=24.0, thin_factor=3.0)
+    plain = triangulate_pslg(res.pslg, res.interior, **kw)
+    flagged = replace(res.interior, thin=np.ones(len(res.interior), bool))
+    thin = triangulate_pslg(res.pslg, flagged, **kw)
+    fine = triangulate_pslg(res.pslg, res.interior, min_angle=28, smoothing=3)
+    # 2θ/f = 8 px here: no vertex of this open square can go (its neighbours are 12 px apart)
+    assert fine.n_triangles == thin.n_triangles > plain.n_triangles
+
+
+def test_a_regular_star_goes_and_a_fine_bound_keeps_it():
+    """A vertex in the middle of a regular hexagon: its hexagon triangulated without it has
+    30° as its smallest angle, so it goes under a bound of 28° and stays under 31°."""
+    ang = np.arange(6) * np.pi / 3
+    pts = np.r_[[[0.0, 0.0]], np.c_[np.cos(ang), np.sin(ang)]] * 5 + 10
+    tri = np.array([[0, 1 + k, 1 + (k + 1) % 6] for k in range(6)])
+    segs = np.array([[1 + k, 1 + (k + 1) % 6] for k in range(6)])
+    locked = np.zeros(7, bool)
+    p, t, s, alive = coarsen(pts, tri, segs, locked, 28.0)
+    assert not alive[0] and alive[1:].all() and len(t) == 4
+    from morphomesh._coarsen import _max_cos3
+
+    worst = max(_max_cos3(*p[a], *p[b], *p[c]) for a, b, c in t)
+    assert np.isclose(np.degrees(np.arccos(worst)), 30.0)
+    _, t, _, alive = coarsen(pts, tri, segs, locked, 31.0)
+    assert alive.all() and len(t) == 6
+    # a short cap on new edges keeps it too: every triangulation draws a diagonal of 5√3
+    _, _, _, alive = coarsen(pts, tri, segs, locked, 28.0, max_edge=np.full(7, 8.0))
+    assert alive.all()
+    _, _, _, alive = coarsen(pts, tri, segs, locked, 28.0, max_edge=np.full(7, 8.7))
+    assert not alive[0]
+
+
+def test_the_programme_finds_the_best_triangulation():
+    """On random convex polygons the programme's smallest angle is the best of every
+    triangulation (checked by enumerating them all)."""
+    from morphomesh._coarsen import _max_cos3
+
+    def all_triangulations(i, j):
+        if j - i < 2:
+            yield []
+            return
+        for m in range(i + 1, j):
+            for left in all_triangulations(i, m):
+                for right in all_triangulations(m, j):
+                    yield left + right + [(i, m, j)]
+
+    rng = np.random.default_rng(0)
+    for k in (4, 5, 6, 7):
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        P = np.c_[np.cos(ang), np.sin(ang)] * rng.uniform(0.5, 1.5, (k, 1))
+        poly = np.arange(k)[None]
+        best, tris = _best_triangulations(P, poly, np.array([np.inf]), np.inf)
+        worst = [
+            max(_max_cos3(*P[a], *P[b], *P[c]) for a, b, c in t)
+            for t in all_triangulations(0, k - 1)
+        ]
+        assert np.isclose(best[0], min(worst)), k
+        assert best[0] < 1  # sorted by angle around the origin: a simple polygon
+        got = max(_max_cos3(*P[a], *P[b], *P[c]) for a, b, c in tris[0])
+        assert np.isclose(got, best[0])
+
+
+def test_coarsening_kernel_matches_numpy():
+    pytest.importorskip("numba")
+    assert _accel.kernels() is not None
+    mask = morphomesh.synthetic_micrograph((256, 256), n_particles=50, seed=3)
+    res = morphomesh.mesh_image(mask, report=False)
+    m = res.mesh
+    locked = np.zeros(m.n_points, bool)
+    locked[: len(res.pslg.vertices)] = True
+    fast = coarsen(m.points, m.triangles, m.edges, locked, 28.0, max_edge=np.full(m.n_points, 24.0))
+    with _accel.numpy_only():
+        slow = coarsen(
+            m.points, m.triangles, m.edges, locked, 28.0, max_edge=np.full(m.n_points, 24.0)
+        )
+    assert (~fast[3]).sum() > 50
+    for x, y in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_the_default_keeps_every_interior_point():
+    mask = morphomesh.load_sample("article")
+    res = morphomesh.mesh_image(mask, seed=0, smoothing=0, report=False)
+    n = len(res.pslg.vertices)
+    np.testing.assert_array_equal(res.mesh.points[n : n + len(res.interior)], res.interior.points)
+    with pytest.raises(TypeError, match="coarsen must be True or False"):
+        morphomesh.MeshParams(coarsen=1)
