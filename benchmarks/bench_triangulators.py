@@ -7,10 +7,12 @@ For each image the pipeline runs once up to the interior points; then, on that s
 those same points, the triangulation stage runs with Triangle and with CDT (pythoncdt) at the
 same smallest-angle bound (28°, three rounds of smoothing as `mesh_image` does), timed best of
 `--repeat`. The second table triangulates the PSLG alone (no interior point) with Triangle `q28`:
-the issue's yardstick for the point process ("default / PSLG-only" should be at most 0.95), with
+the issue's yardstick for the point process ("default / PSLG-only" should be at most 0.95;
+"coarsened /" is the same with `coarsen=True`), with
 the Steiner points each refinement adds (vertices beyond the PSLG's and the interior points).
-The images: the packaged samples and scikit-image's real photographs (coins, cell: Otsu), the
-horse silhouette and binary blobs.
+Both run as refined (the default) and coarsened (`coarsen=True`: the vertices the bound does
+not need removed). The images: the packaged samples and scikit-image's real photographs
+(coins, cell: Otsu), the horse silhouette and binary blobs.
 """
 
 from __future__ import annotations
@@ -63,19 +65,21 @@ def main(argv=None) -> int:
         p, lo = res.params, int(res.labels.min())
         n_fixed = len(res.pslg.vertices) + len(res.interior)
         row = {"name": name, "shape": img.shape}
-        for tri in ("triangle", "cdt"):
-            q = morphomesh.MeshParams(**{**p.to_dict(), "triangulator": tri})
+        runs = (("triangle", False), ("cdt", False), ("triangle", True), ("cdt", True))
+        for tri, coarsen in runs:
+            q = morphomesh.MeshParams(**{**p.to_dict(), "triangulator": tri, "coarsen": coarsen})
             t, mesh = _best(
                 lambda q=q, r=res, lo=lo: triangulation_stage(r.pslg, r.interior, q, lo),
                 args.repeat,
             )
             ang = mesh.angles().min(1)
             rep = morphomesh.fidelity_report(mesh, res.labels if labelled else img)
-            row[tri] = {
+            row[tri + ("+c" if coarsen else "")] = {
                 "time": t,
                 "triangles": mesh.n_triangles,
                 "steiner": mesh.n_points - n_fixed,
                 "p5": float(np.percentile(ang, 5)),
+                "min": float(ang.min()),
                 "ok": rep.ok,
             }
         alone = triangulate_pslg(res.pslg, None, min_angle=p.min_angle, default_phase=lo)
@@ -88,30 +92,41 @@ def main(argv=None) -> int:
         rows.append(row)
 
     print(f"Triangle vs CDT on the same PSLG and interior points (28 deg, best of {args.repeat})")
-    print(
-        f"{'image':>11} {'size':>10} {'Triangle':>9} {'CDT':>7} {'ratio':>6} {'T s':>7} "
-        f"{'CDT s':>7} {'ratio':>6} {'p5 T':>5} {'p5 CDT':>6} {'ok T/CDT':>9}"
-    )
-    for r in rows:
-        a, b = r["triangle"], r["cdt"]
+    for suffix, title in (("", "as refined (the default)"), ("+c", "coarsened (coarsen=True)")):
+        print(f"-- {title}")
         print(
-            f"{r['name']:>11} {r['shape'][0]:>4}x{r['shape'][1]:<5} {a['triangles']:>9} "
-            f"{b['triangles']:>7} {b['triangles'] / a['triangles']:>6.2f} {a['time']:>7.3f} "
-            f"{b['time']:>7.3f} {b['time'] / a['time']:>6.2f} {a['p5']:>5.1f} {b['p5']:>6.1f} "
-            f"{str(a['ok'])[0]}/{str(b['ok'])[0]:>7}"
+            f"{'image':>11} {'size':>10} {'Triangle':>9} {'CDT':>7} {'ratio':>6} {'T s':>7} "
+            f"{'CDT s':>7} {'ratio':>6} {'p5 T':>5} {'p5 CDT':>6} {'ok T/CDT':>9}"
+        )
+        for r in rows:
+            a, b = r["triangle" + suffix], r["cdt" + suffix]
+            print(
+                f"{r['name']:>11} {r['shape'][0]:>4}x{r['shape'][1]:<5} {a['triangles']:>9} "
+                f"{b['triangles']:>7} {b['triangles'] / a['triangles']:>6.2f} "
+                f"{a['time']:>7.3f} {b['time']:>7.3f} {b['time'] / a['time']:>6.2f} "
+                f"{a['p5']:>5.1f} {b['p5']:>6.1f} {str(a['ok'])[0]}/{str(b['ok'])[0]:>7}"
+            )
+    print()
+    print("CDT coarsened against Triangle as refined (the default)")
+    print(f"{'image':>11} {'Triangle':>9} {'CDT+c':>7} {'ratio':>6} {'min CDT+c':>10}")
+    for r in rows:
+        a, b = r["triangle"], r["cdt+c"]
+        print(
+            f"{r['name']:>11} {a['triangles']:>9} {b['triangles']:>7} "
+            f"{b['triangles'] / a['triangles']:>6.2f} {b['min']:>10.1f}"
         )
     print()
     print("The point process against Triangle q28 on the PSLG alone")
     print(
         f"{'image':>11} {'PSLG v':>7} {'interior':>8} {'default':>8} {'Steiner':>8} "
-        f"{'PSLG-only':>9} {'Steiner':>8} {'default/PSLG-only':>18}"
+        f"{'coarsened':>9} {'PSLG-only':>9} {'Steiner':>8} {'default/':>9} {'coarsened/':>11}"
     )
     for r in rows:
-        a, s = r["triangle"], r["pslg_only"]
+        a, c, s = r["triangle"], r["triangle+c"], r["pslg_only"]
         print(
             f"{r['name']:>11} {r['pslg_vertices']:>7} {r['interior']:>8} {a['triangles']:>8} "
-            f"{a['steiner']:>8} {s['triangles']:>9} {s['steiner']:>8} "
-            f"{a['triangles'] / s['triangles']:>18.3f}"
+            f"{a['steiner']:>8} {c['triangles']:>9} {s['triangles']:>9} {s['steiner']:>8} "
+            f"{a['triangles'] / s['triangles']:>9.3f} {c['triangles'] / s['triangles']:>11.3f}"
         )
     return 0
 

@@ -27,6 +27,7 @@ VALUES = {
     "tolerance": [0.75, 0.9, 1.2, 1.5],
     "smoothing": [0, 3],
     "triangulator": ["triangle", "cdt"],
+    "coarsen": [False, True],
 }
 
 

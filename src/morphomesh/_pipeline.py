@@ -92,8 +92,8 @@ class MeshParams:
     coarsen : bool
         After refinement, remove the free vertices (interior points, Steiner points off the
         segments) that the quality bound does not need, while every angle stays above
-        `min_angle` and no new edge is longer than 2θ (2θ/f in thin zones): 6–10 % fewer
-        triangles with Triangle, 15–20 % with CDT, the boundary untouched (see
+        `min_angle` and no new edge is longer than 2θ (2θ/f in thin zones): 5–10 % fewer
+        triangles with Triangle, 7–19 % with CDT, the boundary untouched (see
         `triangulate_pslg`). It costs about 0.5 s at 2048², so it is off by default; off,
         every interior point is a mesh vertex.
     """
@@ -698,8 +698,8 @@ def mesh_labels(
         each label's components are those of the image on the torus.
     coarsen : bool
         Remove the free vertices the quality bound does not need after refinement (no angle
-        under `min_angle`, no new edge over 2θ; the boundary untouched): 6–10 % fewer
-        triangles with Triangle, 15–20 % with CDT, for about 0.5 s at 2048². Off by default:
+        under `min_angle`, no new edge over 2θ; the boundary untouched): 5–10 % fewer
+        triangles with Triangle, 7–19 % with CDT, for about 0.5 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
@@ -804,8 +804,8 @@ def mesh_image(
         each label's components are those of the image on the torus.
     coarsen : bool
         Remove the free vertices the quality bound does not need after refinement (no angle
-        under `min_angle`, no new edge over 2θ; the boundary untouched): 6–10 % fewer
-        triangles with Triangle, 15–20 % with CDT, for about 0.5 s at 2048². Off by default:
+        under `min_angle`, no new edge over 2θ; the boundary untouched): 5–10 % fewer
+        triangles with Triangle, 7–19 % with CDT, for about 0.5 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
