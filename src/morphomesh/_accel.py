@@ -333,19 +333,7 @@ def _far_kernel(a, b, ranks, la, lb, steps, bound, out):
 
 def _tri_max_cos(P, i0, i1, i2):
     """`triangulate._max_cos` of one triangle."""
-    e0x, e0y = P[i2, 0] - P[i1, 0], P[i2, 1] - P[i1, 1]
-    e1x, e1y = P[i0, 0] - P[i2, 0], P[i0, 1] - P[i2, 1]
-    e2x, e2y = P[i1, 0] - P[i0, 0], P[i1, 1] - P[i0, 1]
-    l0 = e0x * e0x + e0y * e0y
-    l1 = e1x * e1x + e1y * e1y
-    l2 = e2x * e2x + e2y * e2y
-    c0 = -(e1x * e2x + e1y * e2y) / math.sqrt(max(l1 * l2, 1e-300))
-    c1 = -(e2x * e0x + e2y * e0y) / math.sqrt(max(l2 * l0, 1e-300))
-    c2 = -(e0x * e1x + e0y * e1y) / math.sqrt(max(l0 * l1, 1e-300))
-    c = max(max(c0, c1), c2)
-    if not (e2x * (-e1y) - e2y * (-e1x) > 0):
-        c = 2.0
-    return c
+    return _max_cos3_jit(P[i0, 0], P[i0, 1], P[i1, 0], P[i1, 1], P[i2, 0], P[i2, 1])
 
 
 _tri_max_cos_jit = _tri_max_cos  # replaced by its compiled version in `_build`
@@ -489,7 +477,7 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
 
 
 def _max_cos3(ax, ay, bx, by, cx, cy):
-    """`_coarsen._max_cos3` of one triangle."""
+    """`_coarsen._max_cos3` (= `triangulate._max_cos`) of one triangle."""
     e0x, e0y = cx - bx, cy - by
     e1x, e1y = ax - cx, ay - cy
     e2x, e2y = bx - ax, by - ay

@@ -15,6 +15,7 @@ import triangle as tr
 from scipy.sparse import coo_matrix
 
 from ._accel import kernels
+from ._coarsen import _max_cos3
 from ._geometry import cross
 from ._light import connected_components
 from ._mesh import BORDER, INTERFACE, Mesh
@@ -255,17 +256,7 @@ def _coarsen_mesh(pts, tri, segs, interior, n_pslg, edge, thin_factor, min_angle
 
 def _max_cos(P: np.ndarray) -> np.ndarray:
     """(T,) cosine of the smallest angle of each triangle (2 for an inverted or flat one)."""
-    e0, e1, e2 = P[:, 2] - P[:, 1], P[:, 0] - P[:, 2], P[:, 1] - P[:, 0]
-
-    def dot(u, v):
-        return u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
-
-    l0, l1, l2 = dot(e0, e0), dot(e1, e1), dot(e2, e2)
-    c0 = -dot(e1, e2) / np.sqrt(np.maximum(l1 * l2, 1e-300))
-    c1 = -dot(e2, e0) / np.sqrt(np.maximum(l2 * l0, 1e-300))
-    c2 = -dot(e0, e1) / np.sqrt(np.maximum(l0 * l1, 1e-300))
-    out = np.maximum(np.maximum(c0, c1), c2)
-    return np.where(cross(e2, -e1) > 0, out, 2.0)
+    return _max_cos3(P[:, 0, 0], P[:, 0, 1], P[:, 1, 0], P[:, 1, 1], P[:, 2, 0], P[:, 2, 1])
 
 
 def _smooth(pts, tri, segs, rounds, min_angle):
