@@ -22,7 +22,7 @@ from ._centres import near_centre_distance
 from ._geometry import ragged_ranges, sample_segments, segment_distance, triangle_pixels
 from ._light import cKDTree, connected_components
 from ._mesh import Mesh
-from ._morphology import inner_gradient
+from ._morphology import label_contour
 from ._validate import check_connectivity
 
 __all__ = [
@@ -406,8 +406,8 @@ class _NearCentres:
     below 1 px (four lookups, a compiled kernel with numba); farther points get a KD-tree
     answer on `raster`, those centres."""
 
-    def __init__(self, raster: np.ndarray, ranks: np.ndarray, own: int, other: int):
-        self.raster = raster
+    def __init__(self, raster, ranks: np.ndarray, own: int, other: int):
+        self.raster = raster  # or a function returning it, called if a point is far
         self.ranks, self.own, self.other = ranks, own, other
         self._slow = None
 
@@ -416,7 +416,8 @@ class _NearCentres:
         far = d >= 1.0
         if far.any():
             if self._slow is None:
-                self._slow = _points_distance(np.argwhere(self.raster).astype(np.float64))
+                raster = self.raster() if callable(self.raster) else self.raster
+                self._slow = _points_distance(np.argwhere(raster).astype(np.float64))
             d[far] = self._slow(q[far])
         return d
 
@@ -834,8 +835,13 @@ def _junction_corners(a, b, c, d) -> np.ndarray:
 def _one_to_one(img_comp, n_img, component, n_comp) -> bool:
     """Every image component meets exactly one mesh component (at the pixel centres covered by
     its own label) and every mesh component exactly one image component."""
-    sel = component >= 0
-    ic, mc = img_comp[sel], component[sel]
+    # the answer depends on the set of (image, mesh) component pairs only: a pixel whose pair
+    # is that of the pixel before it (in raster order) adds nothing, so only the pixels where
+    # the pair changes are read (a few per row instead of every pixel)
+    ic_all, mc_all = np.ravel(img_comp), np.ravel(component)
+    sel = mc_all >= 0
+    sel[1:] &= (ic_all[1:] != ic_all[:-1]) | (mc_all[1:] != mc_all[:-1])
+    ic, mc = ic_all[sel], mc_all[sel]
     m_of_i = np.full(n_img, -1, np.int64)
     m_of_i[ic] = mc
     i_of_m = np.full(n_comp, -1, np.int64)
@@ -849,18 +855,30 @@ def _one_to_one(img_comp, n_img, component, n_comp) -> bool:
     )
 
 
-def _mesh_euler(mesh: Mesh, rank_of_tri: np.ndarray, L: int, table) -> np.ndarray:
-    """(L,) Euler characteristic of each label's closed triangles."""
+def _mesh_euler(mesh: Mesh, rank_of_tri: np.ndarray, L: int, table, vl=None) -> np.ndarray:
+    """(L,) Euler characteristic of each label's closed triangles (`vl`: `_vertex_labels`, if
+    already computed)."""
     edges, etri, _ = table
-    tris = mesh.triangles
     F = np.bincount(rank_of_tri, minlength=L)
     both = etri[:, 1] >= 0
     r0 = rank_of_tri[etri[:, 0]]
     r1 = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
     E = np.bincount(r0, minlength=L) + np.bincount(r1[both & (r1 != r0)], minlength=L)
-    vl = np.unique(tris.ravel().astype(np.int64) * L + np.repeat(rank_of_tri, 3))
+    vl = _vertex_labels(mesh, rank_of_tri, L) if vl is None else vl
     V = np.bincount(vl % L, minlength=L)
     return V - E + F
+
+
+def _vertex_labels(mesh: Mesh, rank_of_tri: np.ndarray, L: int) -> np.ndarray:
+    """The sorted distinct codes vertex * L + rank over the corners of the triangles (which
+    labels meet at each vertex): `np.unique` of them, by a table of flags when it is small."""
+    codes = mesh.triangles.ravel().astype(np.int64) * L + np.repeat(rank_of_tri, 3)
+    n = int(mesh.n_points) * L
+    if n > max(8 * len(codes), 1 << 20):
+        return np.unique(codes)
+    flags = np.zeros(n, bool)
+    flags[codes] = True
+    return np.flatnonzero(flags)
 
 
 def topology(labels, *, connectivity: int = 2) -> dict:
@@ -883,6 +901,15 @@ def topology(labels, *, connectivity: int = 2) -> dict:
     R, L = order.ranks, order.n_labels
     comp, n = _image_components(R, conn)
     return _per_label(order.values, _count_by_label(comp, n, R, L), _image_euler(R, L, conn))
+
+
+def _image_topology(R: np.ndarray, values, connectivity: int):
+    """Components of every label under the saddle rule (per pixel, and how many), and
+    ``{label: {"components", "holes"}}``."""
+    LL = len(values) + 1
+    comp, n = _image_components(R, connectivity)
+    n_by_label = _count_by_label(comp, n, R, LL)
+    return comp, n, _per_label(values, n_by_label, _image_euler(R, LL, connectivity))
 
 
 def _count_by_label(comp: np.ndarray, n: int, ranks: np.ndarray, minlength: int) -> np.ndarray:
@@ -932,10 +959,11 @@ def _image_junctions(R: np.ndarray) -> np.ndarray:
     return np.concatenate([inner, border]).reshape(-1, 2)
 
 
-def _mesh_junctions(mesh: Mesh, rank_of_tri: np.ndarray, L: int) -> np.ndarray:
-    """(J, 2) mesh vertices where three or more labels meet, or two on the image border."""
+def _mesh_junctions(mesh: Mesh, rank_of_tri: np.ndarray, L: int, vl=None) -> np.ndarray:
+    """(J, 2) mesh vertices where three or more labels meet, or two on the image border
+    (`vl`: `_vertex_labels`, if already computed)."""
     H, W = mesh.shape
-    vl = np.unique(mesh.triangles.ravel().astype(np.int64) * L + np.repeat(rank_of_tri, 3))
+    vl = _vertex_labels(mesh, rank_of_tri, L) if vl is None else vl
     n_lab = np.bincount(vl // L, minlength=mesh.n_points)
     p = mesh.points
     on_rect = (
@@ -952,6 +980,66 @@ def _mesh_junctions(mesh: Mesh, rank_of_tri: np.ndarray, L: int) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
+class ImageSide:
+    """The fidelity report's figures of the image alone, before any mesh is seen.
+
+    Everything here is computed from the label ranks (``order.ranks``) and the saddle rule,
+    never from a mesh or from how one was made: the pixel count of every label, the cracks
+    (unit inter-pixel edges between two labels) with their pairs and pixels, the components
+    and Euler characteristic of every label, the junctions, and what the interface distances
+    measure against (contour pixel centres, crack lookups). `mesh_labels` computes it in a
+    background thread while it builds the mesh and hands it to `fidelity_report`, which
+    computes it itself otherwise.
+
+    `timings` is filled with the seconds each part took (its keys end in ': image'), and
+    `seconds` with the whole.
+    """
+
+    def __init__(self, order, connectivity: int = 2, *, periodic: bool = False):
+        t_start = time.perf_counter()
+        self.order = order
+        self.connectivity = conn = check_connectivity(connectivity)
+        self.periodic = bool(periodic)
+        self.timings: dict = {}
+        timed = _Timer(self.timings)
+        R, L = order.ranks, order.n_labels
+        LL = L + 1
+        self.pixels = np.bincount(R.ravel(), minlength=LL)
+        self._binary = self._pairs = None
+        if not periodic:  # a periodic mesh's image figures are found on the torus
+            crack, c_pair, c_pix = timed("cracks: image", _crack_pairs, R)
+            self.crack, self.c_pix = crack, c_pix
+            self.c_pair = (c_pair // L) * LL + c_pair % L  # same pair code as the mesh's
+            # the interface side the report will most likely need (the other one on demand)
+            timed("hausdorff: image", self.binary if L == 2 else self.pairs)
+            self.components, self.n_components, self.topology = timed(
+                "topology: image", _image_topology, R, order.values, conn
+            )
+            self.junctions = timed("junctions: image", _image_junctions, R)
+        self.seconds = time.perf_counter() - t_start
+
+    def matches(self, order, connectivity: int, periodic: bool) -> bool:
+        """Computed for these ranks (the same array) and this rule."""
+        return (
+            self.order.ranks is order.ranks
+            and self.connectivity == connectivity
+            and self.periodic == bool(periodic)
+        )
+
+    def binary(self) -> _BinaryImageSide:
+        if self._binary is None:
+            self._binary = _BinaryImageSide(self.order.ranks)
+        return self._binary
+
+    def pairs(self) -> _PairImageSide:
+        if self._pairs is None:
+            self._pairs = _PairImageSide(
+                self.order.ranks, self.order.n_labels + 1, self.crack, self.c_pair, self.c_pix
+            )
+        return self._pairs
+
+
+
 def fidelity_report(
     mesh: Mesh,
     labels,
@@ -961,6 +1049,7 @@ def fidelity_report(
     timings: dict | None = None,
     min_angle_bound: float | None = None,
     order=None,
+    image: ImageSide | None = None,
 ) -> FidelityReport:
     """Measure a mesh against the label image (or binary mask) it was made from.
 
@@ -983,6 +1072,9 @@ def fidelity_report(
         the PSLG itself, at a junction or a sharp corner, which no refinement can remove).
     order : LabelOrder, optional
         ``label_order(labels)``, if already computed (it depends on the image alone).
+    image : ImageSide, optional
+        ``ImageSide(order, connectivity)``, if already computed (it depends on the image
+        alone, and is used only if made from the same ``order.ranks`` array and rule).
     timings : dict, optional
         Filled with the seconds each check took (checks run side by side in threads, so they
         may add up to more than the wall time).
@@ -1034,74 +1126,83 @@ def fidelity_report(
     if order is None or tuple(order.ranks.shape) != (H, W):
         order = label_order(lab)
     R, L, values = order.ranks, order.n_labels, order.values
-    rank_of_tri, known = _ranks_of_triangles(mesh, values)
-    LL = L + 1
-
-    min_angle, radius_ratio, area_t, ang = timed("quality", _quality, mesh, min_angle_bound)
-    edges, etri, count, forward = timed(
-        "edges", edge_table, mesh.triangles, mesh.n_points, directions=True
-    )
-    table = edges, etri, count
-    conformity = timed("conformity", _conformity, mesh, area_t, ang, table, forward, known)
-    area = _areas(R, values, rank_of_tri, area_t)
-
-    # the mesh's edges between two labels and the image's cracks (a periodic mesh's are
-    # found on the torus, by `torus_checks`)
     periodic = getattr(mesh, "periodic_pairs", None) is not None
-    if not periodic:
-        both = etri[:, 1] >= 0
-        ra = rank_of_tri[etri[:, 0]]
-        rb = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
-        differ = both & (ra != rb)
-        m_pair = (np.minimum(ra, rb) * LL + np.maximum(ra, rb))[differ]
-        ma, mb = mesh.points[edges[differ, 0]], mesh.points[edges[differ, 1]]
-        crack, c_pair, c_pix = timed("cracks", _crack_pairs, R)
-        c_pair = (c_pair // L) * LL + c_pair % L  # same pair code as the mesh's
-    comp, n_comp = timed("mesh components", _triangle_components, mesh, table)
-
-    def pixels():
-        """Pixel centres in a triangle of their own label: by a sweep across the interfaces
-        when the mesh partitions the rectangle, else by scan-converting every triangle."""
-        swept = None
-        if conformity["ok"]:
-            swept = _sweep_pixel_ranks(mesh, rank_of_tri, comp, table, R)
-        if swept is None:
-            return pixel_phase(mesh, lab, components=(comp, n_comp))[:2]
-        own, component, alt = swept
-        if len(alt):
-            rr, cc, ar, ac = alt.T
-            hit = ar == R[rr, cc]
-            own[rr[hit], cc[hit]] = True
-            component[rr[hit], cc[hit]] = ac[hit]
-        return own, component
-
-    def topology_counts():
-        """Components and holes per label in the image (under the rule) and in the mesh."""
-        img_comp, n_img = _image_components(R, conn)
-        img_n = _count_by_label(img_comp, n_img, R, LL)
-        mesh_n = _count_by_label(comp, n_comp, rank_of_tri, LL)
-        img_topo = _per_label(values, img_n, _image_euler(R, LL, conn))
-        mesh_topo = _per_label(values, mesh_n, _mesh_euler(mesh, rank_of_tri, LL, table))
-        return img_comp, n_img, img_topo, mesh_topo
-
     # side by side in threads, except on large images where the checks' working memory would
     # add up: one after the other, the peak is that of the largest
-    executor = ThreadPoolExecutor(max_workers=2) if H * W <= SIDE_BY_SIDE_PIXELS else _InOrder()
-    with executor as pool:
+    side_by_side = H * W <= SIDE_BY_SIDE_PIXELS
+    with ThreadPoolExecutor(max_workers=2) if side_by_side else _InOrder() as pool:
+        if image is not None and image.matches(order, conn, periodic):
+            f_img = None
+        else:  # the image's figures, while the mesh's first ones are computed
+            f_img = pool.submit(ImageSide, order, conn, periodic=periodic)
+        rank_of_tri, known = _ranks_of_triangles(mesh, values)
+        LL = L + 1
+
+        min_angle, radius_ratio, area_t, ang = timed("quality", _quality, mesh, min_angle_bound)
+        edges, etri, count, forward = timed(
+            "edges", edge_table, mesh.triangles, mesh.n_points, directions=True
+        )
+        table = edges, etri, count
+        conformity = timed("conformity", _conformity, mesh, area_t, ang, table, forward, known)
+
+        # the mesh's edges between two labels (a periodic mesh's are found on the torus, by
+        # `torus_checks`)
+        if not periodic:
+            both = etri[:, 1] >= 0
+            ra = rank_of_tri[etri[:, 0]]
+            rb = np.where(both, rank_of_tri[np.maximum(etri[:, 1], 0)], -1)
+            differ = both & (ra != rb)
+            m_pair = (np.minimum(ra, rb) * LL + np.maximum(ra, rb))[differ]
+            ma, mb = mesh.points[edges[differ, 0]], mesh.points[edges[differ, 1]]
+        comp, n_comp = timed("mesh components", _triangle_components, mesh, table)
+        vl = timed("vertex labels", _vertex_labels, mesh, rank_of_tri, LL)
+        if f_img is not None:
+            image = f_img.result()
+        for k, v in image.timings.items():
+            spent[k] = spent.get(k, 0.0) + v
+        area = _areas(image.pixels, values, rank_of_tri, area_t)
+        if not periodic:
+            crack, c_pair, c_pix = image.crack, image.c_pair, image.c_pix
+
+        def pixels():
+            """Pixel centres in a triangle of their own label: by a sweep across the interfaces
+            when the mesh partitions the rectangle, else by scan-converting every triangle."""
+            swept = None
+            if conformity["ok"]:
+                swept = _sweep_pixel_ranks(mesh, rank_of_tri, comp, table, R)
+            if swept is None:
+                return pixel_phase(mesh, lab, components=(comp, n_comp))[:2]
+            own, component, alt = swept
+            if len(alt):
+                rr, cc, ar, ac = alt.T
+                hit = ar == R[rr, cc]
+                own[rr[hit], cc[hit]] = True
+                component[rr[hit], cc[hit]] = ac[hit]
+            return own, component
+
+        def topology_counts():
+            """Components and holes per label in the mesh."""
+            mesh_n = _count_by_label(comp, n_comp, rank_of_tri, LL)
+            return _per_label(values, mesh_n, _mesh_euler(mesh, rank_of_tri, LL, table, vl=vl))
+
         f_px = pool.submit(timed, "pixels", pixels)
         f_topo = None if periodic else pool.submit(timed, "topology", topology_counts)
         if periodic:  # on the torus, below, with the pixels' components
             interfaces = {}
         elif L == 2 and np.all(known):
-            interfaces = timed("hausdorff", _binary_interface, R, values, ma, mb, crack, h, pool)
+            interfaces = timed(
+                "hausdorff", _binary_interface, R, values, ma, mb, crack, h, pool,
+                image=image.binary(),
+            )  # fmt: skip
         else:
             interfaces = timed(
                 "hausdorff",
                 _interface_distances, R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h,
+                image=image.pairs(),
             )  # fmt: skip
         own, component = f_px.result()
         if not periodic:
-            img_comp, n_img, img_topo, mesh_topo = f_topo.result()
+            mesh_topo = f_topo.result()
     periodic_info = None
     if periodic:
         from ._torus import torus_checks
@@ -1120,8 +1221,10 @@ def fidelity_report(
 
     if not periodic:
         # every image component maps to one mesh component of its label, and back
+        img_topo = image.topology
+        img_comp, n_img = image.components, image.n_components
         differs = [v for v in img_topo if img_topo[v] != mesh_topo[v]]
-        one_to_one = _one_to_one(img_comp, n_img, component, n_comp)
+        one_to_one = timed("topology", _one_to_one, img_comp, n_img, component, n_comp)
         match = bool(not differs and one_to_one and np.all(known))
         topo = {
             "image": img_topo,
@@ -1131,7 +1234,9 @@ def fidelity_report(
             "one_to_one": one_to_one,
         }
         adjacency = _adjacency(values, LL, c_pair, m_pair)
-        junctions = timed("junctions", _junctions, R, mesh, rank_of_tri, LL)
+        junctions = timed(
+            "junctions", _junctions, R, mesh, rank_of_tri, LL, ji=image.junctions, vl=vl
+        )
     pixel_disagreement = float((~own).mean())
     checks = {
         "hausdorff_contour_below_1px": hd_c < 1.0,
@@ -1318,10 +1423,9 @@ def _conformity(mesh: Mesh, area_t, ang, table, forward, known) -> dict:
     return c
 
 
-def _areas(R, values, rank_of_tri, area_t) -> dict:
-    """Mesh area against pixel count, per label."""
+def _areas(npx, values, rank_of_tri, area_t) -> dict:
+    """Mesh area against pixel count (`npx`, per rank), per label."""
     L = len(values)
-    npx = np.bincount(R.ravel(), minlength=L + 1)
     amesh = np.bincount(rank_of_tri, weights=area_t, minlength=L + 1)
     return {
         int(values[k]): {
@@ -1333,33 +1437,53 @@ def _areas(R, values, rank_of_tri, area_t) -> dict:
     }
 
 
-def _binary_interface(R, values, ma, mb, crack, h, pool, query=None) -> dict:
+class _BinaryImageSide:
+    """What `_binary_interface` measures the mesh against, from the image alone: X, the contour
+    pixels of both labels and their centres, the crack lookups."""
+
+    def __init__(self, R: np.ndarray):
+        self.x = x = R == 1
+        # ∂⁻X and ∂⁻(Xᶜ) (cross element, the border not a contour): the pixels of each label
+        # with a 4-neighbour of the other, one pass for both
+        self.contour = label_contour(R)
+        self.centres = np.argwhere(self.contour).astype(np.float64)
+        self.to_crack = _NearCrack(x)
+        self._rasters = None
+
+    def rasters(self):
+        """∂⁻X and ∂⁻(Xᶜ) (only the far fallbacks of the distances read them)."""
+        if self._rasters is None:
+            self._rasters = self.contour & self.x, self.contour & ~self.x
+        return self._rasters
+
+
+def _binary_interface(R, values, ma, mb, crack, h, pool, query=None, image=None) -> dict:
     """The two Hausdorff distances of a binary image's one interface (both labels' contour
     centres at once: one sampling of the mesh's boundary serves both). `query` as for
-    `_interface_distances`."""
+    `_interface_distances`; `image`: the `_BinaryImageSide` of `R`, if already computed."""
     H, W = R.shape
     if len(ma) == 0 and len(crack) == 0:
         return {}
-    x = R == 1
-    contour_x = inner_gradient(x, footprint="cross")
-    contour_c = inner_gradient(~x, footprint="cross")
+    img = _BinaryImageSide(R) if image is None else image
     to_mesh = _NearSegments(ma, mb, (H, W))
-    near_x, near_c = _NearCentres(contour_x, R, 1, 0), _NearCentres(contour_c, R, 0, 1)
+    near_x = _NearCentres(lambda: img.rasters()[0], R, 1, 0)
+    near_c = _NearCentres(lambda: img.rasters()[1], R, 0, 1)
     if query is None:
-        centres = np.argwhere(contour_x | contour_c).astype(np.float64)
+        centres = img.centres
         qa, qb, qcrack = ma, mb, crack
     else:
         qm, qc, (r0, r1, c0, c1) = query
         box = np.zeros((H, W), bool)
         box[r0:r1, c0:c1] = True
-        centres = np.argwhere((contour_x | contour_c) & box).astype(np.float64)
+        centres = np.argwhere(img.contour & box).astype(np.float64)
         qa, qb, qcrack = ma[qm], mb[qm], crack[qc]
     f_c = pool.submit(
         _hausdorff_to_curve, centres, qa, qb, h, to_curve=to_mesh,
         to_points=lambda q: np.maximum(near_x(q), near_c(q)),
     )  # fmt: skip
-    to_crack = _NearCrack(x)
-    hd_i = _hausdorff_curves(qcrack[:, 0], qcrack[:, 1], qa, qb, h, to_1=to_crack, to_2=to_mesh)
+    hd_i = _hausdorff_curves(
+        qcrack[:, 0], qcrack[:, 1], qa, qb, h, to_1=img.to_crack, to_2=to_mesh
+    )
     return {
         f"{values[0]}|{values[1]}": {
             "hausdorff_interpixel": hd_i,
@@ -1385,10 +1509,11 @@ def _adjacency(values, LL, c_pair, m_pair) -> dict:
     }
 
 
-def _junctions(R, mesh, rank_of_tri, LL) -> dict:
-    """Image junctions against mesh vertices where three labels (or two on the border) meet."""
-    ji = _image_junctions(R)
-    jm = _mesh_junctions(mesh, rank_of_tri, LL)
+def _junctions(R, mesh, rank_of_tri, LL, ji=None, vl=None) -> dict:
+    """Image junctions against mesh vertices where three labels (or two on the border) meet
+    (`ji`: `_image_junctions(R)`, `vl`: `_vertex_labels`, if already computed)."""
+    ji = _image_junctions(R) if ji is None else ji
+    jm = _mesh_junctions(mesh, rank_of_tri, LL, vl=vl)
     d_im = cKDTree(jm).query(ji)[0] if len(jm) and len(ji) else np.full(len(ji), np.inf)
     d_mi = cKDTree(ji).query(jm)[0] if len(jm) and len(ji) else np.full(len(jm), np.inf)
     dist = float(max(d_im.max(initial=0.0), d_mi.max(initial=0.0)))
@@ -1400,14 +1525,40 @@ def _junctions(R, mesh, rank_of_tri, LL) -> dict:
     }
 
 
+class _PairImageSide:
+    """What `_interface_distances` measures the mesh against, from the image alone: the
+    distance to each pair's cracks, and the contour centres along each pair (the two pixels of
+    every crack edge) with the pair and the rank of each."""
+
+    def __init__(self, R, LL, crack, c_pair, c_pix):
+        H, W = R.shape
+        self.to_crack = _PairSegments(crack[:, 0], crack[:, 1], c_pair, (H, W))
+        cp = np.concatenate([c_pix[:, 0], c_pix[:, 1]])
+        cpair = np.concatenate([c_pair, c_pair])
+        key = np.unique((cp[:, 0] * W + cp[:, 1]) * (LL * LL) + cpair)
+        self.cpair = key % (LL * LL)
+        pix = key // (LL * LL)
+        self.centres = np.stack([pix // W, pix % W], 1).astype(np.float64)
+        self.crank = R[pix // W, pix % W].astype(np.int64)
+        self.LL = LL
+        self._slow = None
+
+    def slow(self):
+        """Distance to the centres of a pair and label (``pair * LL + rank``), any distance."""
+        if self._slow is None:
+            self._slow = _PairPoints(self.centres, self.cpair * self.LL + self.crank)
+        return self._slow
+
+
 def _interface_distances(
-    R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h, query=None
+    R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h, query=None, image=None
 ) -> dict:
     """Per pair of labels: the two Hausdorff distances (upper bounds) of the mesh's interface.
 
     `query`, if given, is ``(mesh_sel, crack_sel, (r0, r1, c0, c1))``: only the mesh segments
     and cracks selected and the contour centres in rows r0:r1, columns c0:c1 are measured; all
-    of them are targets (a periodic tile in its wrapped window, `_torus`)."""
+    of them are targets (a periodic tile in its wrapped window, `_torus`). `image`: the
+    `_PairImageSide` of `R` and the cracks, if already computed."""
     H, W = R.shape
     if query is None:
         qm = np.ones(len(ma), bool)
@@ -1416,17 +1567,10 @@ def _interface_distances(
     else:
         qm, qc, box = query
     L = LL - 1
+    img = _PairImageSide(R, LL, crack, c_pair, c_pix) if image is None else image
     to_mesh = _PairSegments(ma, mb, m_pair, (H, W))
     crack_a, crack_b = crack[:, 0], crack[:, 1]
-    to_crack = _PairSegments(crack_a, crack_b, c_pair, (H, W))
-    # contour centres along each pair: the two pixels of every crack edge
-    cp = np.concatenate([c_pix[:, 0], c_pix[:, 1]])
-    cpair = np.concatenate([c_pair, c_pair])
-    key = np.unique((cp[:, 0] * W + cp[:, 1]) * (LL * LL) + cpair)
-    cpair = key % (LL * LL)
-    pix = key // (LL * LL)
-    centres = np.stack([pix // W, pix % W], 1).astype(np.float64)
-    crank = R[pix // W, pix % W].astype(np.int64)
+    to_crack, centres, cpair, crank = img.to_crack, img.centres, img.cpair, img.crank
     pairs = np.unique(np.r_[m_pair, c_pair])
     idx = {int(p): k for k, p in enumerate(pairs)}
     n_p = len(pairs)
@@ -1454,14 +1598,13 @@ def _interface_distances(
         acc(worst_c, cpair[inbox], to_mesh(centres[inbox], cpair[inbox]))
     # mesh -> centres of both labels of the pair
     lo_r, hi_r = qmp // LL, qmp % LL
-    slow = _PairPoints(centres, cpair * LL + crank) if len(centres) else None
 
     def to_centres(q, s, own_r, other_r):
         d = near_centre_distance(q, R, own_r[s], other_r[s])
         far = d >= 1.0
-        if far.any() and slow is not None:
+        if far.any() and len(centres):
             code = qmp[s[far]] * LL + own_r[s[far]]
-            d[far] = slow(q[far], code)
+            d[far] = img.slow()(q[far], code)
         return d
 
     for own_r, other_r in ((lo_r, hi_r), (hi_r, lo_r)):
