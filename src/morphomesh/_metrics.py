@@ -1039,7 +1039,6 @@ class ImageSide:
         return self._pairs
 
 
-
 def fidelity_report(
     mesh: Mesh,
     labels,
@@ -1481,9 +1480,7 @@ def _binary_interface(R, values, ma, mb, crack, h, pool, query=None, image=None)
         _hausdorff_to_curve, centres, qa, qb, h, to_curve=to_mesh,
         to_points=lambda q: np.maximum(near_x(q), near_c(q)),
     )  # fmt: skip
-    hd_i = _hausdorff_curves(
-        qcrack[:, 0], qcrack[:, 1], qa, qb, h, to_1=img.to_crack, to_2=to_mesh
-    )
+    hd_i = _hausdorff_curves(qcrack[:, 0], qcrack[:, 1], qa, qb, h, to_1=img.to_crack, to_2=to_mesh)
     return {
         f"{values[0]}|{values[1]}": {
             "hausdorff_interpixel": hd_i,
@@ -1570,7 +1567,7 @@ def _interface_distances(
     img = _PairImageSide(R, LL, crack, c_pair, c_pix) if image is None else image
     to_mesh = _PairSegments(ma, mb, m_pair, (H, W))
     crack_a, crack_b = crack[:, 0], crack[:, 1]
-    to_crack, centres, cpair, crank = img.to_crack, img.centres, img.cpair, img.crank
+    to_crack, centres, cpair = img.to_crack, img.centres, img.cpair
     pairs = np.unique(np.r_[m_pair, c_pair])
     idx = {int(p): k for k, p in enumerate(pairs)}
     n_p = len(pairs)
