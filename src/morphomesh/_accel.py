@@ -10,7 +10,8 @@
   boundary and to the inter-pixel boundary (`metrics._NearSegments`, `metrics._NearCrack`);
 - ``near_pair_segments``, ``near_pair_centres``: the same per pair of labels, and the distance
   to a label's contour pixel centres along a neighbour (`metrics._PairSegments`,
-  `_centres.near_centre_distance`).
+  `_centres.near_centre_distance`);
+- ``near_lists``: the (pixel, segment) pairs of `metrics._NearSegments`' per-pixel lists.
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -141,6 +142,8 @@ def _smoke(K: dict) -> None:
     K["near_pair_centres"](pos[:1], ras, z, z + 1, d)
     ns = np.array([2], np.int64)
     K["sample_segments"](pos[:1], pos[1:2], ns, np.zeros((2, 2)), np.zeros(2, np.int64))
+    lo2 = np.zeros((1, 2), np.int64)
+    K["near_lists"](pos[:1], pos[1:2], lo2, one, one, 4, 1.7, np.zeros(1, np.int64), z)
 
 
 def _build(numba, cache: bool) -> dict:
@@ -159,6 +162,7 @@ def _build(numba, cache: bool) -> dict:
         "near_segments": jit(_near_segments_kernel),
         "near_crack": jit(_near_crack_kernel),
         "sample_segments": jit(_sample_segments_kernel),
+        "near_lists": jit(_near_lists_kernel),
     }
 
 
@@ -574,6 +578,35 @@ def _near_crack_kernel(q, h, v, out):
                         d_along = max(abs(along - j) - 0.5, 0.0)
                         best = min(best, math.sqrt(d_across * d_across + d_along * d_along))
         out[k] = best
+
+
+def _near_lists_kernel(a, b, lo, nr, nc, gw, reach, keys, segs):
+    """`metrics._NearSegments`' (cell, segment) pairs: for each segment, the pixel centres of
+    its box (`lo`, `nr` rows by `nc` columns, row by row) within `reach` of it, as cell keys
+    ``(r + 1) * gw + c + 1``, segment after segment, in `keys` and `segs` (only counted when
+    `keys` is empty); returns how many."""
+    n = 0
+    fill = keys.shape[0] > 0
+    for s in range(a.shape[0]):
+        abr = b[s, 0] - a[s, 0]
+        abc = b[s, 1] - a[s, 1]
+        ll = abr * abr + abc * abc
+        den = ll if ll > 0 else 1.0
+        for k in range(nr[s] * nc[s]):
+            r = lo[s, 0] + k // nc[s]
+            c = lo[s, 1] + k % nc[s]
+            qr = float(r) - a[s, 0]
+            qc = float(c) - a[s, 1]
+            t = (qr * abr + qc * abc) / den
+            t = min(max(t, 0.0), 1.0)
+            dr = qr - t * abr
+            dc = qc - t * abc
+            if math.sqrt(dr * dr + dc * dc) <= reach:
+                if fill:
+                    keys[n] = (r + 1) * gw + (c + 1)
+                    segs[n] = s
+                n += 1
+    return n
 
 
 @contextmanager

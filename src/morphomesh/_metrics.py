@@ -288,6 +288,15 @@ class _NearSegments:
         keys, segs = [], []
         ends = np.cumsum(cnt)
         s0 = 0
+        K = kernels(int(ends[-1]) if len(ends) else 0)
+        if K is not None:  # the same pairs in the same order, without the temporaries
+            a64, b64 = np.ascontiguousarray(a, np.float64), np.ascontiguousarray(b, np.float64)
+            lo = np.ascontiguousarray(lo)
+            args = (a64, b64, lo, nr, nc, self.gw, reach)
+            n = K["near_lists"](*args, np.zeros(0, np.int64), np.zeros(0, np.int64))
+            keys, segs = [np.empty(n, np.int64)], [np.empty(n, np.int64)]
+            K["near_lists"](*args, keys[0], segs[0])
+            s0 = len(a)
         while s0 < len(a):
             s1 = max(int(np.searchsorted(ends, (ends[s0 - 1] if s0 else 0) + (1 << 22))), s0 + 1)
             sl = np.arange(s0, s1)
@@ -304,7 +313,8 @@ class _NearSegments:
         seg = np.concatenate(segs) if segs else np.zeros(0, np.int64)
         order = np.argsort(key, kind="stable")
         key, self.seg = key[order], seg[order]
-        self.cells, first = np.unique(key, return_index=True)
+        first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else key[:0]
+        self.cells = key[first]  # `np.unique(key, return_index=True)` of the sorted keys
         # starts over the listed cells, plus one empty slot for every cell not listed
         self.starts = np.r_[first, len(key), len(key)].astype(np.int64)
 
@@ -1134,15 +1144,13 @@ def fidelity_report(
             f_img = None
         else:  # the image's figures, while the mesh's first ones are computed
             f_img = pool.submit(ImageSide, order, conn, periodic=periodic)
+        f_q = pool.submit(timed, "quality", _quality, mesh, min_angle_bound)
         rank_of_tri, known = _ranks_of_triangles(mesh, values)
         LL = L + 1
-
-        min_angle, radius_ratio, area_t, ang = timed("quality", _quality, mesh, min_angle_bound)
         edges, etri, count, forward = timed(
             "edges", edge_table, mesh.triangles, mesh.n_points, directions=True
         )
         table = edges, etri, count
-        conformity = timed("conformity", _conformity, mesh, area_t, ang, table, forward, known)
 
         # the mesh's edges between two labels (a periodic mesh's are found on the torus, by
         # `torus_checks`)
@@ -1153,15 +1161,23 @@ def fidelity_report(
             differ = both & (ra != rb)
             m_pair = (np.minimum(ra, rb) * LL + np.maximum(ra, rb))[differ]
             ma, mb = mesh.points[edges[differ, 0]], mesh.points[edges[differ, 1]]
-        comp, n_comp = timed("mesh components", _triangle_components, mesh, table)
-        vl = timed("vertex labels", _vertex_labels, mesh, rank_of_tri, LL)
         if f_img is not None:
             image = f_img.result()
-        for k, v in image.timings.items():
-            spent[k] = spent.get(k, 0.0) + v
-        area = _areas(image.pixels, values, rank_of_tri, area_t)
         if not periodic:
             crack, c_pair, c_pix = image.crack, image.c_pair, image.c_pix
+        binary = not periodic and L == 2 and bool(np.all(known))
+        if binary:  # its distances from the mesh start in the pool now
+            hd = timed(
+                "hausdorff", _BinaryInterface, R, values, ma, mb, crack, h, pool,
+                image=image.binary(),
+            )  # fmt: skip
+        comp, n_comp = timed("mesh components", _triangle_components, mesh, table)
+        vl = timed("vertex labels", _vertex_labels, mesh, rank_of_tri, LL)
+        for k, v in image.timings.items():
+            spent[k] = spent.get(k, 0.0) + v
+        min_angle, radius_ratio, area_t, ang = f_q.result()
+        conformity = timed("conformity", _conformity, mesh, area_t, ang, table, forward, known)
+        area = _areas(image.pixels, values, rank_of_tri, area_t)
 
         def pixels():
             """Pixel centres in a triangle of their own label: by a sweep across the interfaces
@@ -1188,11 +1204,8 @@ def fidelity_report(
         f_topo = None if periodic else pool.submit(timed, "topology", topology_counts)
         if periodic:  # on the torus, below, with the pixels' components
             interfaces = {}
-        elif L == 2 and np.all(known):
-            interfaces = timed(
-                "hausdorff", _binary_interface, R, values, ma, mb, crack, h, pool,
-                image=image.binary(),
-            )  # fmt: skip
+        elif binary:
+            interfaces = timed("hausdorff", hd.result)
         else:
             interfaces = timed(
                 "hausdorff",
@@ -1456,37 +1469,72 @@ class _BinaryImageSide:
         return self._rasters
 
 
-def _binary_interface(R, values, ma, mb, crack, h, pool, query=None, image=None) -> dict:
+class _BinaryInterface:
     """The two Hausdorff distances of a binary image's one interface (both labels' contour
     centres at once: one sampling of the mesh's boundary serves both). `query` as for
-    `_interface_distances`; `image`: the `_BinaryImageSide` of `R`, if already computed."""
-    H, W = R.shape
-    if len(ma) == 0 and len(crack) == 0:
-        return {}
-    img = _BinaryImageSide(R) if image is None else image
-    to_mesh = _NearSegments(ma, mb, (H, W))
-    near_x = _NearCentres(lambda: img.rasters()[0], R, 1, 0)
-    near_c = _NearCentres(lambda: img.rasters()[1], R, 0, 1)
-    if query is None:
-        centres = img.centres
-        qa, qb, qcrack = ma, mb, crack
-    else:
-        qm, qc, (r0, r1, c0, c1) = query
-        box = np.zeros((H, W), bool)
-        box[r0:r1, c0:c1] = True
-        centres = np.argwhere(img.contour & box).astype(np.float64)
-        qa, qb, qcrack = ma[qm], mb[qm], crack[qc]
-    f_c = pool.submit(
-        _hausdorff_to_curve, centres, qa, qb, h, to_curve=to_mesh,
-        to_points=lambda q: np.maximum(near_x(q), near_c(q)),
-    )  # fmt: skip
-    hd_i = _hausdorff_curves(qcrack[:, 0], qcrack[:, 1], qa, qb, h, to_1=img.to_crack, to_2=to_mesh)
-    return {
-        f"{values[0]}|{values[1]}": {
-            "hausdorff_interpixel": hd_i,
-            "hausdorff_contour": f_c.result(),
+    `_interface_distances`; `image`: the `_BinaryImageSide` of `R`, if already computed.
+
+    Made, it starts the distances from the mesh's boundary to the image's sets in `pool`;
+    `result` then lists the mesh's segments per pixel and measures the image's sets against
+    them in the calling thread, and returns the figures."""
+
+    def __init__(self, R, values, ma, mb, crack, h, pool, query=None, image=None):
+        H, W = R.shape
+        self.empty = len(ma) == 0 and len(crack) == 0
+        if self.empty:
+            return
+        img = _BinaryImageSide(R) if image is None else image
+        near_x = _NearCentres(lambda: img.rasters()[0], R, 1, 0)
+        near_c = _NearCentres(lambda: img.rasters()[1], R, 0, 1)
+        if query is None:
+            centres = img.centres
+            qa, qb, qcrack = ma, mb, crack
+        else:
+            qm, qc, (r0, r1, c0, c1) = query
+            box = np.zeros((H, W), bool)
+            box[r0:r1, c0:c1] = True
+            centres = np.argwhere(img.contour & box).astype(np.float64)
+            qa, qb, qcrack = ma[qm], mb[qm], crack[qc]
+        # mesh -> contour centres of both labels, mesh -> inter-pixel boundary
+        self.f_mc = self.f_mk = None
+        if len(qa) and len(centres):
+            to_centres = lambda q: np.maximum(near_x(q), near_c(q))  # noqa: E731
+            self.f_mc = pool.submit(_sup_along, qa, qb, to_centres, h)
+        if len(qa) and len(qcrack):
+            self.f_mk = pool.submit(_sup_along, qa, qb, img.to_crack, h)
+        self.args = R.shape, values, ma, mb, centres, qa, qcrack, h
+
+    def result(self) -> dict:
+        if self.empty:
+            return {}
+        shape, values, ma, mb, centres, qa, qcrack, h = self.args
+        to_mesh = _NearSegments(ma, mb, shape)
+        n_m = len(qa)
+
+        def both_ways(n_other, other_to_mesh, f_mesh_to_other):
+            """As `_hausdorff_to_curve` and `_hausdorff_curves`: 0 when both sets are empty,
+            inf when one is."""
+            if n_other == 0 and n_m == 0:
+                return 0.0
+            if n_other == 0 or n_m == 0:
+                return float("inf")
+            return float(max(other_to_mesh(), f_mesh_to_other.result()))
+
+        hd_c = both_ways(len(centres), lambda: to_mesh(centres).max(), self.f_mc)
+        hd_i = both_ways(
+            len(qcrack), lambda: _sup_along(qcrack[:, 0], qcrack[:, 1], to_mesh, h), self.f_mk
+        )
+        return {
+            f"{values[0]}|{values[1]}": {
+                "hausdorff_interpixel": hd_i,
+                "hausdorff_contour": hd_c,
+            }
         }
-    }
+
+
+def _binary_interface(R, values, ma, mb, crack, h, pool, query=None, image=None) -> dict:
+    """`_BinaryInterface`'s figures."""
+    return _BinaryInterface(R, values, ma, mb, crack, h, pool, query, image).result()
 
 
 def _adjacency(values, LL, c_pair, m_pair) -> dict:

@@ -10,7 +10,7 @@ import numpy as np
 
 from ._graph import BoundaryGraph, boundary_graph, label_order
 from ._mesh import Mesh
-from ._metrics import FidelityReport, fidelity_report
+from ._metrics import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
 from ._morphology import ThinZones, label_contour, label_thin_zones
 from ._points import InteriorPoints, label_interior_points
 from ._pslg import PSLG, build_pslg
@@ -202,6 +202,11 @@ class MeshResult:
     report : FidelityReport or None
     timings : dict
         Seconds per stage.
+    report_timings : dict
+        Seconds per check of the report (see `fidelity_report`); the checks of the image
+        alone (keys ending in ': image') run in a background thread while the mesh is built,
+        and ``'during the mesh'`` is how long that thread worked (not part of
+        ``timings['report']``).
 
     Fields after the stage given as ``until=`` are None. With ``periodic=True`` the contour,
     thin zones and skeletons are the tile's, while `graph` and `remarkable` are those of the
@@ -223,6 +228,7 @@ class MeshResult:
     mesh: Mesh | None
     report: FidelityReport | None
     timings: dict = field(default_factory=dict)
+    report_timings: dict = field(default_factory=dict)
 
     @property
     def loops(self) -> BoundaryGraph | None:
@@ -422,6 +428,11 @@ def _checked(image, params, kwargs, max_memory) -> MeshParams:
     return p
 
 
+#: The stage from which the report's image side runs in a background thread: the stages before
+#: it keep both cores busy (the skeletons of both phases, the thin-zone erosions) already.
+IMAGE_SIDE_FROM = "boundary graph"
+
+
 def _steps(lab, x, p, report, until):
     """The stages of the one code path: a binary mask is the label image 0/1."""
     if until is not None and until not in STAGES:
@@ -450,12 +461,30 @@ def _steps(lab, x, p, report, until):
         clock[0] = now
         return out
 
+    # the report's figures of the image alone (components, cracks, junctions, contour
+    # centres) in a background thread while the mesh is built: the second core is mostly idle
+    # there. The report still measures the mesh itself, against these.
+    image_side = None
+
+    def start_image_side():
+        from concurrent.futures import ThreadPoolExecutor
+
+        background = ThreadPoolExecutor(max_workers=1, thread_name_prefix="morphomesh-image")
+        future = background.submit(ImageSide, order, conn, periodic=p.periodic)
+        background.shutdown(wait=False)
+        return future
+
     def fidelity():
         target = x if x is not None else lab
+        spent: dict = {}
+        image = image_side.result() if image_side is not None else None
         rep = fidelity_report(
-            done["mesh"], target, connectivity=conn, min_angle_bound=p.min_angle, order=order
-        )
-        return dict(report=rep)
+            done["mesh"], target, connectivity=conn, min_angle_bound=p.min_angle, order=order,
+            image=image, timings=spent,
+        )  # fmt: skip
+        if image is not None:
+            spent["during the mesh"] = image.seconds
+        return dict(report=rep, report_timings=spent)
 
     def skeletons():
         found = label_skeletons(order, max_depth=p.max_depth)
@@ -489,8 +518,11 @@ def _steps(lab, x, p, report, until):
         }
     from ._accel import image_hint
 
+    overlap = "report" in names and lab.size <= SIDE_BY_SIDE_PIXELS
     for k, name in enumerate(names):
         yield name, k / n_stages
+        if overlap and name == IMAGE_SIDE_FROM:
+            image_side = start_image_side()
         with image_hint(lab.size):  # small images: the numpy code, no numba to load
             done.update(run(name, table[name]))
     for k in [k for k in done if k.startswith("_")]:
@@ -498,6 +530,7 @@ def _steps(lab, x, p, report, until):
     timings["total"] = sum(timings.values())
     fields = {f: None for f in MeshResult.__dataclass_fields__}
     fields.update(done, labels=lab, mask=x, params=p, timings=timings)
+    fields["report_timings"] = fields["report_timings"] or {}
     return MeshResult(**fields)
 
 
