@@ -243,3 +243,21 @@ def test_small_images_do_not_load_numba():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+def test_segment_lists_kernel_matches_numpy():
+    """`_NearSegments`' per-pixel lists: kernel and numpy, the same pairs in the same order."""
+    from morphomesh._metrics import _NearSegments, phase_boundary
+
+    mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=3)
+    res = morphomesh.mesh_image(mask, report=False)
+    lx = phase_boundary(res.mesh)
+    a, b = res.mesh.points[lx[:, 0]], res.mesh.points[lx[:, 1]]
+    a = np.concatenate([a, [[-0.5, -0.5], [3.0, 3.0]]])  # a corner and a point-like segment
+    b = np.concatenate([b, [[-0.5, 199.5], [3.0, 3.0]]])
+    fast = _NearSegments(a, b, mask.shape)
+    with _accel.numpy_only():
+        slow = _NearSegments(a, b, mask.shape)
+    for name in ("seg", "cells", "starts"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+    assert len(fast.seg) > 20 * len(a)

@@ -219,3 +219,42 @@ def test_the_report_says_why_angles_are_under_the_bound():
     assert f"{under} under the requested 28 deg" in res.report.summary()
     rep = fidelity_report(res.mesh, res.mask)  # no bound given: nothing said
     assert "bound" not in rep.min_angle and "requested" not in rep.summary()
+
+
+def test_report_with_the_image_side_given_is_the_same_and_still_catches_broken_meshes():
+    """The pipeline hands the report its image's figures (computed in a background thread from
+    the image alone); the mesh is still measured itself: the same report as without them, and
+    a broken mesh fails the same way."""
+    from morphomesh._graph import label_order
+    from morphomesh._metrics import ImageSide
+
+    from .conftest import ring
+
+    x = ring()
+    res = mesh_image(x)
+    order = label_order(x)
+    image = ImageSide(order, 2)
+    assert res.report.to_dict() == fidelity_report(res.mesh, x, min_angle_bound=28).to_dict()
+    assert fidelity_report(res.mesh, x, order=order, image=image, min_angle_bound=28).to_dict() == (
+        res.report.to_dict()
+    )
+    assert res.report_timings["during the mesh"] > 0
+    m = res.mesh
+    cen = m.points[m.triangles].mean(1)
+    flip = (m.phase == 1) & (np.hypot(cen[:, 0] - 32, cen[:, 1] - 48) < 5)
+    bad = dataclasses.replace(m, phase=np.where(flip, 0, m.phase))
+    for rep in (fidelity_report(bad, x, order=order, image=image), fidelity_report(bad, x)):
+        assert not rep.ok and rep.pixel_disagreement > 0 and rep.hausdorff_interpixel > 1.0
+    moved = m.points.copy()
+    far_side = [x.shape[0] - 0.5, x.shape[1] - 0.5]
+    inner = ~np.isclose(moved, -0.5).any(1) & ~np.isclose(moved, far_side).any(1)
+    moved[inner] += 2.5  # every vertex inside the rectangle moved off the pixels
+    shifted = dataclasses.replace(m, points=moved)
+    rep = fidelity_report(shifted, x, order=order, image=image)
+    assert rep.to_dict() == fidelity_report(shifted, x).to_dict() and not rep.ok
+    # figures of another image are not used: the report computes its own
+    other = ImageSide(label_order(np.roll(x, 3, axis=1)), 2)
+    assert (
+        fidelity_report(m, x, order=order, image=other, min_angle_bound=28).to_dict()
+        == res.report.to_dict()
+    )
