@@ -95,9 +95,16 @@ def run_one(size: int, report: bool, repeat: int = 3) -> dict:
         default = np.inf
         for _ in range(repeat):  # the default call: the report included
             t0 = time.perf_counter()
-            mesh_image(mask)
-            default = min(default, time.perf_counter() - t0)
+            run = mesh_image(mask)
+            t = time.perf_counter() - t0
+            if t < default:
+                default, best_run = t, run
         out["default_time"] = default
+        # the report's image side runs in a background thread while the mesh is built: how
+        # long it worked there, and how long the report stage took after the mesh
+        out["default_report_after_mesh"] = best_run.timings.get("report", 0.0)
+        out["default_report_during_mesh"] = best_run.report_timings.get("during the mesh", 0.0)
+        out["default_mesh_stages"] = best_run.timings["total"] - out["default_report_after_mesh"]
         out["peak_rss_default_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
         best, checks = np.inf, {}
         for _ in range(repeat):
@@ -171,24 +178,33 @@ def main(argv=None) -> int:
     if not args.no_report:
         print()
         print("The default call mesh_image(mask), report included, against the baseline")
-        print(f"{'size':>6} {'default s':>10} {'base s':>8} {'ratio':>6} {'peak MB':>8}")
+        print(
+            "(mesh: its stages in that call; report: the stage after the mesh; during: the "
+            "report's image side, run in a background thread while the mesh was built)"
+        )
+        print(
+            f"{'size':>6} {'default s':>10} {'base s':>8} {'ratio':>6} {'mesh s':>7} "
+            f"{'report s':>9} {'during s':>9} {'peak MB':>8}"
+        )
         for r in rows:
             b = r["baseline"]["time"]
             print(
                 f"{r['size']:>6} {r['default_time']:>10.3f} {b:>8.3f} "
-                f"{r['default_time'] / b:>6.2f} {r['peak_rss_default_mb']:>8.0f}"
+                f"{r['default_time'] / b:>6.2f} {r['default_mesh_stages']:>7.3f} "
+                f"{r['default_report_after_mesh']:>9.3f} {r['default_report_during_mesh']:>9.3f} "
+                f"{r['peak_rss_default_mb']:>8.0f}"
             )
         print()
         names = list(rows[0]["report_checks"])
-        print("Report: seconds per check (side by side in threads: they may add up to more)")
-        print(f"{'size':>6} " + " ".join(f"{n[:10]:>10}" for n in names) + f" {'wall':>7}")
+        print(
+            "Report alone, fidelity_report(mesh, mask): seconds per check (side by side in "
+            "threads: they may add up to more than the wall time; ': image' marks the checks "
+            "of the image alone, those the default call runs during the mesh)"
+        )
         for r in rows:
             c = r["report_checks"]
-            print(
-                f"{r['size']:>6} "
-                + " ".join(f"{c.get(n, 0.0):>10.3f}" for n in names)
-                + f" {r['report_time']:>7.3f}"
-            )
+            print(f"{r['size']:>6} " + ", ".join(f"{n} {c.get(n, 0.0):.3f}" for n in names))
+            print(f"{'':>6} wall {r['report_time']:.3f}")
         print()
         print("Fidelity (report computed after the timing)")
         print(
