@@ -76,3 +76,37 @@ def test_interior_density_follows_the_thin_zones():
     for phase in (0, 1):  # P(X), then P(Xᶜ)
         d1, d2, d4 = (density[f][phase] for f in (1, 2, 4))
         assert d1 < d2 < d4, (phase, density)
+
+
+def test_thin_clearance_reach_is_the_square_maximum_filter():
+    """The PSLG segments near a thin zone are those with a sample whose pixel has a thin pixel
+    in the (2k + 1)² square around it: the maximum filter of the thin mask (image border
+    included), read at the samples only."""
+    from scipy import ndimage as ndi
+
+    from morphomesh._geometry import sample_segments
+    from morphomesh._points import _thin_clearance
+
+    rng = np.random.default_rng(1)
+    H, W = 70, 90
+    R = (rng.random((H, W)) < 0.5).astype(np.int32)
+    thin = np.zeros((H, W), bool)
+    thin[rng.integers(0, H, 40), rng.integers(0, W, 40)] = True
+    thin[0, 5] = thin[H - 1, W - 1] = thin[30, 0] = True  # on the border too
+    vertices = rng.uniform(-0.5, [H - 0.5, W - 0.5], (120, 2))
+    segments = np.c_[np.arange(0, 120, 2), np.arange(1, 120, 2)]
+    (flat, keep), avoid = _thin_clearance(R, thin, vertices, segments, 2.0, 0.8, 6.0)
+    # the reference: the maximum filter over the whole image
+    a, b = vertices[segments[:, 0]], vertices[segments[:, 1]]
+    k = int(np.ceil(float(keep.max()) + 1.5))
+    reach = ndi.maximum_filter(thin.view(np.uint8), size=2 * k + 1).view(bool)
+    pts, owner = sample_segments(a, b, 1.0)
+    i = np.clip(np.rint(pts[:, 0]).astype(np.int64), 0, H - 1)
+    j = np.clip(np.rint(pts[:, 1]).astype(np.int64), 0, W - 1)
+    near = np.unique(owner[reach[i, j]])
+    assert 0 < len(near) < len(segments)
+    from morphomesh._points import sample_segments as coarse_samples
+
+    coarse = coarse_samples(vertices, segments, 0.5 * 0.8 * 6.0)
+    close, _ = sample_segments(a[near], b[near], 0.5 * float(keep.min()))
+    np.testing.assert_array_equal(avoid, np.concatenate([coarse, close]))

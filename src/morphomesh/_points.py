@@ -415,17 +415,17 @@ def _thin_clearance(R, thin, vertices, segments, radius, beta, spacing):
     at the thin pixels (their sorted flat indices, the values) and the PSLG sampled finely
     enough for it.
     """
-    from scipy import ndimage as ndi
-
     from ._geometry import sample_segments as samples_of
 
     H, W = R.shape
     px = np.argwhere(thin)
     a, b = vertices[segments[:, 0]], vertices[segments[:, 1]]
     # distance of each thin pixel to the PSLG, from samples every px (within 1/2 px)
-    dist = cKDTree(samples_of(a, b, 1.0)[0]).query(px.astype(np.float64), workers=-1)[0]
+    pts, owner = samples_of(a, b, 1.0)
+    dist = cKDTree(pts).query(px.astype(np.float64), workers=-1)[0]
     half = dist.copy()
-    pairs = cKDTree(px).query_pairs(radius, output_type="ndarray")
+    thin_tree = cKDTree(px)
+    pairs = thin_tree.query_pairs(radius, output_type="ndarray")
     if len(pairs):
         i, j = pairs[:, 0], pairs[:, 1]
         same = R[px[i, 0], px[i, 1]] == R[px[j, 0], px[j, 1]]
@@ -438,11 +438,12 @@ def _thin_clearance(R, thin, vertices, segments, radius, beta, spacing):
     keep = np.minimum(np.maximum(beta * np.minimum(half, spacing), 1.0), beta * spacing)
     flat = px[:, 0] * W + px[:, 1]  # argwhere's order: sorted
     k = int(np.ceil(float(keep.max()) + 1.5))  # a square around each thin pixel holds its reach
-    reach = ndi.maximum_filter(thin.view(np.uint8), size=2 * k + 1).view(bool)
-    pts, owner = samples_of(a, b, 1.0)
     i = np.clip(np.rint(pts[:, 0]).astype(np.int64), 0, H - 1)
     j = np.clip(np.rint(pts[:, 1]).astype(np.int64), 0, W - 1)
-    near = np.unique(owner[reach[i, j]])
+    # the samples whose pixel has a thin pixel in the (2k + 1)² square around it (the square's
+    # maximum filter of `thin`, read at the samples only): Chebyshev distance at most k
+    cheb = thin_tree.query(np.c_[i, j], p=np.inf, distance_upper_bound=k + 0.5, workers=-1)[0]
+    near = np.unique(owner[np.isfinite(cheb)])
     coarse = sample_segments(vertices, segments, 0.5 * beta * spacing)
     close, _ = samples_of(a[near], b[near], 0.5 * float(keep.min()))
     return (flat, keep), np.concatenate([coarse, close])
