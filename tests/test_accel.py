@@ -261,3 +261,29 @@ def test_segment_lists_kernel_matches_numpy():
     for name in ("seg", "cells", "starts"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
     assert len(fast.seg) > 20 * len(a)
+
+
+@pytest.mark.parametrize("sample", ["micrograph", "nuclei"])
+def test_pixel_sweep_kernel_matches_numpy(sample):
+    """The report's sweep of the pixel rows across the interfaces: kernel and numpy."""
+    from morphomesh._graph import label_order
+    from morphomesh._metrics import (
+        _ranks_of_triangles,
+        _sweep_pixel_ranks,
+        _triangle_components,
+        edge_table,
+    )
+
+    img = morphomesh.load_sample(sample)[:180, :200]
+    mesh = (mesh_labels if img.dtype != bool else morphomesh.mesh_image)(img, report=False).mesh
+    order = label_order(img)
+    rank_of_tri, _ = _ranks_of_triangles(mesh, order.values)
+    table = edge_table(mesh.triangles, mesh.n_points)
+    comp, _ = _triangle_components(mesh, table)
+    fast = _sweep_pixel_ranks(mesh, rank_of_tri, comp, table, order.ranks)
+    with _accel.numpy_only():
+        slow = _sweep_pixel_ranks(mesh, rank_of_tri, comp, table, order.ranks)
+    for f, s in zip(fast, slow, strict=True):
+        assert f.dtype == s.dtype
+        np.testing.assert_array_equal(f, s)
+    assert fast[0].mean() > 0.99 and (fast[1] >= 0).mean() > 0.99

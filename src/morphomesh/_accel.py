@@ -11,7 +11,9 @@
 - ``near_pair_segments``, ``near_pair_centres``: the same per pair of labels, and the distance
   to a label's contour pixel centres along a neighbour (`metrics._PairSegments`,
   `_centres.near_centre_distance`);
-- ``near_lists``: the (pixel, segment) pairs of `metrics._NearSegments`' per-pixel lists.
+- ``near_lists``: the (pixel, segment) pairs of `metrics._NearSegments`' per-pixel lists;
+- ``sweep_rows``: the label and component along each pixel row between its crossings of the
+  interfaces (`metrics._sweep_pixel_ranks`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -142,6 +144,8 @@ def _smoke(K: dict) -> None:
     K["near_pair_centres"](pos[:1], ras, z, z + 1, d)
     ns = np.array([2], np.int64)
     K["sample_segments"](pos[:1], pos[1:2], ns, np.zeros((2, 2)), np.zeros(2, np.int64))
+    K["sweep_rows"](z, z, z, z, np.zeros((1, 2), np.int32), np.zeros((1, 2), bool),
+                    np.zeros((1, 2), np.int32))  # fmt: skip
     lo2 = np.zeros((1, 2), np.int64)
     K["near_lists"](pos[:1], pos[1:2], lo2, one, one, 4, 1.7, np.zeros(1, np.int64), z)
 
@@ -163,6 +167,7 @@ def _build(numba, cache: bool) -> dict:
         "near_crack": jit(_near_crack_kernel),
         "sample_segments": jit(_sample_segments_kernel),
         "near_lists": jit(_near_lists_kernel),
+        "sweep_rows": jit(_sweep_rows_kernel),
     }
 
 
@@ -607,6 +612,35 @@ def _near_lists_kernel(a, b, lo, nr, nc, gw, reach, keys, segs):
                     segs[n] = s
                 n += 1
     return n
+
+
+def _sweep_rows_kernel(r, c_first, ranks, comps, R, own, compo):
+    """`metrics._sweep_pixel_ranks`' rows: the crossings sorted by row then column, each
+    setting the rank and component from its column `c_first` on (0 before a row's first);
+    `own` says where that rank is the image's (`R`), `compo` holds the component there (-1
+    elsewhere)."""
+    H, W = R.shape
+    n = r.shape[0]
+    k = 0
+    for row in range(H):
+        cur_r = 0
+        cur_c = 0
+        col = 0
+        while True:
+            stop = W
+            if k < n and r[k] == row:
+                stop = min(max(c_first[k], col), W)
+            for j in range(col, stop):
+                o = cur_r == R[row, j]
+                own[row, j] = o
+                compo[row, j] = cur_c if o else -1
+            col = stop
+            if k < n and r[k] == row:
+                cur_r = ranks[k]
+                cur_c = comps[k]
+                k += 1
+            else:
+                break
 
 
 @contextmanager

@@ -660,9 +660,15 @@ def _sweep_pixel_ranks(mesh: Mesh, rank_of_tri, comp, table, R):
     # only whether each centre is in its own label, and the component there, are kept
     own_px = np.empty((H, W), bool)
     compo = np.empty((H, W), np.int32)
+    K = kernels(H * W)
+    if K is not None:  # one pass over the pixels: the same values, no temporaries
+        K["sweep_rows"](
+            r, c_first, ranks.astype(np.int64), comps.astype(np.int64),
+            np.ascontiguousarray(R), own_px, compo,
+        )  # fmt: skip
     band = max(1, (1 << 22) // (W + 1))
     bounds = np.searchsorted(r, np.arange(0, H + band, band))
-    for k, r0 in enumerate(range(0, H, band)):
+    for k, r0 in enumerate(range(0, H if K is None else 0, band)):
         r1 = min(r0 + band, H)
         i, j = bounds[k], bounds[k + 1]
         flat = (r[i:j] - r0) * (W + 1) + c_first[i:j]
