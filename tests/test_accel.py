@@ -30,12 +30,17 @@ def _masks():
 
 
 @pytest.mark.parametrize("name,mask", list(_masks()), ids=[n for n, _ in _masks()])
-def test_kernels_match_numpy(name, mask):
+def test_kernels_match_numpy(name, mask, monkeypatch):
+    from morphomesh._pslg import _sleeve
+
     res = morphomesh.mesh_image(mask, report=False, until="remarkable points")
     # one thin-contour raster for every label (X's and Xᶜ's thin contours at once)
     d = pg._dense_points(res.graph, res.thin.contour, 2.0, res.remarkable)
     for spacing, tol in ((10.0, 0.9), (4.0, 0.99), (25.0, 0.75)):
         fast = pg._reach(d, spacing, tol, 3.0)
+        with monkeypatch.context() as mp:  # the sleeve scan in two threads, two halves
+            mp.setattr(_sleeve, "PARALLEL_CANDIDATES", 2)
+            np.testing.assert_array_equal(pg._reach(d, spacing, tol, 3.0), fast)
         with _accel.numpy_only():
             slow = pg._reach(d, spacing, tol, 3.0)
             slow_path = pg._choose_path(d, slow)

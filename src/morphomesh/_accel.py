@@ -117,7 +117,7 @@ def _smoke(K: dict) -> None:
     lim = np.array([2, 2, 2], np.int64)
     arc = np.array([0.0, 1.0, 2.0])
     K["reach"](pos, np.zeros((3, 3, 2)), np.zeros((3, 2), bool), arc, arc, lim, 1.0, 0.9, 3.0,
-               0.04, valid)  # fmt: skip
+               0.04, valid, 0, 3)  # fmt: skip
     choice = np.zeros(3, np.int64)
     K["path"](pos, valid, lim, np.array([True, False, True]), 0.5, choice)
     out = np.zeros(1, bool)
@@ -182,12 +182,13 @@ def _pseudo_angle(x, y):
 _pseudo_angle_jit = _pseudo_angle  # replaced by its compiled version in `_build`
 
 
-def _reach_kernel(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, valid):
-    """Fill ``valid[m, t]`` like `pslg._reach` (angular sleeve), candidate by candidate."""
+def _reach_kernel(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, valid, m0,
+                  m1):  # fmt: skip
+    """Fill ``valid[m, t]`` like `pslg._reach` (angular sleeve), candidate by candidate, for
+    the candidates m0 <= m < m1 (each row on its own: two threads may fill two ranges)."""
     pa = _pseudo_angle_jit
-    n = pos.shape[0]
     max_steps = valid.shape[1] - 1
-    for m in range(n):
+    for m in range(m0, m1):
         valid[m, 1] = True
         lim = limit[m]
         if lim <= m + 1:

@@ -39,6 +39,10 @@ def _pseudo_angle(x, y):
     return np.where(x >= 0, p, np.where(y >= 0, 2.0 - p, -2.0 - p))
 
 
+#: From this many candidates on, the compiled sleeve scan runs in two threads.
+PARALLEL_CANDIDATES = 1 << 16
+
+
 def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     """(n, T) bool: ``valid[m, t]`` when candidate m may be joined to m + t by one chord.
 
@@ -58,8 +62,20 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     valid[:, 1] = True
     K = kernels(4 * n)
     if K is not None and n:
-        args = (d.pos, d.chk, d.corner, d.arc, d.warc, limit)
-        K["reach"](*args, float(spacing), float(tol), float(k_max), _CORNER_MARGIN, valid)
+        args = (d.pos, d.chk, d.corner, d.arc, d.warc, limit, float(spacing), float(tol),
+                float(k_max), _CORNER_MARGIN, valid)  # fmt: skip
+        if n < PARALLEL_CANDIDATES:
+            K["reach"](*args, 0, n)
+            return valid
+        # each candidate's row on its own: the two halves side by side (the kernel releases
+        # the GIL)
+        from concurrent.futures import ThreadPoolExecutor
+
+        half = n // 2
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            other = pool.submit(K["reach"], *args, half, n)
+            K["reach"](*args, 0, half)
+            other.result()
         return valid
     alive = np.flatnonzero(limit > np.arange(n) + 1)
     if len(alive) == 0:
