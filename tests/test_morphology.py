@@ -83,3 +83,23 @@ def test_thin_zones_ignore_the_image_border():
 
     tz = label_thin_zones(x.astype(int), 2)
     assert not tz.region[:, :3].any()
+
+
+def test_square_and_diamond_erosions_are_the_distance_transforms():
+    """The slice-AND erosions used for depths (skeleton bands, walked regions) against scipy's
+    chamfer distance transforms, borders either way, radii past the image too."""
+    from scipy import ndimage as ndi
+
+    from morphomesh._morphology import diamond_erosion, square_erosion
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        H, W = rng.integers(1, 30, 2)
+        x = rng.random((H, W)) < rng.uniform(0.3, 0.97)
+        k = int(rng.integers(0, 35))
+        for metric, erode in (("chessboard", square_erosion), ("taxicab", diamond_erosion)):
+            d = ndi.distance_transform_cdt(np.pad(x, 1), metric=metric)[1:-1, 1:-1]
+            assert np.array_equal(erode(x, k, border=False), x & (d > k))
+            if (~x).any():
+                d = ndi.distance_transform_cdt(x, metric=metric)
+                assert np.array_equal(erode(x, k, border=True), x & (d > k))

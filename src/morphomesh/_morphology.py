@@ -193,6 +193,56 @@ def label_contour(ranks) -> np.ndarray:
     return out
 
 
+def _erode_line(x: np.ndarray, k: int, axis: int, border: bool) -> np.ndarray:
+    """AND of `x` over the 2k + 1 pixels centred on each one along `axis` (`border` beyond
+    the array): window ANDs of doubling lengths, then two overlapping windows per pixel."""
+    n = x.shape[axis]
+    k = min(int(k), n)  # a window past both ends of the line sees the whole line anyway
+    if k <= 0:
+        return x.copy()
+    pad = [(0, 0), (0, 0)]
+    pad[axis] = (k, k)
+    a = np.pad(x, pad, constant_values=border)
+    length, span = 2 * k + 1, 1
+    idx = [slice(None), slice(None)]
+
+    def cut(start, stop):
+        idx[axis] = slice(start, stop)
+        return tuple(idx)
+
+    while 2 * span <= length:  # a[i] = AND over [i, i + span) of the padded line
+        a = a[cut(None, -span)] & a[cut(span, None)]
+        span *= 2
+    return a[cut(0, n)] & a[cut(length - span, length - span + n)]
+
+
+def square_erosion(x: np.ndarray, radius: int, *, border: bool) -> np.ndarray:
+    """Erosion of a boolean image by the (2·radius + 1)² square, `border` beyond the image:
+    the pixels whose chessboard distance to the nearest False pixel is above `radius` (a
+    chessboard distance transform's ``depth > radius``, by separable slice ANDs, which release
+    the GIL where scipy's transform does not)."""
+    x = np.asarray(x, bool)
+    return _erode_line(_erode_line(x, radius, 0, border), radius, 1, border)
+
+
+def diamond_erosion(x: np.ndarray, radius: int, *, border: bool) -> np.ndarray:
+    """Erosion of a boolean image by the taxicab ball of `radius` (that many erosions by the
+    cross), `border` beyond the image: the pixels whose taxicab distance to the nearest False
+    pixel is above `radius`."""
+    e = np.array(x, bool)
+    for _ in range(max(int(radius), 0)):
+        p = e
+        e = p.copy()
+        e[1:] &= p[:-1]
+        e[:-1] &= p[1:]
+        e[:, 1:] &= p[:, :-1]
+        e[:, :-1] &= p[:, 1:]
+        if not border:
+            e[[0, -1], :] = False
+            e[:, [0, -1]] = False
+    return e
+
+
 def label_erosion(ranks, radius: float) -> np.ndarray:
     """ε_B(r)(ℓ) for every label at once: the pixels whose disc of radius r holds only their
     own label.

@@ -20,6 +20,7 @@ from ._accel import kernels
 from ._geometry import cell_lists
 from ._geometry import sample_segments as _sample
 from ._light import cKDTree
+from ._morphology import diamond_erosion
 from ._validate import as_mask, check_positive
 
 __all__ = [
@@ -60,6 +61,11 @@ def sample_segments(vertices: np.ndarray, segments: np.ndarray, step: float) -> 
     """Points along every segment of a graph, no farther than `step` apart, vertices included."""
     pts, _ = _sample(vertices[segments[:, 0]], vertices[segments[:, 1]], step)
     return np.concatenate([pts, vertices])
+
+
+#: Up to this many erosions by the cross find the walked part of a region (slice ANDs that
+#: release the GIL, for the two threads); beyond, a distance transform.
+MAX_MARGIN_EROSIONS = 16
 
 
 def hit_and_run(
@@ -146,10 +152,16 @@ def hit_and_run(
         thin_avoid = min(float(thin_avoid), avoid_factor * theta / f)
     stats = {"candidates": 0, "batches": 0}
     if margin > 0:
-        from scipy import ndimage as ndi
+        # taxicab depth (the image border outside) >= margin: ceil(margin) - 1 erosions by the
+        # cross; a distance transform for a wide margin
+        k = math.ceil(margin) - 1
+        if k <= MAX_MARGIN_EROSIONS:
+            deep = diamond_erosion(X, k, border=False)
+        else:
+            from scipy import ndimage as ndi
 
-        depth = ndi.distance_transform_cdt(np.pad(X, 1), metric="taxicab")[1:-1, 1:-1]
-        X = X & ((depth >= margin) | T) if T is not None else X & (depth >= margin)
+            deep = ndi.distance_transform_cdt(np.pad(X, 1), metric="taxicab")[1:-1, 1:-1] >= margin
+        X = X & (deep | T) if T is not None else X & deep
     flat = np.flatnonzero(X)
     if len(flat) == 0:
         return np.zeros((0, 2)), np.zeros(0, bool), stats
@@ -551,7 +563,14 @@ def label_interior_points(
         edge = label_contour(R)
         edge[[0, -1], :] = True
         edge[:, [0, -1]] = True
-        allowed = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1 >= margin
+        # taxicab distance to the edge + 1 >= margin: ceil(margin - 1) - 1 cross erosions
+        k = math.ceil(margin - 1) - 1
+        if k < 0:
+            allowed = np.ones(R.shape, bool)
+        elif k <= MAX_MARGIN_EROSIONS:
+            allowed = diamond_erosion(~edge, k, border=True)
+        else:
+            allowed = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1 >= margin
         if thin is not None:
             allowed |= np.asarray(thin, bool)
     with ThreadPoolExecutor(max_workers=2) as pool:

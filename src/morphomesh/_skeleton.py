@@ -16,7 +16,7 @@ from scipy import ndimage as ndi
 from ._contour import ContourLoops, geodesic_loops
 from ._graph import BoundaryGraph, LabelOrder
 from ._light import cKDTree, skeletonize
-from ._morphology import _differs_within
+from ._morphology import _differs_within, square_erosion
 from ._validate import as_mask, check_connectivity, check_positive
 
 __all__ = [
@@ -64,10 +64,7 @@ def skeletons(mask, *, band: float | None = None) -> tuple[np.ndarray, np.ndarra
         width = check_positive(band, "band")
 
         def restrict(region):
-            depth = ndi.distance_transform_cdt(
-                np.pad(region, 1, constant_values=True), metric="chessboard"
-            )[1:-1, 1:-1]
-            return region & (depth <= width)
+            return _within_band(region, width)
 
     else:
 
@@ -326,11 +323,19 @@ def _opening_angle(loops: ContourLoops, edge: np.ndarray, window: int) -> np.nda
 # ---------------------------------------------------------------------------------------------
 
 
+def _within_band(region: np.ndarray, width: float) -> np.ndarray:
+    """The part of `region` at most `width` (chessboard) from its outside; beyond the array
+    counts as `region` (the image border is no boundary): a chessboard distance transform's
+    ``depth <= width``, by a square erosion (slice ANDs, which release the GIL)."""
+    if region.all():  # no outside: the transform finds no distance, everything is kept
+        return region.copy()
+    return region & ~square_erosion(region, math.floor(width), border=True)
+
+
 def _band_skeleton(region: np.ndarray, width: float) -> np.ndarray:
     """Skeleton of the part of `region` at most `width` (chessboard) from its outside; beyond
     the array counts as `region` (the image border is no boundary)."""
-    depth = ndi.distance_transform_cdt(np.pad(region, 1, constant_values=True), metric="chessboard")
-    return skeleton(region & (depth[1:-1, 1:-1] <= width))
+    return skeleton(_within_band(region, width))
 
 
 def _depth(max_depth, shape) -> float:
@@ -387,7 +392,10 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
     # S(ℓ) lies inside ℓ: each label is thinned on its bounding box, restricted to the band
     # (the chessboard distance to another label, one transform for all labels)
     contour8 = _differs_within(R, np.ones((3, 3), bool))
-    near = ndi.distance_transform_cdt(~contour8, metric="chessboard") < band
+    # chessboard distance < band: within ceil(band) - 1 of the contour (a square dilation)
+    near = np.ones(R.shape, bool)
+    if contour8.any():
+        near = ~square_erosion(~contour8, math.ceil(band) - 1, border=True)
     slices = ndi.find_objects(R.astype(np.int64) + 1)
 
     def one(k):
