@@ -103,3 +103,20 @@ def test_square_and_diamond_erosions_are_the_distance_transforms():
             if (~x).any():
                 d = ndi.distance_transform_cdt(x, metric=metric)
                 assert np.array_equal(erode(x, k, border=True), x & (d > k))
+
+
+def test_sliced_binary_morphology_is_scipys():
+    from scipy import ndimage as ndi
+
+    from morphomesh._morphology import binary_dilation, binary_erosion, disk
+
+    rng = np.random.default_rng(1)
+    for _ in range(60):
+        H, W = rng.integers(1, 40, 2)
+        x = rng.random((H, W)) < rng.uniform(0.2, 0.9)
+        for r in (0.5, 1.0, 1.5, 2.0, 2.5, 2.9):
+            fp = disk(r)
+            for border in (True, False):
+                want = ndi.binary_erosion(x, fp, border_value=int(border))
+                assert np.array_equal(binary_erosion(x, fp, border), want)
+            assert np.array_equal(binary_dilation(x, fp), ndi.binary_dilation(x, fp))

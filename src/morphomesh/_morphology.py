@@ -243,6 +243,45 @@ def diamond_erosion(x: np.ndarray, radius: int, *, border: bool) -> np.ndarray:
     return e
 
 
+#: Footprints of up to this many pixels are applied by slice ANDs / ORs (numpy releases the
+#: GIL there, scipy's binary morphology does not); larger ones by scipy.
+MAX_SLICED_FOOTPRINT = 25
+
+
+def _sliced(x: np.ndarray, fp: np.ndarray, border: bool, erode: bool) -> np.ndarray:
+    """Erosion (AND) or dilation (OR) of `x` by the centred, symmetric footprint `fp`, with
+    `border` beyond the image: one shifted slice per footprint pixel."""
+    H, W = x.shape
+    kr, kc = fp.shape[0] // 2, fp.shape[1] // 2
+    xp = np.pad(x, ((kr, kr), (kc, kc)), constant_values=border)
+    out = None
+    for di, dj in np.argwhere(fp):
+        win = xp[di : di + H, dj : dj + W]
+        if out is None:
+            out = win.copy()
+        elif erode:
+            out &= win
+        else:
+            out |= win
+    return out if out is not None else np.full((H, W), erode)
+
+
+def binary_erosion(x: np.ndarray, fp: np.ndarray, border: bool = True) -> np.ndarray:
+    """``scipy.ndimage.binary_erosion(x, fp, border_value=border)`` for a centred, symmetric
+    footprint of odd sides (slice ANDs when it is small)."""
+    if np.count_nonzero(fp) > MAX_SLICED_FOOTPRINT:
+        return ndi.binary_erosion(x, fp, border_value=int(border))
+    return _sliced(np.asarray(x, bool), fp, border, True)
+
+
+def binary_dilation(x: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """``scipy.ndimage.binary_dilation(x, fp)`` for a centred, symmetric footprint of odd
+    sides (slice ORs when it is small)."""
+    if np.count_nonzero(fp) > MAX_SLICED_FOOTPRINT:
+        return ndi.binary_dilation(x, fp)
+    return _sliced(np.asarray(x, bool), fp, False, False)
+
+
 def label_erosion(ranks, radius: float) -> np.ndarray:
     """ε_B(r)(ℓ) for every label at once: the pixels whose disc of radius r holds only their
     own label.
@@ -260,7 +299,7 @@ def label_erosion(ranks, radius: float) -> np.ndarray:
 
             x = R > R.min()
             with ThreadPoolExecutor(max_workers=2) as pool:
-                a, b = pool.map(lambda m: ndi.binary_erosion(m, fp, border_value=1), (x, ~x))
+                a, b = pool.map(lambda m: binary_erosion(m, fp, True), (x, ~x))
             return a | b
         return ~_differs_within(R, fp)
     pad = int(math.ceil(r)) + 1
@@ -341,7 +380,7 @@ def label_thin_zones(ranks, radius: float = 2.0, *, contour=None) -> ThinZones:
     if not eroded.any():
         opened = np.zeros(R.shape, bool)
     elif r < 8:
-        opened = ndi.binary_dilation(eroded, disk(r))[pad:-pad, pad:-pad]
+        opened = binary_dilation(eroded, disk(r))[pad:-pad, pad:-pad]
     else:
         opened = (ndi.distance_transform_edt(~eroded) <= r)[pad:-pad, pad:-pad]
     region = ~opened
