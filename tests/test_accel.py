@@ -292,3 +292,33 @@ def test_pixel_sweep_kernel_matches_numpy(sample):
         assert f.dtype == s.dtype
         np.testing.assert_array_equal(f, s)
     assert fast[0].mean() > 0.99 and (fast[1] >= 0).mean() > 0.99
+
+
+def test_quality_and_edge_table_kernels_match_numpy():
+    """The report's per-triangle quality and its edge table: kernels and numpy, bit for bit,
+    on a mesh and on a broken one (a triangle twice, one flipped: edges used three times)."""
+    import dataclasses
+
+    from morphomesh._metrics import _quality, edge_table
+
+    mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=4)
+    mesh = morphomesh.mesh_image(mask, report=False).mesh
+    tris = mesh.triangles
+    broken = dataclasses.replace(
+        mesh, triangles=np.concatenate([tris, tris[:5], tris[5:9, ::-1]]),
+        phase=np.concatenate([mesh.phase, mesh.phase[:9]]),
+    )  # fmt: skip
+    for m in (mesh, broken):
+        fast_q = _quality(m, 28.0)
+        fast_e = edge_table(m.triangles, m.n_points, directions=True)
+        fast_e3 = edge_table(m.triangles, m.n_points)
+        with _accel.numpy_only():
+            slow_q = _quality(m, 28.0)
+            slow_e = edge_table(m.triangles, m.n_points, directions=True)
+        assert fast_q[:2] == slow_q[:2]
+        for f, s in zip(fast_q[2:] + fast_e, slow_q[2:] + slow_e, strict=True):
+            assert f.dtype == s.dtype
+            np.testing.assert_array_equal(f, s)
+        for f, s in zip(fast_e3, slow_e[:3], strict=True):
+            np.testing.assert_array_equal(f, s)
+    assert slow_e[2].max() >= 3

@@ -13,7 +13,10 @@
   `_centres.near_centre_distance`);
 - ``near_lists``: the (pixel, segment) pairs of `metrics._NearSegments`' per-pixel lists;
 - ``sweep_rows``: the label and component along each pixel row between its crossings of the
-  interfaces (`metrics._sweep_pixel_ranks`).
+  interfaces (`metrics._sweep_pixel_ranks`);
+- ``quality``, ``edge_order``, ``edge_groups``: the report's smallest angle, radius ratio and
+  area of every triangle, and the triangles' edges sorted and grouped (`metrics._quality`,
+  `metrics.edge_table`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -146,6 +149,12 @@ def _smoke(K: dict) -> None:
     K["sample_segments"](pos[:1], pos[1:2], ns, np.zeros((2, 2)), np.zeros(2, np.int64))
     K["sweep_rows"](z, z, z, z, np.zeros((1, 2), np.int32), np.zeros((1, 2), bool),
                     np.zeros((1, 2), np.int32))  # fmt: skip
+    tri1 = tri[:1]
+    K["quality"](pts, tri1, np.zeros(1, np.int64), np.zeros((1, 2)), np.zeros(1), np.zeros(1))
+    o3 = np.zeros(3, np.int64)
+    K["edge_order"](tri1, 4, o3)
+    K["edge_groups"](tri1, o3, np.zeros((3, 2), np.int64), np.zeros((3, 2), np.int64), o3.copy(),
+                     o3.copy())  # fmt: skip
     lo2 = np.zeros((1, 2), np.int64)
     K["near_lists"](pos[:1], pos[1:2], lo2, one, one, 4, 1.7, np.zeros(1, np.int64), z)
 
@@ -168,6 +177,9 @@ def _build(numba, cache: bool) -> dict:
         "sample_segments": jit(_sample_segments_kernel),
         "near_lists": jit(_near_lists_kernel),
         "sweep_rows": jit(_sweep_rows_kernel),
+        "quality": jit(_quality_kernel),
+        "edge_order": jit(_edge_order_kernel),
+        "edge_groups": jit(_edge_groups_kernel),
     }
 
 
@@ -642,6 +654,118 @@ def _sweep_rows_kernel(r, c_first, ranks, comps, R, own, compo):
                 k += 1
             else:
                 break
+
+
+def _quality_kernel(pts, tri, k_min, sin_cos, rr, area):
+    """`metrics._quality` per triangle: the vertex opposite the shortest edge (`k_min`), the
+    |cross| and dot products of the two edges there (the smallest angle is their atan2, left
+    to numpy, whose atan2 is not libm's to the last bit), the radius ratio and the signed
+    area."""
+    for t in range(tri.shape[0]):
+        a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
+        # edges opposite vertices 0, 1, 2 and their squared lengths
+        e00 = pts[c, 0] - pts[b, 0]
+        e01 = pts[c, 1] - pts[b, 1]
+        e10 = pts[a, 0] - pts[c, 0]
+        e11 = pts[a, 1] - pts[c, 1]
+        e20 = pts[b, 0] - pts[a, 0]
+        e21 = pts[b, 1] - pts[a, 1]
+        l0 = e00 * e00 + e01 * e01
+        l1 = e10 * e10 + e11 * e11
+        l2 = e20 * e20 + e21 * e21
+        k = 0
+        if l1 < l0:
+            k = 1
+        if l2 < (l1 if k == 1 else l0):
+            k = 2
+        k_min[t] = k
+        v = tri[t, k]
+        p = tri[t, (k + 1) % 3]
+        q = tri[t, (k + 2) % 3]
+        u0 = pts[p, 0] - pts[v, 0]
+        u1 = pts[p, 1] - pts[v, 1]
+        w0 = pts[q, 0] - pts[v, 0]
+        w1 = pts[q, 1] - pts[v, 1]
+        sin_cos[t, 0] = abs(u0 * w1 - u1 * w0)
+        sin_cos[t, 1] = u0 * w0 + u1 * w1
+        s0 = pts[b, 0] - pts[a, 0]
+        s1 = pts[b, 1] - pts[a, 1]
+        d0 = pts[c, 0] - pts[a, 0]
+        d1 = pts[c, 1] - pts[a, 1]
+        ar = 0.5 * (s0 * d1 - s1 * d0)
+        area[t] = ar
+        la = math.sqrt(l0)
+        lb = math.sqrt(l1)
+        lc = math.sqrt(l2)
+        half = 0.5 * (la + lb + lc)
+        r_in = abs(ar) / max(half, 1e-300)
+        r_out = la * lb * lc / max(4 * abs(ar), 1e-300)
+        rr[t] = 2 * r_in / max(r_out, 1e-300)
+
+
+def _edge_order_kernel(tri, n_points, order):
+    """`metrics.edge_table`'s ``argsort(lo * n + hi, kind='stable')`` of the triangles' edges
+    (edge 3t + e from corner e to e + 1): a counting sort by the lower vertex, then each
+    vertex's few edges by the higher one, ties kept in edge order."""
+    m = tri.shape[0] * 3
+    starts = np.zeros(n_points + 1, np.int64)
+    for i in range(m):
+        a = tri[i // 3, i % 3]
+        b = tri[i // 3, (i % 3 + 1) % 3]
+        starts[min(a, b) + 1] += 1
+    for v in range(n_points):
+        starts[v + 1] += starts[v]
+    fill = starts[:-1].copy()
+    his = np.empty(m, np.int64)
+    for i in range(m):
+        a = tri[i // 3, i % 3]
+        b = tri[i // 3, (i % 3 + 1) % 3]
+        lo = min(a, b)
+        order[fill[lo]] = i
+        his[fill[lo]] = max(a, b)
+        fill[lo] += 1
+    for v in range(n_points):  # insertion sort by the higher vertex, stable
+        for j in range(starts[v] + 1, starts[v + 1]):
+            h, o = his[j], order[j]
+            k = j - 1
+            while k >= starts[v] and his[k] > h:
+                his[k + 1] = his[k]
+                order[k + 1] = order[k]
+                k -= 1
+            his[k + 1] = h
+            order[k + 1] = o
+
+
+def _edge_groups_kernel(tri, order, edges, etri, count, forward):
+    """`metrics.edge_table` from the sorted edges (`order`): per distinct edge its vertices,
+    the first and the last triangle along it, how many triangles and how many run from the
+    lower vertex to the higher. Returns the number of distinct edges."""
+    f = -1
+    plo = -1
+    phi = -1
+    for i in range(order.shape[0]):
+        e = order[i]
+        t = e // 3
+        a = tri[t, e % 3]
+        b = tri[t, (e % 3 + 1) % 3]
+        lo = min(a, b)
+        hi = max(a, b)
+        fw = 1 if a < b else 0
+        if lo != plo or hi != phi:
+            f += 1
+            edges[f, 0] = lo
+            edges[f, 1] = hi
+            etri[f, 0] = t
+            etri[f, 1] = -1
+            count[f] = 1
+            forward[f] = fw
+            plo = lo
+            phi = hi
+        else:
+            etri[f, 1] = t
+            count[f] += 1
+            forward[f] += fw
+    return f + 1
 
 
 @contextmanager

@@ -195,6 +195,18 @@ def edge_table(triangles: np.ndarray, n_points: int, *, directions: bool = False
         How many triangles use each edge.
     """
     tris = np.asarray(triangles, dtype=np.int64)
+    K = kernels(3 * len(tris))
+    if K is not None and len(tris) and 0 <= tris.min() and tris.max() < n_points:
+        # the same tables: a counting sort by the lower vertex, one pass over the sorted edges
+        tris = np.ascontiguousarray(tris)
+        m = 3 * len(tris)
+        order = np.empty(m, np.int64)
+        K["edge_order"](tris, int(n_points), order)
+        edges, tri = np.empty((m, 2), np.int64), np.empty((m, 2), np.int64)
+        count, forward = np.empty(m, np.int64), np.empty(m, np.int64)
+        F = K["edge_groups"](tris, order, edges, tri, count, forward)
+        edges, tri, count, forward = (x[:F].copy() for x in (edges, tri, count, forward))
+        return (edges, tri, count, forward) if directions else (edges, tri, count)
     a = tris[:, [0, 1, 2]].ravel()
     b = tris[:, [1, 2, 0]].ravel()
     lo, hi = np.minimum(a, b), np.maximum(a, b)
@@ -1351,16 +1363,32 @@ def _quality(mesh: Mesh, bound: float | None = None):
     quality `bound`, how many triangles are under it and how many of those have their smallest
     angle between two constrained edges (an angle of the input, which no refinement removes)."""
     # the smallest angle lies opposite the shortest edge: one atan2 per triangle, at that vertex
-    P = mesh.points[mesh.triangles]
-    e0, e1, e2 = P[:, 2] - P[:, 1], P[:, 0] - P[:, 2], P[:, 1] - P[:, 0]  # opposite 0, 1, 2
-    l2 = np.stack([(e * e).sum(1) for e in (e0, e1, e2)], 1)
-    k_min = np.argmin(l2, axis=1)
-    rows = np.arange(len(P))
-    apex = P[rows, k_min]
-    u = P[rows, (k_min + 1) % 3] - apex
-    w = P[rows, (k_min + 2) % 3] - apex
-    cr = np.abs(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0])
-    ang = np.degrees(np.arctan2(cr, (u * w).sum(1)))
+    T = mesh.n_triangles
+    K = kernels(T)
+    if K is not None:  # the same arithmetic, triangle by triangle
+        k_min, sc, rr, area_t = (np.empty(T, np.int64), np.empty((T, 2)), np.empty(T), np.empty(T))
+        K["quality"](
+            np.ascontiguousarray(mesh.points, np.float64),
+            np.ascontiguousarray(mesh.triangles, np.int64), k_min, sc, rr, area_t,
+        )  # fmt: skip
+        ang = np.degrees(np.arctan2(sc[:, 0], sc[:, 1]))
+    else:
+        P = mesh.points[mesh.triangles]
+        e0, e1, e2 = P[:, 2] - P[:, 1], P[:, 0] - P[:, 2], P[:, 1] - P[:, 0]  # opposite 0, 1, 2
+        l2 = np.stack([(e * e).sum(1) for e in (e0, e1, e2)], 1)
+        k_min = np.argmin(l2, axis=1)
+        rows = np.arange(len(P))
+        apex = P[rows, k_min]
+        u = P[rows, (k_min + 1) % 3] - apex
+        w = P[rows, (k_min + 2) % 3] - apex
+        cr = np.abs(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0])
+        ang = np.degrees(np.arctan2(cr, (u * w).sum(1)))
+        la_, lb_, lc_ = np.sqrt(l2).T
+        area_t = mesh.areas()
+        s_ = 0.5 * (la_ + lb_ + lc_)
+        r_in = np.abs(area_t) / np.maximum(s_, 1e-300)
+        r_out = la_ * lb_ * lc_ / np.maximum(4 * np.abs(area_t), 1e-300)
+        rr = 2 * r_in / np.maximum(r_out, 1e-300)
     a = ang if len(ang) else np.zeros(1)
     min_angle = {
         "min": float(a.min()),
@@ -1368,12 +1396,6 @@ def _quality(mesh: Mesh, bound: float | None = None):
         "median": float(np.median(a)),
         "fraction_below_20": float(np.mean(a < 20.0)),
     }
-    la_, lb_, lc_ = np.sqrt(l2).T
-    area_t = mesh.areas()
-    s_ = 0.5 * (la_ + lb_ + lc_)
-    r_in = np.abs(area_t) / np.maximum(s_, 1e-300)
-    r_out = la_ * lb_ * lc_ / np.maximum(4 * np.abs(area_t), 1e-300)
-    rr = 2 * r_in / np.maximum(r_out, 1e-300)
     radius_ratio = {"min": float(rr.min(initial=1.0)), "median": float(np.median(rr))}
     if bound is not None:
         under = np.flatnonzero(ang < float(bound) - 1e-6)
