@@ -274,6 +274,11 @@ class _SegmentDistance:
         return segment_distance(q, self.a[s], self.b[s])
 
 
+#: Largest image (pixels, padded by one) for which `_NearSegments` looks its points' pixels up
+#: in a table of slots (4 bytes per pixel) rather than by a sorted search.
+MAX_SLOT_TABLE = 1 << 25
+
+
 class _NearSegments:
     """Exact distance from points to segments closer than 1 px, by a list of segments per pixel.
 
@@ -284,7 +289,7 @@ class _NearSegments:
 
     def __init__(self, a: np.ndarray, b: np.ndarray, shape):
         self.a, self.b = a, b
-        self._slow = None
+        self._slow = self._slot = None
         H, W = int(shape[0]), int(shape[1])
         self.gw = W + 2
         reach = 1.0 + math.sqrt(0.5)
@@ -336,6 +341,12 @@ class _NearSegments:
         c = np.clip(np.floor(q[:, 1] + 0.5).astype(np.int64), -1, self.gw - 2)
         cell = (r + 1) * self.gw + (c + 1)
         n = len(self.cells)
+        n_cells = (self.H + 2) * self.gw
+        if len(q) >= 4096 and n_cells <= MAX_SLOT_TABLE:  # many points: a table, made once
+            if self._slot is None:
+                self._slot = np.full(n_cells, n, np.int32 if n < 2**31 else np.int64)
+                self._slot[self.cells] = np.arange(n)
+            return self._slot[cell].astype(np.int64)
         slot = np.minimum(np.searchsorted(self.cells, cell), max(n - 1, 0))
         hit = self.cells[slot] == cell if n else np.zeros(len(q), bool)
         return np.where(hit, slot, n)
