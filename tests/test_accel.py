@@ -266,6 +266,13 @@ def test_segment_lists_kernel_matches_numpy():
     for name in ("seg", "cells", "starts"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
     assert len(fast.seg) > 20 * len(a)
+    # the pixels' slots: from the table (many points) and by the sorted search (few)
+    q = np.random.default_rng(0).uniform(-1.5, 200.5, (20_000, 2))
+    by_table = fast._cells(q)
+    assert fast._slot is not None
+    by_search = np.concatenate([fast._cells(q[i : i + 1000]) for i in range(0, len(q), 1000)])
+    np.testing.assert_array_equal(by_table, by_search)
+    assert (by_table < len(fast.cells)).mean() > 0.2
 
 
 @pytest.mark.parametrize("sample", ["micrograph", "nuclei"])
