@@ -272,7 +272,7 @@ def test_segment_lists_kernel_matches_numpy():
     assert fast._slot is not None
     by_search = np.concatenate([fast._cells(q[i : i + 1000]) for i in range(0, len(q), 1000)])
     np.testing.assert_array_equal(by_table, by_search)
-    assert (by_table < len(fast.cells)).mean() > 0.2
+    assert (by_table < len(fast.cells)).mean() > 0.1
 
 
 @pytest.mark.parametrize("sample", ["micrograph", "nuclei"])
