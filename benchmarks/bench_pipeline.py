@@ -89,6 +89,7 @@ def run_one(size: int, report: bool, repeat: int = 3) -> dict:
         "pslg_vertices": int(len(res.pslg.vertices)),
         "interior_points": int(len(res.interior)),
     }
+    out["background"] = res.background
     peak_pipeline = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     out["peak_rss_mb"] = peak_pipeline
     if report:
@@ -103,7 +104,7 @@ def run_one(size: int, report: bool, repeat: int = 3) -> dict:
         # the report's image side runs in a background thread while the mesh is built: how
         # long it worked there, and how long the report stage took after the mesh
         out["default_report_after_mesh"] = best_run.timings.get("report", 0.0)
-        out["default_report_during_mesh"] = best_run.report_timings.get("during the mesh", 0.0)
+        out["default_report_during_mesh"] = best_run.background.get("report: image side", 0.0)
         out["default_mesh_stages"] = best_run.timings["total"] - out["default_report_after_mesh"]
         out["peak_rss_default_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
         best, checks = np.inf, {}
@@ -154,12 +155,19 @@ def main(argv=None) -> int:
     stages = list(rows[0]["stages"])
     kern = "numba kernels" if rows[0]["kernels"] else "numpy only (numba not installed)"
     print(f"Per-stage times (s), best of {args.repeat} runs, {kern}")
-    print(f"{'size':>6} " + " ".join(f"{s[:12]:>12}" for s in stages) + f" {'total':>8}")
+    print(
+        "(the boundary graph is built in a background thread beside the skeletons: its column "
+        "is the wait for it, 'graph bg' its own time)"
+    )
+    print(
+        f"{'size':>6} " + " ".join(f"{s[:12]:>12}" for s in stages) + f" {'total':>8}"
+        f" {'graph bg':>9}"
+    )
     for r in rows:
         print(
             f"{r['size']:>6} "
             + " ".join(f"{r['stages'][s]:>12.3f}" for s in stages)
-            + f" {r['total']:>8.3f}"
+            + f" {r['total']:>8.3f} {r['background'].get('boundary graph', 0.0):>9.3f}"
         )
     print()
     print("Against marching squares + Triangle pq30 (same masks)")

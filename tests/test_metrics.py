@@ -238,7 +238,8 @@ def test_report_with_the_image_side_given_is_the_same_and_still_catches_broken_m
     assert fidelity_report(res.mesh, x, order=order, image=image, min_angle_bound=28).to_dict() == (
         res.report.to_dict()
     )
-    assert res.report_timings["during the mesh"] > 0
+    assert res.background["report: image side"] > 0 and res.background["boundary graph"] > 0
+    assert "topology: image" in res.report_timings
     m = res.mesh
     cen = m.points[m.triangles].mean(1)
     flip = (m.phase == 1) & (np.hypot(cen[:, 0] - 32, cen[:, 1] - 48) < 5)

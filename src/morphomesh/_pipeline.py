@@ -204,9 +204,12 @@ class MeshResult:
         Seconds per stage.
     report_timings : dict
         Seconds per check of the report (see `fidelity_report`); the checks of the image
-        alone (keys ending in ': image') run in a background thread while the mesh is built,
-        and ``'during the mesh'`` is how long that thread worked (not part of
-        ``timings['report']``).
+        alone (keys ending in ': image') run in a background thread while the mesh is built.
+    background : dict
+        Seconds of the work run in background threads while the stages went on:
+        ``'boundary graph'`` (built beside the skeletons: ``timings['boundary graph']`` is only
+        the wait for it) and ``'report: image side'`` (the report's checks of the image
+        alone, during the mesh stages; not part of ``timings['report']``).
 
     Fields after the stage given as ``until=`` are None. With ``periodic=True`` the contour,
     thin zones and skeletons are the tile's, while `graph` and `remarkable` are those of the
@@ -229,6 +232,7 @@ class MeshResult:
     report: FidelityReport | None
     timings: dict = field(default_factory=dict)
     report_timings: dict = field(default_factory=dict)
+    background: dict = field(default_factory=dict)
 
     @property
     def loops(self) -> BoundaryGraph | None:
@@ -428,9 +432,14 @@ def _checked(image, params, kwargs, max_memory) -> MeshParams:
     return p
 
 
-#: The stage from which the report's image side runs in a background thread: the stages before
-#: it keep both cores busy (the skeletons of both phases, the thin-zone erosions) already.
+#: The stage beside which the boundary graph is built, in a background thread (the skeletons'
+#: two threads leave a core idle part of the time).
+GRAPH_BESIDE = "skeletons"
+#: The stage from which the report's image side runs in a background thread: from there on the
+#: stages mostly use one core (the boundary graph stage waits for the graph's thread).
 IMAGE_SIDE_FROM = "boundary graph"
+#: The name of the report's image side in `MeshResult.background`.
+REPORT_IMAGE_SIDE = "report: image side"
 
 
 def _steps(lab, x, p, report, until):
@@ -461,30 +470,39 @@ def _steps(lab, x, p, report, until):
         clock[0] = now
         return out
 
-    # the report's figures of the image alone (components, cracks, junctions, contour
-    # centres) in a background thread while the mesh is built: the second core is mostly idle
-    # there. The report still measures the mesh itself, against these.
-    image_side = None
+    # work that runs in background threads while the main thread goes on with other stages
+    # (each started where the second core is mostly idle): `background` holds its seconds
+    background: dict = {}
+    futures: dict = {}
 
-    def start_image_side():
+    def start(name, fn):
         from concurrent.futures import ThreadPoolExecutor
 
-        background = ThreadPoolExecutor(max_workers=1, thread_name_prefix="morphomesh-image")
-        future = background.submit(ImageSide, order, conn, periodic=p.periodic)
-        background.shutdown(wait=False)
-        return future
+        def work():
+            t0 = time.perf_counter()
+            try:
+                return fn()
+            finally:
+                background[name] = time.perf_counter() - t0
+
+        pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="morphomesh")
+        futures[name] = pool.submit(work)
+        pool.shutdown(wait=False)
 
     def fidelity():
         target = x if x is not None else lab
         spent: dict = {}
-        image = image_side.result() if image_side is not None else None
+        f = futures.get(REPORT_IMAGE_SIDE)
         rep = fidelity_report(
             done["mesh"], target, connectivity=conn, min_angle_bound=p.min_angle, order=order,
-            image=image, timings=spent,
+            image=f.result() if f is not None else None, timings=spent,
         )  # fmt: skip
-        if image is not None:
-            spent["during the mesh"] = image.seconds
         return dict(report=rep, report_timings=spent)
+
+    def graph():
+        f = futures.get("boundary graph")
+        g = f.result() if f is not None else boundary_graph(lab, connectivity=conn, order=order)
+        return dict(graph=g)
 
     def skeletons():
         found = label_skeletons(order, max_depth=p.max_depth)
@@ -499,9 +517,7 @@ def _steps(lab, x, p, report, until):
             "contour": lambda: dict(contour=label_contour(order.ranks)),
             "thin zones": lambda: dict(thin=thin_stage(order, d["contour"], p)),
             "skeletons": skeletons,
-            "boundary graph": lambda: dict(
-                graph=boundary_graph(lab, connectivity=conn, order=order)
-            ),
+            "boundary graph": graph,
             "remarkable points": lambda: dict(
                 remarkable=label_remarkable_points(
                     d["graph"], max_depth=p.max_depth, skeletons_found=d.get("_found")
@@ -521,8 +537,11 @@ def _steps(lab, x, p, report, until):
     overlap = "report" in names and lab.size <= SIDE_BY_SIDE_PIXELS
     for k, name in enumerate(names):
         yield name, k / n_stages
+        if name == GRAPH_BESIDE and "boundary graph" in names and not p.periodic:
+            # the boundary graph depends on the image alone: beside the skeletons
+            start("boundary graph", lambda: boundary_graph(lab, connectivity=conn, order=order))
         if overlap and name == IMAGE_SIDE_FROM:
-            image_side = start_image_side()
+            start(REPORT_IMAGE_SIDE, lambda: ImageSide(order, conn, periodic=p.periodic))
         with image_hint(lab.size):  # small images: the numpy code, no numba to load
             done.update(run(name, table[name]))
     for k in [k for k in done if k.startswith("_")]:
@@ -531,6 +550,7 @@ def _steps(lab, x, p, report, until):
     fields = {f: None for f in MeshResult.__dataclass_fields__}
     fields.update(done, labels=lab, mask=x, params=p, timings=timings)
     fields["report_timings"] = fields["report_timings"] or {}
+    fields["background"] = dict(background)
     return MeshResult(**fields)
 
 
