@@ -522,7 +522,7 @@ def _near_pair_segments_kernel(q, qpair, a, b, spair, starts, seg, cells, out):
     """The same for segments of the query's own pair only (`metrics._PairSegments`); with no
     pairs given (empty `qpair`), every listed segment counts."""
     paired = qpair.shape[0] > 0
-    for i in range(q.shape[0]):
+    for i in range(q.shape[0]):  # the smallest square, one root: the same as the smallest root
         cell = cells[i]
         best = math.inf
         for p in range(starts[cell], starts[cell + 1]):
@@ -538,8 +538,8 @@ def _near_pair_segments_kernel(q, qpair, a, b, spair, starts, seg, cells, out):
             t = min(max(t, 0.0), 1.0)
             dr = qr - t * abr
             dc = qc - t * abc
-            best = min(best, math.sqrt(dr * dr + dc * dc))
-        out[i] = best
+            best = min(best, dr * dr + dc * dc)
+        out[i] = math.sqrt(best)
 
 
 def _near_pair_centres_kernel(pts, ranks, own, other, out):
@@ -564,8 +564,8 @@ def _near_pair_centres_kernel(pts, ranks, own, other, out):
             ):
                 er = pts[i, 0] - r
                 ec = pts[i, 1] - c
-                best = min(best, math.sqrt(er * er + ec * ec))
-        out[i] = best
+                best = min(best, er * er + ec * ec)  # squares: 1 is its own root
+        out[i] = math.sqrt(best)
 
 
 def _near_crack_kernel(q, h, v, out):
@@ -594,8 +594,8 @@ def _near_crack_kernel(q, h, v, out):
                     if ok:
                         d_across = across - (i + 0.5)
                         d_along = max(abs(along - j) - 0.5, 0.0)
-                        best = min(best, math.sqrt(d_across * d_across + d_along * d_along))
-        out[k] = best
+                        best = min(best, d_across * d_across + d_along * d_along)
+        out[k] = math.sqrt(best)  # the smallest square's root: the smallest root
 
 
 def _near_lists_kernel(a, b, lo, nr, nc, gw, reach, keys, segs):

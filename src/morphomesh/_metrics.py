@@ -1550,6 +1550,11 @@ class _BinaryInterface:
         to_mesh = _NearSegments(ma, mb, shape)
         n_m = len(qa)
 
+        # the image's sets -> mesh here, while the pool measures mesh -> image
+        both = n_m > 0 and len(centres) > 0, n_m > 0 and len(qcrack) > 0
+        c_to_m = to_mesh(centres).max() if both[0] else None
+        k_to_m = _sup_along(qcrack[:, 0], qcrack[:, 1], to_mesh, h) if both[1] else None
+
         def both_ways(n_other, other_to_mesh, f_mesh_to_other):
             """As `_hausdorff_to_curve` and `_hausdorff_curves`: 0 when both sets are empty,
             inf when one is."""
@@ -1557,12 +1562,10 @@ class _BinaryInterface:
                 return 0.0
             if n_other == 0 or n_m == 0:
                 return float("inf")
-            return float(max(other_to_mesh(), f_mesh_to_other.result()))
+            return float(max(other_to_mesh, f_mesh_to_other.result()))
 
-        hd_c = both_ways(len(centres), lambda: to_mesh(centres).max(), self.f_mc)
-        hd_i = both_ways(
-            len(qcrack), lambda: _sup_along(qcrack[:, 0], qcrack[:, 1], to_mesh, h), self.f_mk
-        )
+        hd_c = both_ways(len(centres), c_to_m, self.f_mc)
+        hd_i = both_ways(len(qcrack), k_to_m, self.f_mk)
         return {
             f"{values[0]}|{values[1]}": {
                 "hausdorff_interpixel": hd_i,
