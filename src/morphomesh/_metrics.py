@@ -1229,7 +1229,17 @@ def fidelity_report(
             mesh_n = _count_by_label(comp, n_comp, rank_of_tri, LL)
             return _per_label(values, mesh_n, _mesh_euler(mesh, rank_of_tri, LL, table, vl=vl))
 
-        f_px = pool.submit(timed, "pixels", pixels)
+        def pixels_and_components():
+            """`pixels`, then whether the image's and the mesh's components map one to one."""
+            own, component = timed("pixels", pixels)
+            if periodic:  # on the torus, below
+                return own, component, None
+            one = timed(
+                "topology", _one_to_one, image.components, image.n_components, component, n_comp
+            )
+            return own, component, one
+
+        f_px = pool.submit(pixels_and_components)
         f_topo = None if periodic else pool.submit(timed, "topology", topology_counts)
         if periodic:  # on the torus, below, with the pixels' components
             interfaces = {}
@@ -1241,7 +1251,7 @@ def fidelity_report(
                 _interface_distances, R, values, LL, ma, mb, m_pair, crack, c_pair, c_pix, h,
                 image=image.pairs(),
             )  # fmt: skip
-        own, component = f_px.result()
+        own, component, one_to_one = f_px.result()
         if not periodic:
             mesh_topo = f_topo.result()
     periodic_info = None
@@ -1263,9 +1273,7 @@ def fidelity_report(
     if not periodic:
         # every image component maps to one mesh component of its label, and back
         img_topo = image.topology
-        img_comp, n_img = image.components, image.n_components
         differs = [v for v in img_topo if img_topo[v] != mesh_topo[v]]
-        one_to_one = timed("topology", _one_to_one, img_comp, n_img, component, n_comp)
         match = bool(not differs and one_to_one and np.all(known))
         topo = {
             "image": img_topo,
