@@ -379,12 +379,18 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
         return skel, skel_c, found
     if L == 2:
         x = R == 1
+
+        def phase(region):
+            """The phase's band skeleton, its end points and their branch tips."""
+            sk = _band_skeleton(region, band)
+            e = np.argwhere(end_points(sk))
+            return sk, e, _branch_tip(sk, region, e, depth)
+
         with ThreadPoolExecutor(max_workers=2) as pool:
-            sx, sc = pool.map(lambda region: _band_skeleton(region, band), (x, ~x))
+            (sx, ex, tx), (sc, ec, tc) = pool.map(phase, (x, ~x))
         skel |= sx | sc
         skel_c |= sx | sc
-        ex, ec = np.argwhere(end_points(sx)), np.argwhere(end_points(sc))
-        tips = np.concatenate([_branch_tip(sx, x, ex, depth), _branch_tip(sc, ~x, ec, depth)])
+        tips = np.concatenate([tx, tc])
         ends = np.concatenate([ex, ec]).astype(np.int64)
         is_exo = np.r_[np.zeros(len(ex), bool), np.ones(len(ec), bool)]
         found.append((1, ends, tips, is_exo))
