@@ -176,6 +176,18 @@ def test_report_distance_kernels_match_numpy():
         with _accel.numpy_only():
             slow = near(q)
         np.testing.assert_array_equal(fast, slow)
+    # both labels' contour centres in one pass, against each label's own distance
+    from morphomesh._metrics import _BinaryImageSide, _NearCentres, _two_centres
+
+    R = mask.astype(np.int32)
+    img = _BinaryImageSide(R)
+    near_x = _NearCentres(lambda: img.rasters()[0], R, 1, 0)
+    near_c = _NearCentres(lambda: img.rasters()[1], R, 0, 1)
+    fast = _two_centres(q, R, near_x, near_c)
+    with _accel.numpy_only():
+        slow = _two_centres(q, R, near_x, near_c)
+    np.testing.assert_array_equal(fast, slow)
+    assert (fast < 1).mean() > 0.01 and (fast >= 1).any()
     fast = morphomesh.fidelity_report(res.mesh, mask)
     with _accel.numpy_only():
         slow = morphomesh.fidelity_report(res.mesh, mask)

@@ -16,7 +16,9 @@
   interfaces (`metrics._sweep_pixel_ranks`);
 - ``quality``, ``edge_order``, ``edge_groups``: the report's smallest angle, radius ratio and
   area of every triangle, and the triangles' edges sorted and grouped (`metrics._quality`,
-  `metrics.edge_table`).
+  `metrics.edge_table`);
+- ``near_two_centres``: ``near_pair_centres`` for the two labels of an interface at once
+  (`metrics._BinaryInterface`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -145,6 +147,7 @@ def _smoke(K: dict) -> None:
     K["near_pair_segments"](pos[:1], z, pos[:1], pos[1:2], z, np.zeros(2, np.int64),
                             np.zeros(0, np.int64), z, d)  # fmt: skip
     K["near_pair_centres"](pos[:1], ras, z, z + 1, d)
+    K["near_two_centres"](pos[:1], ras, 0, 1, d, d.copy())
     ns = np.array([2], np.int64)
     K["sample_segments"](pos[:1], pos[1:2], ns, np.zeros((2, 2)), np.zeros(2, np.int64))
     K["sweep_rows"](z, z, z, z, np.zeros((1, 2), np.int32), np.zeros((1, 2), bool),
@@ -180,6 +183,7 @@ def _build(numba, cache: bool) -> dict:
         "quality": jit(_quality_kernel),
         "edge_order": jit(_edge_order_kernel),
         "edge_groups": jit(_edge_groups_kernel),
+        "near_two_centres": jit(_near_two_centres_kernel),
     }
 
 
@@ -566,6 +570,40 @@ def _near_pair_centres_kernel(pts, ranks, own, other, out):
                 ec = pts[i, 1] - c
                 best = min(best, er * er + ec * ec)  # squares: 1 is its own root
         out[i] = math.sqrt(best)
+
+
+def _near_two_centres_kernel(pts, ranks, a, b, out_a, out_b):
+    """`_near_pair_centres_kernel` for own = a, other = b (`out_a`) and own = b, other = a
+    (`out_b`), the four pixels around each point looked up once for both."""
+    H, W = ranks.shape
+    for i in range(pts.shape[0]):
+        f0 = int(math.floor(pts[i, 0]))
+        f1 = int(math.floor(pts[i, 1]))
+        best_a = 1.0
+        best_b = 1.0
+        for dd in range(4):
+            r = f0 + dd // 2
+            c = f1 + dd % 2
+            if r < 0 or r >= H or c < 0 or c >= W:
+                continue
+            own = ranks[r, c]
+            if own != a and own != b:
+                continue
+            o = b if own == a else a
+            if (
+                (r > 0 and ranks[r - 1, c] == o)
+                or (r < H - 1 and ranks[r + 1, c] == o)
+                or (c > 0 and ranks[r, c - 1] == o)
+                or (c < W - 1 and ranks[r, c + 1] == o)
+            ):
+                er = pts[i, 0] - r
+                ec = pts[i, 1] - c
+                if own == a:
+                    best_a = min(best_a, er * er + ec * ec)
+                else:
+                    best_b = min(best_b, er * er + ec * ec)
+        out_a[i] = math.sqrt(best_a)
+        out_b[i] = math.sqrt(best_b)
 
 
 def _near_crack_kernel(q, h, v, out):

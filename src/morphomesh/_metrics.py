@@ -445,7 +445,10 @@ class _NearCentres:
         self._slow = None
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
-        d = near_centre_distance(q, self.ranks, self.own, self.other)
+        return self.beyond(q, near_centre_distance(q, self.ranks, self.own, self.other))
+
+    def beyond(self, q: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """`d`, the distances capped at 1, with the KD-tree's where they are not below 1."""
         far = d >= 1.0
         if far.any():
             if self._slow is None:
@@ -453,6 +456,17 @@ class _NearCentres:
                 self._slow = _points_distance(np.argwhere(raster).astype(np.float64))
             d[far] = self._slow(q[far])
         return d
+
+
+def _two_centres(q: np.ndarray, R: np.ndarray, near_x: _NearCentres, near_c: _NearCentres):
+    """``np.maximum(near_x(q), near_c(q))``: the distance to the farther of the two labels'
+    contour centres (labels 1 and 0), both found in one pass by the kernel."""
+    K = kernels(len(q))
+    if K is None:
+        return np.maximum(near_x(q), near_c(q))
+    dx, dc = np.empty(len(q)), np.empty(len(q))
+    K["near_two_centres"](np.ascontiguousarray(q, np.float64), R, 1, 0, dx, dc)
+    return np.maximum(near_x.beyond(q, dx), near_c.beyond(q, dc))
 
 
 def _points_distance(points: np.ndarray):
@@ -1545,7 +1559,7 @@ class _BinaryInterface:
         # mesh -> contour centres of both labels, mesh -> inter-pixel boundary
         self.f_mc = self.f_mk = None
         if len(qa) and len(centres):
-            to_centres = lambda q: np.maximum(near_x(q), near_c(q))  # noqa: E731
+            to_centres = lambda q: _two_centres(q, R, near_x, near_c)  # noqa: E731
             self.f_mc = pool.submit(_sup_along, qa, qb, to_centres, h)
         if len(qa) and len(qcrack):
             self.f_mk = pool.submit(_sup_along, qa, qb, img.to_crack, h)
