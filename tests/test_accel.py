@@ -341,3 +341,26 @@ def test_quality_and_edge_table_kernels_match_numpy():
         for f, s in zip(fast_e3, slow_e[:3], strict=True):
             np.testing.assert_array_equal(f, s)
     assert slow_e[2].max() >= 3
+
+
+def test_components_kernel_numbers_as_scipy():
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from morphomesh._metrics import _triangle_components
+
+    rng = np.random.default_rng(7)
+    K = _accel.kernels()
+    for n, m in ((1, 0), (10, 3), (500, 300), (5000, 4000), (5000, 9000)):
+        u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+        want_n, want = connected_components(coo_matrix((np.ones(m), (u, v)), shape=(n, n)), False)
+        got = np.empty(n, np.int32)
+        assert K["components"](n, u, v, got) == want_n
+        np.testing.assert_array_equal(got, want)
+    mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=4)
+    mesh = morphomesh.mesh_image(mask, report=False).mesh
+    fast = _triangle_components(mesh)
+    with _accel.numpy_only():
+        slow = _triangle_components(mesh)
+    np.testing.assert_array_equal(fast[0], slow[0])
+    assert fast[1] == slow[1] > 2 and fast[0].dtype == slow[0].dtype

@@ -18,7 +18,9 @@
   area of every triangle, and the triangles' edges sorted and grouped (`metrics._quality`,
   `metrics.edge_table`);
 - ``near_two_centres``: ``near_pair_centres`` for the two labels of an interface at once
-  (`metrics._BinaryInterface`).
+  (`metrics._BinaryInterface`);
+- ``components``: connected components of a graph given by its edges, numbered as scipy
+  numbers them (`metrics._triangle_components`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -148,6 +150,7 @@ def _smoke(K: dict) -> None:
                             np.zeros(0, np.int64), z, d)  # fmt: skip
     K["near_pair_centres"](pos[:1], ras, z, z + 1, d)
     K["near_two_centres"](pos[:1], ras, 0, 1, d, d.copy())
+    K["components"](2, z, z + 1, np.zeros(2, np.int32))
     ns = np.array([2], np.int64)
     K["sample_segments"](pos[:1], pos[1:2], ns, np.zeros((2, 2)), np.zeros(2, np.int64))
     K["sweep_rows"](z, z, z, z, np.zeros((1, 2), np.int32), np.zeros((1, 2), bool),
@@ -184,6 +187,7 @@ def _build(numba, cache: bool) -> dict:
         "edge_order": jit(_edge_order_kernel),
         "edge_groups": jit(_edge_groups_kernel),
         "near_two_centres": jit(_near_two_centres_kernel),
+        "components": jit(_components_kernel),
     }
 
 
@@ -604,6 +608,38 @@ def _near_two_centres_kernel(pts, ranks, a, b, out_a, out_b):
                     best_b = min(best_b, er * er + ec * ec)
         out_a[i] = math.sqrt(best_a)
         out_b[i] = math.sqrt(best_b)
+
+
+def _components_kernel(n, u, v, out):
+    """Components of the graph on nodes 0..n-1 with edges u[k] - v[k] (union-find), numbered
+    in the order of their smallest node, as `scipy.sparse.csgraph.connected_components`
+    numbers them; fills `out` (n,) and returns how many."""
+    parent = np.arange(n)
+    for k in range(u.shape[0]):
+        a = u[k]
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        b = v[k]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a != b:
+            if a < b:
+                parent[b] = a
+            else:
+                parent[a] = b
+    count = 0
+    for i in range(n):  # roots are the smallest nodes: a root comes before its component
+        r = i
+        while parent[r] != r:
+            r = parent[r]
+        if r == i:
+            out[i] = count
+            count += 1
+        else:
+            out[i] = out[r]
+    return count
 
 
 def _near_crack_kernel(q, h, v, out):

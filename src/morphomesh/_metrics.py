@@ -780,6 +780,11 @@ def _triangle_components(mesh: Mesh, table=None):
     t0, t1 = tri[both, 0], tri[both, 1]
     same = mesh.phase[t0] == mesh.phase[t1]
     T = mesh.n_triangles
+    K = kernels(T)
+    if K is not None:  # union-find, the same numbering
+        comp = np.empty(T, np.int32)
+        n = K["components"](T, t0[same], t1[same], comp)
+        return comp, int(n)
     g = coo_matrix((np.ones(same.sum()), (t0[same], t1[same])), shape=(T, T))
     return connected_components(g, directed=False)[::-1]
 
