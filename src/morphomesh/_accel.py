@@ -11,7 +11,8 @@
 - ``near_pair_segments``, ``near_pair_centres``: the same per pair of labels, and the distance
   to a label's contour pixel centres along a neighbour (`metrics._PairSegments`,
   `_centres.near_centre_distance`);
-- ``near_lists``: the (pixel, segment) pairs of `metrics._NearSegments`' per-pixel lists;
+- ``near_lists``, ``group_cells``: the (pixel, segment) pairs of `metrics._NearSegments`'
+  per-pixel lists, and the lists grouped by pixel (a counting sort);
 - ``sweep_rows``: the label and component along each pixel row between its crossings of the
   interfaces (`metrics._sweep_pixel_ranks`);
 - ``quality``, ``edge_order``, ``edge_groups``: the report's smallest angle, radius ratio and
@@ -161,6 +162,7 @@ def _smoke(K: dict) -> None:
     K["edge_order"](tri1, 4, o3)
     K["edge_groups"](tri1, o3, np.zeros((3, 2), np.int64), np.zeros((3, 2), np.int64), o3.copy(),
                      o3.copy())  # fmt: skip
+    K["group_cells"](z, z, 2, np.zeros(2, np.int32), z, np.zeros(3, np.int64), z.copy())
     lo2 = np.zeros((1, 2), np.int64)
     K["near_lists"](pos[:1], pos[1:2], lo2, one, one, 4, 1.7, np.zeros(1, np.int64), z)
 
@@ -188,6 +190,7 @@ def _build(numba, cache: bool) -> dict:
         "edge_groups": jit(_edge_groups_kernel),
         "near_two_centres": jit(_near_two_centres_kernel),
         "components": jit(_components_kernel),
+        "group_cells": jit(_group_cells_kernel),
     }
 
 
@@ -608,6 +611,42 @@ def _near_two_centres_kernel(pts, ranks, a, b, out_a, out_b):
                     best_b = min(best_b, er * er + ec * ec)
         out_a[i] = math.sqrt(best_a)
         out_b[i] = math.sqrt(best_b)
+
+
+def _group_cells_kernel(keys, segs, n_cells, slot, cells, starts, seg_out):
+    """`metrics._NearSegments`' lists from its (cell key, segment) pairs: the stable sort by
+    key, as a counting sort. Fills `slot` (n_cells,) with each cell's place among the listed
+    ones (their number where a cell is not listed), `cells` with the listed cells in order,
+    `starts` with where each one's segments begin (then the total, twice) and `seg_out` with
+    the segments, pair order kept within a cell. Returns the number of listed cells."""
+    for c in range(n_cells):
+        slot[c] = 0
+    for i in range(keys.shape[0]):
+        slot[keys[i]] += 1
+    n_listed = 0
+    for c in range(n_cells):
+        if slot[c] > 0:
+            n_listed += 1
+    j = 0
+    pos = 0
+    for c in range(n_cells):
+        cnt = slot[c]
+        if cnt > 0:
+            cells[j] = c
+            starts[j] = pos
+            pos += cnt
+            slot[c] = j
+            j += 1
+        else:
+            slot[c] = n_listed
+    starts[n_listed] = pos
+    starts[n_listed + 1] = pos
+    fill = starts[:n_listed].copy()
+    for i in range(keys.shape[0]):
+        k = slot[keys[i]]
+        seg_out[fill[k]] = segs[i]
+        fill[k] += 1
+    return n_listed
 
 
 def _components_kernel(n, u, v, out):

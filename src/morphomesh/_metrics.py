@@ -314,6 +314,17 @@ class _NearSegments:
             keys, segs = [np.empty(n, np.int64)], [np.empty(n, np.int64)]
             K["near_lists"](*args, keys[0], segs[0])
             s0 = len(a)
+            n_cells = (H + 2) * self.gw
+            if n_cells <= MAX_SLOT_TABLE:  # grouped by a counting sort, the slot table with it
+                self._slot = np.empty(n_cells, np.int32)
+                cells, starts = np.empty(n, np.int64), np.empty(n + 2, np.int64)
+                self.seg = np.empty(n, np.int64)
+                n_listed = K["group_cells"](
+                    keys[0], segs[0], n_cells, self._slot, cells, starts, self.seg
+                )
+                self.cells = cells[:n_listed].copy()
+                self.starts = np.r_[starts[: n_listed + 1], starts[n_listed]]
+                return
         while s0 < len(a):
             s1 = max(int(np.searchsorted(ends, (ends[s0 - 1] if s0 else 0) + (1 << 22))), s0 + 1)
             sl = np.arange(s0, s1)
