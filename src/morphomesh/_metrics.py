@@ -1011,8 +1011,11 @@ def _image_junctions(R: np.ndarray) -> np.ndarray:
     """(J, 2) corners where three or four labels meet (three-label saddles excepted: the
     diagonal label bridges them), and where an interface meets the image border."""
     H, W = R.shape
-    i, j = np.nonzero(_junction_corners(R[:-1, :-1], R[:-1, 1:], R[1:, :-1], R[1:, 1:]))
-    inner = np.c_[i + 0.5, j + 0.5]
+    if R.size and int(R.max()) - int(R.min()) <= 1:  # two labels: no corner holds three
+        inner = np.zeros((0, 2))
+    else:
+        i, j = np.nonzero(_junction_corners(R[:-1, :-1], R[:-1, 1:], R[1:, :-1], R[1:, 1:]))
+        inner = np.c_[i + 0.5, j + 0.5]
     top = np.flatnonzero(R[0, :-1] != R[0, 1:])
     bottom = np.flatnonzero(R[-1, :-1] != R[-1, 1:])
     left = np.flatnonzero(R[:-1, 0] != R[1:, 0])
