@@ -364,3 +364,22 @@ def test_components_kernel_numbers_as_scipy():
         slow = _triangle_components(mesh)
     np.testing.assert_array_equal(fast[0], slow[0])
     assert fast[1] == slow[1] > 2 and fast[0].dtype == slow[0].dtype
+
+
+@pytest.mark.parametrize("labelled", [False, True], ids=["region", "labels"])
+def test_walk_kernels_match_numpy(labelled):
+    """The hit-and-run steps compiled around numpy's draws: the same points, bit for bit."""
+    from morphomesh._points import hit_and_run
+
+    _accel.kernels()
+    lab = _three_labels()
+    region = lab > 0
+    kw = dict(spacing=5.0, seed=3, margin=2.5, walkers=512)
+    if labelled:
+        kw.update(labels=lab)
+    fast = hit_and_run(region, **kw)
+    with _accel.numpy_only():
+        slow = hit_and_run(region, **kw)
+    np.testing.assert_array_equal(fast[0], slow[0])
+    np.testing.assert_array_equal(fast[1], slow[1])
+    assert len(fast[0]) > 100 and fast[2] == slow[2]

@@ -4,6 +4,8 @@
 - ``path``: the PSLG's cheapest-path search (`pslg._choose_path`);
 - ``far``: the exact far-from-centres check of the chosen chords (`pslg._far_from_centres`);
 - ``repulse``: the repulsion tests of one hit-and-run batch (`points._repulse`);
+- ``walk_bounds``, ``walk_step``: one step of the hit-and-run walks, around numpy's draws
+  (`points.hit_and_run`);
 - ``smooth``: one round of guarded smoothing (`triangulate._smooth`);
 - ``sample_segments``: points every h along segments (`_geometry.sample_segments`);
 - ``near_segments``, ``near_crack``: the fidelity report's exact distances to the mesh's phase
@@ -163,6 +165,10 @@ def _smoke(K: dict) -> None:
     K["edge_groups"](tri1, o3, np.zeros((3, 2), np.int64), np.zeros((3, 2), np.int64), o3.copy(),
                      o3.copy())  # fmt: skip
     K["group_cells"](z, z, 2, np.zeros(2, np.int32), z, np.zeros(3, np.int64), z.copy())
+    xw, uw = np.zeros((1, 2)), np.ones((1, 2))
+    K["walk_bounds"](xw, uw, -0.5, -0.5, 1.5, 1.5, np.zeros(1), np.zeros(1))
+    K["walk_step"](xw, uw, np.zeros((1, 2)), np.ones((2, 2), bool), np.zeros((1, 1), np.int64),
+                   np.zeros(1, np.int64), False, np.zeros(1, bool), np.zeros((1, 2)))  # fmt: skip
     lo2 = np.zeros((1, 2), np.int64)
     K["near_lists"](pos[:1], pos[1:2], lo2, one, one, 4, 1.7, np.zeros(1, np.int64), z)
 
@@ -191,6 +197,8 @@ def _build(numba, cache: bool) -> dict:
         "near_two_centres": jit(_near_two_centres_kernel),
         "components": jit(_components_kernel),
         "group_cells": jit(_group_cells_kernel),
+        "walk_bounds": jit(_walk_bounds_kernel),
+        "walk_step": jit(_walk_step_kernel),
     }
 
 
@@ -647,6 +655,48 @@ def _group_cells_kernel(keys, segs, n_cells, slot, cells, starts, seg_out):
         seg_out[fill[k]] = segs[i]
         fill[k] += 1
     return n_listed
+
+
+def _walk_bounds_kernel(x, u, lo0, lo1, hi0, hi1, tmin, tmax):
+    """`points.hit_and_run`: the stretch [tmin, tmax] of each walker's line x + t·u inside the
+    image rectangle [lo, hi] (a direction component under 1e-12 does not bound it)."""
+    for i in range(x.shape[0]):
+        t_lo = -math.inf
+        t_hi = math.inf
+        for d in range(2):
+            ud = u[i, d]
+            if abs(ud) < 1e-12:
+                continue
+            ta = ((lo0 if d == 0 else lo1) - x[i, d]) / ud
+            tb = ((hi0 if d == 0 else hi1) - x[i, d]) / ud
+            t_lo = max(t_lo, min(ta, tb))
+            t_hi = min(t_hi, max(ta, tb))
+        tmin[i] = t_lo
+        tmax[i] = t_hi
+
+
+def _walk_step_kernel(x, u, t, region, lab, w_lab, use_lab, moved, cand):
+    """`points.hit_and_run`: each walker moves to its first try x + t·u (of t's row) whose
+    pixel lies in `region` (and in its own label with `use_lab`), else stays; `moved` says
+    which moved and `cand` gets their new places, in walker order. Returns how many."""
+    H, W = region.shape
+    n = 0
+    for i in range(x.shape[0]):
+        moved[i] = False
+        for k in range(t.shape[1]):
+            y0 = x[i, 0] + t[i, k] * u[i, 0]
+            y1 = x[i, 1] + t[i, k] * u[i, 1]
+            yi = min(max(int(np.rint(y0)), 0), H - 1)
+            yj = min(max(int(np.rint(y1)), 0), W - 1)
+            if region[yi, yj] and (not use_lab or lab[yi, yj] == w_lab[i]):
+                x[i, 0] = y0
+                x[i, 1] = y1
+                moved[i] = True
+                cand[n, 0] = y0
+                cand[n, 1] = y1
+                n += 1
+                break
+    return n
 
 
 def _components_kernel(n, u, v, out):

@@ -212,32 +212,46 @@ def hit_and_run(
     x += rng.uniform(-0.5, 0.5, size=x.shape)
     lo = np.array([-0.5, -0.5])
     hi = np.array([H - 0.5, W - 0.5])
+    if K is not None:  # the compiled steps' buffers (x is moved in place)
+        x = np.ascontiguousarray(x)
+        X = np.ascontiguousarray(X)
+        lab_k = np.zeros((1, 1), np.int64) if lab is None else np.ascontiguousarray(lab)
+        w_lab_k = np.zeros(1, np.int64) if lab is None else np.ascontiguousarray(w_lab[:, 0])
+        moved_k = np.empty(walkers, bool)
+        cand_k = np.empty((walkers, 2))
     quiet = 0
     for _ in range(max_batches):
         stats["batches"] += 1
         # --- one hit-and-run step of every walk: a uniform point of L ∩ X -------------------
         ang = rng.uniform(0.0, np.pi, size=walkers)
         u = np.stack([np.sin(ang), np.cos(ang)], 1)
-        flat_u = np.abs(u) < 1e-12
-        safe_u = np.where(flat_u, 1.0, u)
-        ta = (lo - x) / safe_u
-        tb = (hi - x) / safe_u
-        t_lo = np.where(flat_u, -np.inf, np.minimum(ta, tb))
-        t_hi = np.where(flat_u, np.inf, np.maximum(ta, tb))
-        tmin = t_lo.max(axis=1)
-        tmax = t_hi.min(axis=1)
-        # rejection on the line, all tries at once: the first try that lands in X wins
-        t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
-        y = x[:, None, :] + t[..., None] * u[:, None, :]
-        yi = np.clip(np.rint(y[..., 0]).astype(np.int64), 0, H - 1)
-        yj = np.clip(np.rint(y[..., 1]).astype(np.int64), 0, W - 1)
-        hit = X[yi, yj]
-        if lab is not None:
-            hit &= lab[yi, yj] == w_lab
-        moved = hit.any(axis=1)
-        first = np.argmax(hit, axis=1)
-        x = np.where(moved[:, None], y[np.arange(walkers), first], x)
-        cand = x[moved]
+        if K is not None:  # the same steps compiled, around the same draws
+            tmin, tmax = np.empty(walkers), np.empty(walkers)
+            K["walk_bounds"](x, u, lo[0], lo[1], hi[0], hi[1], tmin, tmax)
+            t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
+            n_moved = K["walk_step"](x, u, t, X, lab_k, w_lab_k, lab is not None, moved_k, cand_k)
+            cand = cand_k[:n_moved].copy()
+        else:
+            flat_u = np.abs(u) < 1e-12
+            safe_u = np.where(flat_u, 1.0, u)
+            ta = (lo - x) / safe_u
+            tb = (hi - x) / safe_u
+            t_lo = np.where(flat_u, -np.inf, np.minimum(ta, tb))
+            t_hi = np.where(flat_u, np.inf, np.maximum(ta, tb))
+            tmin = t_lo.max(axis=1)
+            tmax = t_hi.min(axis=1)
+            # rejection on the line, all tries at once: the first try that lands in X wins
+            t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
+            y = x[:, None, :] + t[..., None] * u[:, None, :]
+            yi = np.clip(np.rint(y[..., 0]).astype(np.int64), 0, H - 1)
+            yj = np.clip(np.rint(y[..., 1]).astype(np.int64), 0, W - 1)
+            hit = X[yi, yj]
+            if lab is not None:
+                hit &= lab[yi, yj] == w_lab
+            moved = hit.any(axis=1)
+            first = np.argmax(hit, axis=1)
+            x = np.where(moved[:, None], y[np.arange(walkers), first], x)
+            cand = x[moved]
         stats["candidates"] += len(cand)
         if len(cand) == 0:
             continue
