@@ -383,3 +383,23 @@ def test_walk_kernels_match_numpy(labelled):
     np.testing.assert_array_equal(fast[0], slow[0])
     np.testing.assert_array_equal(fast[1], slow[1])
     assert len(fast[0]) > 100 and fast[2] == slow[2]
+
+
+@pytest.mark.parametrize("connectivity", [1, 2])
+def test_image_components_kernel_matches_numpy(connectivity):
+    """The image's components under the saddle rule: the union-find kernel numbers them as
+    the numpy code's labellings and merge do (binary masks and label images)."""
+    from morphomesh._metrics import _image_components
+
+    rng = np.random.default_rng(connectivity)
+    _accel.kernels()
+    images = [rng.random((50, 60)) < p for p in (0.3, 0.5, 0.7)]
+    images += [rng.integers(0, k, (40, 45)) for k in (1, 3, 6)]
+    images += [morphomesh.article_shape(), _three_labels()]
+    for img in images:
+        R = morphomesh._graph.label_order(img).ranks
+        fast = _image_components(R, connectivity)
+        with _accel.numpy_only():
+            slow = _image_components(R, connectivity)
+        assert fast[1] == slow[1] and fast[0].dtype == slow[0].dtype
+        np.testing.assert_array_equal(fast[0], slow[0])

@@ -23,7 +23,9 @@
 - ``near_two_centres``: ``near_pair_centres`` for the two labels of an interface at once
   (`metrics._BinaryInterface`);
 - ``components``: connected components of a graph given by its edges, numbered as scipy
-  numbers them (`metrics._triangle_components`).
+  numbers them (`metrics._triangle_components`);
+- ``image_components``: the components of every label of an image under the saddle rule,
+  numbered as the numpy code numbers them (`metrics._image_components`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -165,6 +167,8 @@ def _smoke(K: dict) -> None:
     K["edge_groups"](tri1, o3, np.zeros((3, 2), np.int64), np.zeros((3, 2), np.int64), o3.copy(),
                      o3.copy())  # fmt: skip
     K["group_cells"](z, z, 2, np.zeros(2, np.int32), z, np.zeros(3, np.int64), z.copy())
+    K["image_components"](ras, np.zeros((2, 2), bool), np.zeros((2, 2), bool), True,
+                          np.zeros((3, 3), np.int32))  # fmt: skip
     xw, uw = np.zeros((1, 2)), np.ones((1, 2))
     K["walk_bounds"](xw, uw, -0.5, -0.5, 1.5, 1.5, np.zeros(1), np.zeros(1))
     K["walk_step"](xw, uw, np.zeros((1, 2)), np.ones((2, 2), bool), np.zeros((1, 1), np.int64),
@@ -177,6 +181,7 @@ def _build(numba, cache: bool) -> dict:
     jit = numba.njit(cache=cache, nogil=True)
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
     globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
+    globals()["_find_jit"] = jit(_find)
     globals()["_near_pair_segments_kernel"] = pair_segments = jit(_near_pair_segments_kernel)
     return {
         "near_pair_segments": pair_segments,
@@ -199,6 +204,7 @@ def _build(numba, cache: bool) -> dict:
         "group_cells": jit(_group_cells_kernel),
         "walk_bounds": jit(_walk_bounds_kernel),
         "walk_step": jit(_walk_step_kernel),
+        "image_components": jit(_image_components_kernel),
     }
 
 
@@ -696,6 +702,70 @@ def _walk_step_kernel(x, u, t, region, lab, w_lab, use_lab, moved, cand):
                 cand[n, 1] = y1
                 n += 1
                 break
+    return n
+
+
+def _find(parent, a):
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+_find_jit = _find  # replaced by its compiled version in `_build`
+
+
+def _image_components_kernel(R, main, anti, binary, comp):
+    """`metrics._image_components`: pixels joined by a shared edge within a label, and across
+    the corners the saddle rule joins (`main`: (i, j)-(i + 1, j + 1), `anti`: (i, j + 1)-
+    (i + 1, j)), by union-find in raster order (a root is its set's first pixel). Numbered by
+    the first pixel of each component in raster order (with `binary`, the label 1's
+    components first, then the label 0's), as the numpy code's labellings and merge number
+    them. Fills `comp` (int32) and returns the count."""
+    find = _find_jit
+    H, W = R.shape
+    parent = np.empty(H * W, np.int64)
+    for i in range(H):
+        for j in range(W):
+            p = i * W + j
+            v = R[i, j]
+            r = p
+            for c in range(4):  # the earlier neighbours this pixel joins
+                if c == 0:
+                    q = p - 1 if j > 0 and R[i, j - 1] == v else -1
+                elif c == 1:
+                    q = p - W if i > 0 and R[i - 1, j] == v else -1
+                elif c == 2:
+                    q = p - W - 1 if i > 0 and j > 0 and main[i - 1, j - 1] else -1
+                else:
+                    q = p - W + 1 if i > 0 and j < W - 1 and anti[i - 1, j] else -1
+                if q < 0:
+                    continue
+                b = find(parent, q)
+                if r == p:
+                    r = b
+                elif b != r:
+                    if b < r:
+                        parent[r] = b
+                        r = b
+                    else:
+                        parent[b] = r
+            parent[p] = r
+    for p in range(H * W):  # parents come earlier: one forward pass flattens every chain
+        parent[p] = parent[parent[p]]
+    label = np.full(H * W, -1, np.int64)
+    n = 0
+    for phase in range(2 if binary else 1):
+        first = 1 - phase if binary else -1
+        for i in range(H):
+            for j in range(W):
+                if first >= 0 and R[i, j] != first:
+                    continue
+                r = parent[i * W + j]
+                if label[r] < 0:
+                    label[r] = n
+                    n += 1
+                comp[i, j] = label[r]
     return n
 
 

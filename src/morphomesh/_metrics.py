@@ -807,6 +807,13 @@ def _image_components(R: np.ndarray, connectivity: int):
 
     from ._graph import saddle_joins
 
+    K = kernels(R.size)
+    if K is not None and R.size:  # union-find in one pass, the same numbering
+        main, anti = saddle_joins(R, connectivity)
+        comp = np.empty(R.shape, np.int32)
+        binary = bool(R.max() <= 1 and R.min() >= 0)
+        n = K["image_components"](np.ascontiguousarray(R), main, anti, binary, comp)
+        return comp, int(n)
     if R.max(initial=0) <= 1:  # two labels: each labelled alone, in int32 (half the memory)
         cross = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], bool)
         x = R == 1
