@@ -30,12 +30,17 @@ def _masks():
 
 
 @pytest.mark.parametrize("name,mask", list(_masks()), ids=[n for n, _ in _masks()])
-def test_kernels_match_numpy(name, mask):
+def test_kernels_match_numpy(name, mask, monkeypatch):
+    from morphomesh._pslg import _sleeve
+
     res = morphomesh.mesh_image(mask, report=False, until="remarkable points")
     # one thin-contour raster for every label (X's and Xᶜ's thin contours at once)
     d = pg._dense_points(res.graph, res.thin.contour, 2.0, res.remarkable)
     for spacing, tol in ((10.0, 0.9), (4.0, 0.99), (25.0, 0.75)):
         fast = pg._reach(d, spacing, tol, 3.0)
+        with monkeypatch.context() as mp:  # the sleeve scan in two threads, two halves
+            mp.setattr(_sleeve, "PARALLEL_CANDIDATES", 2)
+            np.testing.assert_array_equal(pg._reach(d, spacing, tol, 3.0), fast)
         with _accel.numpy_only():
             slow = pg._reach(d, spacing, tol, 3.0)
             slow_path = pg._choose_path(d, slow)
@@ -171,6 +176,18 @@ def test_report_distance_kernels_match_numpy():
         with _accel.numpy_only():
             slow = near(q)
         np.testing.assert_array_equal(fast, slow)
+    # both labels' contour centres in one pass, against each label's own distance
+    from morphomesh._metrics import _BinaryImageSide, _NearCentres, _two_centres
+
+    R = mask.astype(np.int32)
+    img = _BinaryImageSide(R)
+    near_x = _NearCentres(lambda: img.rasters()[0], R, 1, 0)
+    near_c = _NearCentres(lambda: img.rasters()[1], R, 0, 1)
+    fast = _two_centres(q, R, near_x, near_c)
+    with _accel.numpy_only():
+        slow = _two_centres(q, R, near_x, near_c)
+    np.testing.assert_array_equal(fast, slow)
+    assert (fast < 1).mean() > 0.01 and (fast >= 1).any()
     fast = morphomesh.fidelity_report(res.mesh, mask)
     with _accel.numpy_only():
         slow = morphomesh.fidelity_report(res.mesh, mask)
@@ -243,3 +260,146 @@ def test_small_images_do_not_load_numba():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+def test_segment_lists_kernel_matches_numpy():
+    """`_NearSegments`' per-pixel lists: kernel and numpy, the same pairs in the same order."""
+    from morphomesh._metrics import _NearSegments, phase_boundary
+
+    mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=3)
+    res = morphomesh.mesh_image(mask, report=False)
+    lx = phase_boundary(res.mesh)
+    a, b = res.mesh.points[lx[:, 0]], res.mesh.points[lx[:, 1]]
+    a = np.concatenate([a, [[-0.5, -0.5], [3.0, 3.0]]])  # a corner and a point-like segment
+    b = np.concatenate([b, [[-0.5, 199.5], [3.0, 3.0]]])
+    fast = _NearSegments(a, b, mask.shape)
+    with _accel.numpy_only():
+        slow = _NearSegments(a, b, mask.shape)
+    for name in ("seg", "cells", "starts"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+    assert len(fast.seg) > 20 * len(a)
+    # the pixels' slots: from the table (many points) and by the sorted search (few)
+    q = np.random.default_rng(0).uniform(-1.5, 200.5, (20_000, 2))
+    by_table = fast._cells(q)
+    assert fast._slot is not None
+    by_search = np.concatenate([fast._cells(q[i : i + 1000]) for i in range(0, len(q), 1000)])
+    np.testing.assert_array_equal(by_table, by_search)
+    assert (by_table < len(fast.cells)).mean() > 0.1
+
+
+@pytest.mark.parametrize("sample", ["micrograph", "nuclei"])
+def test_pixel_sweep_kernel_matches_numpy(sample):
+    """The report's sweep of the pixel rows across the interfaces: kernel and numpy."""
+    from morphomesh._graph import label_order
+    from morphomesh._metrics import (
+        _ranks_of_triangles,
+        _sweep_pixel_ranks,
+        _triangle_components,
+        edge_table,
+    )
+
+    img = morphomesh.load_sample(sample)[:180, :200]
+    mesh = (mesh_labels if img.dtype != bool else morphomesh.mesh_image)(img, report=False).mesh
+    order = label_order(img)
+    rank_of_tri, _ = _ranks_of_triangles(mesh, order.values)
+    table = edge_table(mesh.triangles, mesh.n_points)
+    comp, _ = _triangle_components(mesh, table)
+    fast = _sweep_pixel_ranks(mesh, rank_of_tri, comp, table, order.ranks)
+    with _accel.numpy_only():
+        slow = _sweep_pixel_ranks(mesh, rank_of_tri, comp, table, order.ranks)
+    for f, s in zip(fast, slow, strict=True):
+        assert f.dtype == s.dtype
+        np.testing.assert_array_equal(f, s)
+    assert fast[0].mean() > 0.99 and (fast[1] >= 0).mean() > 0.99
+
+
+def test_quality_and_edge_table_kernels_match_numpy():
+    """The report's per-triangle quality and its edge table: kernels and numpy, bit for bit,
+    on a mesh and on a broken one (a triangle twice, one flipped: edges used three times)."""
+    import dataclasses
+
+    from morphomesh._metrics import _quality, edge_table
+
+    mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=4)
+    mesh = morphomesh.mesh_image(mask, report=False).mesh
+    tris = mesh.triangles
+    broken = dataclasses.replace(
+        mesh, triangles=np.concatenate([tris, tris[:5], tris[5:9, ::-1]]),
+        phase=np.concatenate([mesh.phase, mesh.phase[:9]]),
+    )  # fmt: skip
+    for m in (mesh, broken):
+        fast_q = _quality(m, 28.0)
+        fast_e = edge_table(m.triangles, m.n_points, directions=True)
+        fast_e3 = edge_table(m.triangles, m.n_points)
+        with _accel.numpy_only():
+            slow_q = _quality(m, 28.0)
+            slow_e = edge_table(m.triangles, m.n_points, directions=True)
+        assert fast_q[:2] == slow_q[:2]
+        for f, s in zip(fast_q[2:] + fast_e, slow_q[2:] + slow_e, strict=True):
+            assert f.dtype == s.dtype
+            np.testing.assert_array_equal(f, s)
+        for f, s in zip(fast_e3, slow_e[:3], strict=True):
+            np.testing.assert_array_equal(f, s)
+    assert slow_e[2].max() >= 3
+
+
+def test_components_kernel_numbers_as_scipy():
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from morphomesh._metrics import _triangle_components
+
+    rng = np.random.default_rng(7)
+    K = _accel.kernels()
+    for n, m in ((1, 0), (10, 3), (500, 300), (5000, 4000), (5000, 9000)):
+        u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+        want_n, want = connected_components(coo_matrix((np.ones(m), (u, v)), shape=(n, n)), False)
+        got = np.empty(n, np.int32)
+        assert K["components"](n, u, v, got) == want_n
+        np.testing.assert_array_equal(got, want)
+    mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=4)
+    mesh = morphomesh.mesh_image(mask, report=False).mesh
+    fast = _triangle_components(mesh)
+    with _accel.numpy_only():
+        slow = _triangle_components(mesh)
+    np.testing.assert_array_equal(fast[0], slow[0])
+    assert fast[1] == slow[1] > 2 and fast[0].dtype == slow[0].dtype
+
+
+@pytest.mark.parametrize("labelled", [False, True], ids=["region", "labels"])
+def test_walk_kernels_match_numpy(labelled):
+    """The hit-and-run steps compiled around numpy's draws: the same points, bit for bit."""
+    from morphomesh._points import hit_and_run
+
+    _accel.kernels()
+    lab = _three_labels()
+    region = lab > 0
+    kw = dict(spacing=5.0, seed=3, margin=2.5, walkers=512)
+    if labelled:
+        kw.update(labels=lab)
+    fast = hit_and_run(region, **kw)
+    with _accel.numpy_only():
+        slow = hit_and_run(region, **kw)
+    np.testing.assert_array_equal(fast[0], slow[0])
+    np.testing.assert_array_equal(fast[1], slow[1])
+    assert len(fast[0]) > 100 and fast[2] == slow[2]
+
+
+@pytest.mark.parametrize("connectivity", [1, 2])
+def test_image_components_kernel_matches_numpy(connectivity):
+    """The image's components under the saddle rule: the union-find kernel numbers them as
+    the numpy code's labellings and merge do (binary masks and label images)."""
+    from morphomesh._metrics import _image_components
+
+    rng = np.random.default_rng(connectivity)
+    _accel.kernels()
+    images = [rng.random((50, 60)) < p for p in (0.3, 0.5, 0.7)]
+    images += [rng.integers(0, k, (40, 45)) for k in (1, 3, 6)]
+    images += [morphomesh.article_shape(), _three_labels()]
+    for img in images:
+        R = morphomesh._graph.label_order(img).ranks
+        fast = _image_components(R, connectivity)
+        with _accel.numpy_only():
+            slow = _image_components(R, connectivity)
+        assert fast[1] == slow[1] and fast[0].dtype == slow[0].dtype
+        np.testing.assert_array_equal(fast[0], slow[0])

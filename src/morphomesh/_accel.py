@@ -4,6 +4,8 @@
 - ``path``: the PSLG's cheapest-path search (`pslg._choose_path`);
 - ``far``: the exact far-from-centres check of the chosen chords (`pslg._far_from_centres`);
 - ``repulse``: the repulsion tests of one hit-and-run batch (`points._repulse`);
+- ``walk_bounds``, ``walk_step``: one step of the hit-and-run walks, around numpy's draws
+  (`points.hit_and_run`);
 - ``smooth``: one round of guarded smoothing (`triangulate._smooth`);
 - ``sample_segments``: points every h along segments (`_geometry.sample_segments`);
 - ``coarsen_round``: one round of vertex removal (`_coarsen._round`);
@@ -11,7 +13,20 @@
   boundary and to the inter-pixel boundary (`metrics._NearSegments`, `metrics._NearCrack`);
 - ``near_pair_segments``, ``near_pair_centres``: the same per pair of labels, and the distance
   to a label's contour pixel centres along a neighbour (`metrics._PairSegments`,
-  `_centres.near_centre_distance`).
+  `_centres.near_centre_distance`);
+- ``near_lists``, ``group_cells``: the (pixel, segment) pairs of `metrics._NearSegments`'
+  per-pixel lists, and the lists grouped by pixel (a counting sort);
+- ``sweep_rows``: the label and component along each pixel row between its crossings of the
+  interfaces (`metrics._sweep_pixel_ranks`);
+- ``quality``, ``edge_order``, ``edge_groups``: the report's smallest angle, radius ratio and
+  area of every triangle, and the triangles' edges sorted and grouped (`metrics._quality`,
+  `metrics.edge_table`);
+- ``near_two_centres``: ``near_pair_centres`` for the two labels of an interface at once
+  (`metrics._BinaryInterface`);
+- ``components``: connected components of a graph given by its edges, numbered as scipy
+  numbers them (`metrics._triangle_components`);
+- ``image_components``: the components of every label of an image under the saddle rule,
+  numbered as the numpy code numbers them (`metrics._image_components`).
 
 The vectorised numpy versions are the reference; the kernels do the same arithmetic in the same
 order, one item at a time, and give the same results (tested, bit for bit). They are used when
@@ -115,7 +130,7 @@ def _smoke(K: dict) -> None:
     lim = np.array([2, 2, 2], np.int64)
     arc = np.array([0.0, 1.0, 2.0])
     K["reach"](pos, np.zeros((3, 3, 2)), np.zeros((3, 2), bool), arc, arc, lim, 1.0, 0.9, 3.0,
-               0.04, valid)  # fmt: skip
+               0.04, valid, 0, 3)  # fmt: skip
     choice = np.zeros(3, np.int64)
     K["path"](pos, valid, lim, np.array([True, False, True]), 0.5, choice)
     out = np.zeros(1, bool)
@@ -140,11 +155,30 @@ def _smoke(K: dict) -> None:
     K["near_pair_segments"](pos[:1], z, pos[:1], pos[1:2], z, np.zeros(2, np.int64),
                             np.zeros(0, np.int64), z, d)  # fmt: skip
     K["near_pair_centres"](pos[:1], ras, z, z + 1, d)
+    K["near_two_centres"](pos[:1], ras, 0, 1, d, d.copy())
+    K["components"](2, z, z + 1, np.zeros(2, np.int32))
     ns = np.array([2], np.int64)
     K["sample_segments"](pos[:1], pos[1:2], ns, np.zeros((2, 2)), np.zeros(2, np.int64))
     no = np.zeros(4, bool)
     K["coarsen_round"](pts, tri, no, np.ones(4), np.ones(4), 0.88, np.inf, 12, no.copy(),
                        no[:2].copy(), np.zeros((2, 3), np.int64))  # fmt: skip
+    K["sweep_rows"](z, z, z, z, np.zeros((1, 2), np.int32), np.zeros((1, 2), bool),
+                    np.zeros((1, 2), np.int32))  # fmt: skip
+    tri1 = tri[:1]
+    K["quality"](pts, tri1, np.zeros(1, np.int64), np.zeros((1, 2)), np.zeros(1), np.zeros(1))
+    o3 = np.zeros(3, np.int64)
+    K["edge_order"](tri1, 4, o3)
+    K["edge_groups"](tri1, o3, np.zeros((3, 2), np.int64), np.zeros((3, 2), np.int64), o3.copy(),
+                     o3.copy())  # fmt: skip
+    K["group_cells"](z, z, 2, np.zeros(2, np.int32), z, np.zeros(3, np.int64), z.copy())
+    K["image_components"](ras, np.zeros((2, 2), bool), np.zeros((2, 2), bool), True,
+                          np.zeros((3, 3), np.int32))  # fmt: skip
+    xw, uw = np.zeros((1, 2)), np.ones((1, 2))
+    K["walk_bounds"](xw, uw, -0.5, -0.5, 1.5, 1.5, np.zeros(1), np.zeros(1))
+    K["walk_step"](xw, uw, np.zeros((1, 2)), np.ones((2, 2), bool), np.zeros((1, 1), np.int64),
+                   np.zeros(1, np.int64), False, np.zeros(1, bool), np.zeros((1, 2)))  # fmt: skip
+    lo2 = np.zeros((1, 2), np.int64)
+    K["near_lists"](pos[:1], pos[1:2], lo2, one, one, 4, 1.7, np.zeros(1, np.int64), z)
 
 
 def _build(numba, cache: bool) -> dict:
@@ -153,6 +187,7 @@ def _build(numba, cache: bool) -> dict:
     globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
     globals()["_max_cos3_jit"] = jit(_max_cos3)
     globals()["_coarsen_dp_jit"] = jit(_coarsen_dp_kernel)
+    globals()["_find_jit"] = jit(_find)
     globals()["_near_pair_segments_kernel"] = pair_segments = jit(_near_pair_segments_kernel)
     return {
         "near_pair_segments": pair_segments,
@@ -166,6 +201,17 @@ def _build(numba, cache: bool) -> dict:
         "near_crack": jit(_near_crack_kernel),
         "sample_segments": jit(_sample_segments_kernel),
         "coarsen_round": jit(_coarsen_round_kernel),
+        "near_lists": jit(_near_lists_kernel),
+        "sweep_rows": jit(_sweep_rows_kernel),
+        "quality": jit(_quality_kernel),
+        "edge_order": jit(_edge_order_kernel),
+        "edge_groups": jit(_edge_groups_kernel),
+        "near_two_centres": jit(_near_two_centres_kernel),
+        "components": jit(_components_kernel),
+        "group_cells": jit(_group_cells_kernel),
+        "walk_bounds": jit(_walk_bounds_kernel),
+        "walk_step": jit(_walk_step_kernel),
+        "image_components": jit(_image_components_kernel),
     }
 
 
@@ -180,12 +226,13 @@ def _pseudo_angle(x, y):
 _pseudo_angle_jit = _pseudo_angle  # replaced by its compiled version in `_build`
 
 
-def _reach_kernel(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, valid):
-    """Fill ``valid[m, t]`` like `pslg._reach` (angular sleeve), candidate by candidate."""
+def _reach_kernel(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, valid, m0,
+                  m1):  # fmt: skip
+    """Fill ``valid[m, t]`` like `pslg._reach` (angular sleeve), candidate by candidate, for
+    the candidates m0 <= m < m1 (each row on its own: two threads may fill two ranges)."""
     pa = _pseudo_angle_jit
-    n = pos.shape[0]
     max_steps = valid.shape[1] - 1
-    for m in range(n):
+    for m in range(m0, m1):
         valid[m, 1] = True
         lim = limit[m]
         if lim <= m + 1:
@@ -653,7 +700,7 @@ def _near_pair_segments_kernel(q, qpair, a, b, spair, starts, seg, cells, out):
     """The same for segments of the query's own pair only (`metrics._PairSegments`); with no
     pairs given (empty `qpair`), every listed segment counts."""
     paired = qpair.shape[0] > 0
-    for i in range(q.shape[0]):
+    for i in range(q.shape[0]):  # the smallest square, one root: the same as the smallest root
         cell = cells[i]
         best = math.inf
         for p in range(starts[cell], starts[cell + 1]):
@@ -669,8 +716,8 @@ def _near_pair_segments_kernel(q, qpair, a, b, spair, starts, seg, cells, out):
             t = min(max(t, 0.0), 1.0)
             dr = qr - t * abr
             dc = qc - t * abc
-            best = min(best, math.sqrt(dr * dr + dc * dc))
-        out[i] = best
+            best = min(best, dr * dr + dc * dc)
+        out[i] = math.sqrt(best)
 
 
 def _near_pair_centres_kernel(pts, ranks, own, other, out):
@@ -695,8 +742,216 @@ def _near_pair_centres_kernel(pts, ranks, own, other, out):
             ):
                 er = pts[i, 0] - r
                 ec = pts[i, 1] - c
-                best = min(best, math.sqrt(er * er + ec * ec))
-        out[i] = best
+                best = min(best, er * er + ec * ec)  # squares: 1 is its own root
+        out[i] = math.sqrt(best)
+
+
+def _near_two_centres_kernel(pts, ranks, a, b, out_a, out_b):
+    """`_near_pair_centres_kernel` for own = a, other = b (`out_a`) and own = b, other = a
+    (`out_b`), the four pixels around each point looked up once for both."""
+    H, W = ranks.shape
+    for i in range(pts.shape[0]):
+        f0 = int(math.floor(pts[i, 0]))
+        f1 = int(math.floor(pts[i, 1]))
+        best_a = 1.0
+        best_b = 1.0
+        for dd in range(4):
+            r = f0 + dd // 2
+            c = f1 + dd % 2
+            if r < 0 or r >= H or c < 0 or c >= W:
+                continue
+            own = ranks[r, c]
+            if own != a and own != b:
+                continue
+            o = b if own == a else a
+            if (
+                (r > 0 and ranks[r - 1, c] == o)
+                or (r < H - 1 and ranks[r + 1, c] == o)
+                or (c > 0 and ranks[r, c - 1] == o)
+                or (c < W - 1 and ranks[r, c + 1] == o)
+            ):
+                er = pts[i, 0] - r
+                ec = pts[i, 1] - c
+                if own == a:
+                    best_a = min(best_a, er * er + ec * ec)
+                else:
+                    best_b = min(best_b, er * er + ec * ec)
+        out_a[i] = math.sqrt(best_a)
+        out_b[i] = math.sqrt(best_b)
+
+
+def _group_cells_kernel(keys, segs, n_cells, slot, cells, starts, seg_out):
+    """`metrics._NearSegments`' lists from its (cell key, segment) pairs: the stable sort by
+    key, as a counting sort. Fills `slot` (n_cells,) with each cell's place among the listed
+    ones (their number where a cell is not listed), `cells` with the listed cells in order,
+    `starts` with where each one's segments begin (then the total, twice) and `seg_out` with
+    the segments, pair order kept within a cell. Returns the number of listed cells."""
+    for c in range(n_cells):
+        slot[c] = 0
+    for i in range(keys.shape[0]):
+        slot[keys[i]] += 1
+    n_listed = 0
+    for c in range(n_cells):
+        if slot[c] > 0:
+            n_listed += 1
+    j = 0
+    pos = 0
+    for c in range(n_cells):
+        cnt = slot[c]
+        if cnt > 0:
+            cells[j] = c
+            starts[j] = pos
+            pos += cnt
+            slot[c] = j
+            j += 1
+        else:
+            slot[c] = n_listed
+    starts[n_listed] = pos
+    starts[n_listed + 1] = pos
+    fill = starts[:n_listed].copy()
+    for i in range(keys.shape[0]):
+        k = slot[keys[i]]
+        seg_out[fill[k]] = segs[i]
+        fill[k] += 1
+    return n_listed
+
+
+def _walk_bounds_kernel(x, u, lo0, lo1, hi0, hi1, tmin, tmax):
+    """`points.hit_and_run`: the stretch [tmin, tmax] of each walker's line x + t·u inside the
+    image rectangle [lo, hi] (a direction component under 1e-12 does not bound it)."""
+    for i in range(x.shape[0]):
+        t_lo = -math.inf
+        t_hi = math.inf
+        for d in range(2):
+            ud = u[i, d]
+            if abs(ud) < 1e-12:
+                continue
+            ta = ((lo0 if d == 0 else lo1) - x[i, d]) / ud
+            tb = ((hi0 if d == 0 else hi1) - x[i, d]) / ud
+            t_lo = max(t_lo, min(ta, tb))
+            t_hi = min(t_hi, max(ta, tb))
+        tmin[i] = t_lo
+        tmax[i] = t_hi
+
+
+def _walk_step_kernel(x, u, t, region, lab, w_lab, use_lab, moved, cand):
+    """`points.hit_and_run`: each walker moves to its first try x + t·u (of t's row) whose
+    pixel lies in `region` (and in its own label with `use_lab`), else stays; `moved` says
+    which moved and `cand` gets their new places, in walker order. Returns how many."""
+    H, W = region.shape
+    n = 0
+    for i in range(x.shape[0]):
+        moved[i] = False
+        for k in range(t.shape[1]):
+            y0 = x[i, 0] + t[i, k] * u[i, 0]
+            y1 = x[i, 1] + t[i, k] * u[i, 1]
+            yi = min(max(int(np.rint(y0)), 0), H - 1)
+            yj = min(max(int(np.rint(y1)), 0), W - 1)
+            if region[yi, yj] and (not use_lab or lab[yi, yj] == w_lab[i]):
+                x[i, 0] = y0
+                x[i, 1] = y1
+                moved[i] = True
+                cand[n, 0] = y0
+                cand[n, 1] = y1
+                n += 1
+                break
+    return n
+
+
+def _find(parent, a):
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+_find_jit = _find  # replaced by its compiled version in `_build`
+
+
+def _image_components_kernel(R, main, anti, binary, comp):
+    """`metrics._image_components`: pixels joined by a shared edge within a label, and across
+    the corners the saddle rule joins (`main`: (i, j)-(i + 1, j + 1), `anti`: (i, j + 1)-
+    (i + 1, j)), by union-find in raster order (a root is its set's first pixel). Numbered by
+    the first pixel of each component in raster order (with `binary`, the label 1's
+    components first, then the label 0's), as the numpy code's labellings and merge number
+    them. Fills `comp` (int32) and returns the count."""
+    find = _find_jit
+    H, W = R.shape
+    parent = np.empty(H * W, np.int64)
+    for i in range(H):
+        for j in range(W):
+            p = i * W + j
+            v = R[i, j]
+            r = p
+            for c in range(4):  # the earlier neighbours this pixel joins
+                if c == 0:
+                    q = p - 1 if j > 0 and R[i, j - 1] == v else -1
+                elif c == 1:
+                    q = p - W if i > 0 and R[i - 1, j] == v else -1
+                elif c == 2:
+                    q = p - W - 1 if i > 0 and j > 0 and main[i - 1, j - 1] else -1
+                else:
+                    q = p - W + 1 if i > 0 and j < W - 1 and anti[i - 1, j] else -1
+                if q < 0:
+                    continue
+                b = find(parent, q)
+                if r == p:
+                    r = b
+                elif b != r:
+                    if b < r:
+                        parent[r] = b
+                        r = b
+                    else:
+                        parent[b] = r
+            parent[p] = r
+    for p in range(H * W):  # parents come earlier: one forward pass flattens every chain
+        parent[p] = parent[parent[p]]
+    label = np.full(H * W, -1, np.int64)
+    n = 0
+    for phase in range(2 if binary else 1):
+        first = 1 - phase if binary else -1
+        for i in range(H):
+            for j in range(W):
+                if first >= 0 and R[i, j] != first:
+                    continue
+                r = parent[i * W + j]
+                if label[r] < 0:
+                    label[r] = n
+                    n += 1
+                comp[i, j] = label[r]
+    return n
+
+
+def _components_kernel(n, u, v, out):
+    """Components of the graph on nodes 0..n-1 with edges u[k] - v[k] (union-find), numbered
+    in the order of their smallest node, as `scipy.sparse.csgraph.connected_components`
+    numbers them; fills `out` (n,) and returns how many."""
+    parent = np.arange(n)
+    for k in range(u.shape[0]):
+        a = u[k]
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        b = v[k]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a != b:
+            if a < b:
+                parent[b] = a
+            else:
+                parent[a] = b
+    count = 0
+    for i in range(n):  # roots are the smallest nodes: a root comes before its component
+        r = i
+        while parent[r] != r:
+            r = parent[r]
+        if r == i:
+            out[i] = count
+            count += 1
+        else:
+            out[i] = out[r]
+    return count
 
 
 def _near_crack_kernel(q, h, v, out):
@@ -725,8 +980,178 @@ def _near_crack_kernel(q, h, v, out):
                     if ok:
                         d_across = across - (i + 0.5)
                         d_along = max(abs(along - j) - 0.5, 0.0)
-                        best = min(best, math.sqrt(d_across * d_across + d_along * d_along))
-        out[k] = best
+                        best = min(best, d_across * d_across + d_along * d_along)
+        out[k] = math.sqrt(best)  # the smallest square's root: the smallest root
+
+
+def _near_lists_kernel(a, b, lo, nr, nc, gw, reach, keys, segs):
+    """`metrics._NearSegments`' (cell, segment) pairs: for each segment, the pixel centres of
+    its box (`lo`, `nr` rows by `nc` columns, row by row) within `reach` of it, as cell keys
+    ``(r + 1) * gw + c + 1``, segment after segment, in `keys` and `segs` (only counted when
+    `keys` is empty); returns how many."""
+    n = 0
+    fill = keys.shape[0] > 0
+    for s in range(a.shape[0]):
+        abr = b[s, 0] - a[s, 0]
+        abc = b[s, 1] - a[s, 1]
+        ll = abr * abr + abc * abc
+        den = ll if ll > 0 else 1.0
+        for k in range(nr[s] * nc[s]):
+            r = lo[s, 0] + k // nc[s]
+            c = lo[s, 1] + k % nc[s]
+            qr = float(r) - a[s, 0]
+            qc = float(c) - a[s, 1]
+            t = (qr * abr + qc * abc) / den
+            t = min(max(t, 0.0), 1.0)
+            dr = qr - t * abr
+            dc = qc - t * abc
+            if math.sqrt(dr * dr + dc * dc) <= reach:
+                if fill:
+                    keys[n] = (r + 1) * gw + (c + 1)
+                    segs[n] = s
+                n += 1
+    return n
+
+
+def _sweep_rows_kernel(r, c_first, ranks, comps, R, own, compo):
+    """`metrics._sweep_pixel_ranks`' rows: the crossings sorted by row then column, each
+    setting the rank and component from its column `c_first` on (0 before a row's first);
+    `own` says where that rank is the image's (`R`), `compo` holds the component there (-1
+    elsewhere)."""
+    H, W = R.shape
+    n = r.shape[0]
+    k = 0
+    for row in range(H):
+        cur_r = 0
+        cur_c = 0
+        col = 0
+        while True:
+            stop = W
+            if k < n and r[k] == row:
+                stop = min(max(c_first[k], col), W)
+            for j in range(col, stop):
+                o = cur_r == R[row, j]
+                own[row, j] = o
+                compo[row, j] = cur_c if o else -1
+            col = stop
+            if k < n and r[k] == row:
+                cur_r = ranks[k]
+                cur_c = comps[k]
+                k += 1
+            else:
+                break
+
+
+def _quality_kernel(pts, tri, k_min, sin_cos, rr, area):
+    """`metrics._quality` per triangle: the vertex opposite the shortest edge (`k_min`), the
+    |cross| and dot products of the two edges there (the smallest angle is their atan2, left
+    to numpy, whose atan2 is not libm's to the last bit), the radius ratio and the signed
+    area."""
+    for t in range(tri.shape[0]):
+        a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
+        # edges opposite vertices 0, 1, 2 and their squared lengths
+        e00 = pts[c, 0] - pts[b, 0]
+        e01 = pts[c, 1] - pts[b, 1]
+        e10 = pts[a, 0] - pts[c, 0]
+        e11 = pts[a, 1] - pts[c, 1]
+        e20 = pts[b, 0] - pts[a, 0]
+        e21 = pts[b, 1] - pts[a, 1]
+        l0 = e00 * e00 + e01 * e01
+        l1 = e10 * e10 + e11 * e11
+        l2 = e20 * e20 + e21 * e21
+        k = 0
+        if l1 < l0:
+            k = 1
+        if l2 < (l1 if k == 1 else l0):
+            k = 2
+        k_min[t] = k
+        v = tri[t, k]
+        p = tri[t, (k + 1) % 3]
+        q = tri[t, (k + 2) % 3]
+        u0 = pts[p, 0] - pts[v, 0]
+        u1 = pts[p, 1] - pts[v, 1]
+        w0 = pts[q, 0] - pts[v, 0]
+        w1 = pts[q, 1] - pts[v, 1]
+        sin_cos[t, 0] = abs(u0 * w1 - u1 * w0)
+        sin_cos[t, 1] = u0 * w0 + u1 * w1
+        s0 = pts[b, 0] - pts[a, 0]
+        s1 = pts[b, 1] - pts[a, 1]
+        d0 = pts[c, 0] - pts[a, 0]
+        d1 = pts[c, 1] - pts[a, 1]
+        ar = 0.5 * (s0 * d1 - s1 * d0)
+        area[t] = ar
+        la = math.sqrt(l0)
+        lb = math.sqrt(l1)
+        lc = math.sqrt(l2)
+        half = 0.5 * (la + lb + lc)
+        r_in = abs(ar) / max(half, 1e-300)
+        r_out = la * lb * lc / max(4 * abs(ar), 1e-300)
+        rr[t] = 2 * r_in / max(r_out, 1e-300)
+
+
+def _edge_order_kernel(tri, n_points, order):
+    """`metrics.edge_table`'s ``argsort(lo * n + hi, kind='stable')`` of the triangles' edges
+    (edge 3t + e from corner e to e + 1): a counting sort by the lower vertex, then each
+    vertex's few edges by the higher one, ties kept in edge order."""
+    m = tri.shape[0] * 3
+    starts = np.zeros(n_points + 1, np.int64)
+    for i in range(m):
+        a = tri[i // 3, i % 3]
+        b = tri[i // 3, (i % 3 + 1) % 3]
+        starts[min(a, b) + 1] += 1
+    for v in range(n_points):
+        starts[v + 1] += starts[v]
+    fill = starts[:-1].copy()
+    his = np.empty(m, np.int64)
+    for i in range(m):
+        a = tri[i // 3, i % 3]
+        b = tri[i // 3, (i % 3 + 1) % 3]
+        lo = min(a, b)
+        order[fill[lo]] = i
+        his[fill[lo]] = max(a, b)
+        fill[lo] += 1
+    for v in range(n_points):  # insertion sort by the higher vertex, stable
+        for j in range(starts[v] + 1, starts[v + 1]):
+            h, o = his[j], order[j]
+            k = j - 1
+            while k >= starts[v] and his[k] > h:
+                his[k + 1] = his[k]
+                order[k + 1] = order[k]
+                k -= 1
+            his[k + 1] = h
+            order[k + 1] = o
+
+
+def _edge_groups_kernel(tri, order, edges, etri, count, forward):
+    """`metrics.edge_table` from the sorted edges (`order`): per distinct edge its vertices,
+    the first and the last triangle along it, how many triangles and how many run from the
+    lower vertex to the higher. Returns the number of distinct edges."""
+    f = -1
+    plo = -1
+    phi = -1
+    for i in range(order.shape[0]):
+        e = order[i]
+        t = e // 3
+        a = tri[t, e % 3]
+        b = tri[t, (e % 3 + 1) % 3]
+        lo = min(a, b)
+        hi = max(a, b)
+        fw = 1 if a < b else 0
+        if lo != plo or hi != phi:
+            f += 1
+            edges[f, 0] = lo
+            edges[f, 1] = hi
+            etri[f, 0] = t
+            etri[f, 1] = -1
+            count[f] = 1
+            forward[f] = fw
+            plo = lo
+            phi = hi
+        else:
+            etri[f, 1] = t
+            count[f] += 1
+            forward[f] += fw
+    return f + 1
 
 
 @contextmanager

@@ -20,6 +20,7 @@ from ._accel import kernels
 from ._geometry import cell_lists
 from ._geometry import sample_segments as _sample
 from ._light import cKDTree
+from ._morphology import diamond_erosion
 from ._validate import as_mask, check_positive
 
 __all__ = [
@@ -60,6 +61,11 @@ def sample_segments(vertices: np.ndarray, segments: np.ndarray, step: float) -> 
     """Points along every segment of a graph, no farther than `step` apart, vertices included."""
     pts, _ = _sample(vertices[segments[:, 0]], vertices[segments[:, 1]], step)
     return np.concatenate([pts, vertices])
+
+
+#: Up to this many erosions by the cross find the walked part of a region (slice ANDs that
+#: release the GIL, for the two threads); beyond, a distance transform.
+MAX_MARGIN_EROSIONS = 16
 
 
 def hit_and_run(
@@ -146,10 +152,16 @@ def hit_and_run(
         thin_avoid = min(float(thin_avoid), avoid_factor * theta / f)
     stats = {"candidates": 0, "batches": 0}
     if margin > 0:
-        from scipy import ndimage as ndi
+        # taxicab depth (the image border outside) >= margin: ceil(margin) - 1 erosions by the
+        # cross; a distance transform for a wide margin
+        k = math.ceil(margin) - 1
+        if k <= MAX_MARGIN_EROSIONS:
+            deep = diamond_erosion(X, k, border=False)
+        else:
+            from scipy import ndimage as ndi
 
-        depth = ndi.distance_transform_cdt(np.pad(X, 1), metric="taxicab")[1:-1, 1:-1]
-        X = X & ((depth >= margin) | T) if T is not None else X & (depth >= margin)
+            deep = ndi.distance_transform_cdt(np.pad(X, 1), metric="taxicab")[1:-1, 1:-1] >= margin
+        X = X & (deep | T) if T is not None else X & deep
     flat = np.flatnonzero(X)
     if len(flat) == 0:
         return np.zeros((0, 2)), np.zeros(0, bool), stats
@@ -200,32 +212,46 @@ def hit_and_run(
     x += rng.uniform(-0.5, 0.5, size=x.shape)
     lo = np.array([-0.5, -0.5])
     hi = np.array([H - 0.5, W - 0.5])
+    if K is not None:  # the compiled steps' buffers (x is moved in place)
+        x = np.ascontiguousarray(x)
+        X = np.ascontiguousarray(X)
+        lab_k = np.zeros((1, 1), np.int64) if lab is None else np.ascontiguousarray(lab)
+        w_lab_k = np.zeros(1, np.int64) if lab is None else np.ascontiguousarray(w_lab[:, 0])
+        moved_k = np.empty(walkers, bool)
+        cand_k = np.empty((walkers, 2))
     quiet = 0
     for _ in range(max_batches):
         stats["batches"] += 1
         # --- one hit-and-run step of every walk: a uniform point of L ∩ X -------------------
         ang = rng.uniform(0.0, np.pi, size=walkers)
         u = np.stack([np.sin(ang), np.cos(ang)], 1)
-        flat_u = np.abs(u) < 1e-12
-        safe_u = np.where(flat_u, 1.0, u)
-        ta = (lo - x) / safe_u
-        tb = (hi - x) / safe_u
-        t_lo = np.where(flat_u, -np.inf, np.minimum(ta, tb))
-        t_hi = np.where(flat_u, np.inf, np.maximum(ta, tb))
-        tmin = t_lo.max(axis=1)
-        tmax = t_hi.min(axis=1)
-        # rejection on the line, all tries at once: the first try that lands in X wins
-        t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
-        y = x[:, None, :] + t[..., None] * u[:, None, :]
-        yi = np.clip(np.rint(y[..., 0]).astype(np.int64), 0, H - 1)
-        yj = np.clip(np.rint(y[..., 1]).astype(np.int64), 0, W - 1)
-        hit = X[yi, yj]
-        if lab is not None:
-            hit &= lab[yi, yj] == w_lab
-        moved = hit.any(axis=1)
-        first = np.argmax(hit, axis=1)
-        x = np.where(moved[:, None], y[np.arange(walkers), first], x)
-        cand = x[moved]
+        if K is not None:  # the same steps compiled, around the same draws
+            tmin, tmax = np.empty(walkers), np.empty(walkers)
+            K["walk_bounds"](x, u, lo[0], lo[1], hi[0], hi[1], tmin, tmax)
+            t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
+            n_moved = K["walk_step"](x, u, t, X, lab_k, w_lab_k, lab is not None, moved_k, cand_k)
+            cand = cand_k[:n_moved].copy()
+        else:
+            flat_u = np.abs(u) < 1e-12
+            safe_u = np.where(flat_u, 1.0, u)
+            ta = (lo - x) / safe_u
+            tb = (hi - x) / safe_u
+            t_lo = np.where(flat_u, -np.inf, np.minimum(ta, tb))
+            t_hi = np.where(flat_u, np.inf, np.maximum(ta, tb))
+            tmin = t_lo.max(axis=1)
+            tmax = t_hi.min(axis=1)
+            # rejection on the line, all tries at once: the first try that lands in X wins
+            t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
+            y = x[:, None, :] + t[..., None] * u[:, None, :]
+            yi = np.clip(np.rint(y[..., 0]).astype(np.int64), 0, H - 1)
+            yj = np.clip(np.rint(y[..., 1]).astype(np.int64), 0, W - 1)
+            hit = X[yi, yj]
+            if lab is not None:
+                hit &= lab[yi, yj] == w_lab
+            moved = hit.any(axis=1)
+            first = np.argmax(hit, axis=1)
+            x = np.where(moved[:, None], y[np.arange(walkers), first], x)
+            cand = x[moved]
         stats["candidates"] += len(cand)
         if len(cand) == 0:
             continue
@@ -415,17 +441,17 @@ def _thin_clearance(R, thin, vertices, segments, radius, beta, spacing):
     at the thin pixels (their sorted flat indices, the values) and the PSLG sampled finely
     enough for it.
     """
-    from scipy import ndimage as ndi
-
     from ._geometry import sample_segments as samples_of
 
     H, W = R.shape
     px = np.argwhere(thin)
     a, b = vertices[segments[:, 0]], vertices[segments[:, 1]]
     # distance of each thin pixel to the PSLG, from samples every px (within 1/2 px)
-    dist = cKDTree(samples_of(a, b, 1.0)[0]).query(px.astype(np.float64), workers=-1)[0]
+    pts, owner = samples_of(a, b, 1.0)
+    dist = cKDTree(pts).query(px.astype(np.float64), workers=-1)[0]
     half = dist.copy()
-    pairs = cKDTree(px).query_pairs(radius, output_type="ndarray")
+    thin_tree = cKDTree(px)
+    pairs = thin_tree.query_pairs(radius, output_type="ndarray")
     if len(pairs):
         i, j = pairs[:, 0], pairs[:, 1]
         same = R[px[i, 0], px[i, 1]] == R[px[j, 0], px[j, 1]]
@@ -438,11 +464,12 @@ def _thin_clearance(R, thin, vertices, segments, radius, beta, spacing):
     keep = np.minimum(np.maximum(beta * np.minimum(half, spacing), 1.0), beta * spacing)
     flat = px[:, 0] * W + px[:, 1]  # argwhere's order: sorted
     k = int(np.ceil(float(keep.max()) + 1.5))  # a square around each thin pixel holds its reach
-    reach = ndi.maximum_filter(thin.view(np.uint8), size=2 * k + 1).view(bool)
-    pts, owner = samples_of(a, b, 1.0)
     i = np.clip(np.rint(pts[:, 0]).astype(np.int64), 0, H - 1)
     j = np.clip(np.rint(pts[:, 1]).astype(np.int64), 0, W - 1)
-    near = np.unique(owner[reach[i, j]])
+    # the samples whose pixel has a thin pixel in the (2k + 1)² square around it (the square's
+    # maximum filter of `thin`, read at the samples only): Chebyshev distance at most k
+    cheb = thin_tree.query(np.c_[i, j], p=np.inf, distance_upper_bound=k + 0.5, workers=-1)[0]
+    near = np.unique(owner[np.isfinite(cheb)])
     coarse = sample_segments(vertices, segments, 0.5 * beta * spacing)
     close, _ = samples_of(a[near], b[near], 0.5 * float(keep.min()))
     return (flat, keep), np.concatenate([coarse, close])
@@ -550,7 +577,14 @@ def label_interior_points(
         edge = label_contour(R)
         edge[[0, -1], :] = True
         edge[:, [0, -1]] = True
-        allowed = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1 >= margin
+        # taxicab distance to the edge + 1 >= margin: ceil(margin - 1) - 1 cross erosions
+        k = math.ceil(margin - 1) - 1
+        if k < 0:
+            allowed = np.ones(R.shape, bool)
+        elif k <= MAX_MARGIN_EROSIONS:
+            allowed = diamond_erosion(~edge, k, border=True)
+        else:
+            allowed = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1 >= margin
         if thin is not None:
             allowed |= np.asarray(thin, bool)
     with ThreadPoolExecutor(max_workers=2) as pool:
