@@ -186,6 +186,7 @@ def _build(numba, cache: bool) -> dict:
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
     globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
     globals()["_max_cos3_jit"] = jit(_max_cos3)
+    globals()["_touches_jit"] = jit(_touches)
     globals()["_coarsen_dp_jit"] = jit(_coarsen_dp_kernel)
     globals()["_find_jit"] = jit(_find)
     globals()["_near_pair_segments_kernel"] = pair_segments = jit(_near_pair_segments_kernel)
@@ -734,16 +735,25 @@ def _near_pair_centres_kernel(pts, ranks, own, other, out):
             if r < 0 or r >= H or c < 0 or c >= W or ranks[r, c] != own[i]:
                 continue
             o = other[i]
-            if (
-                (r > 0 and ranks[r - 1, c] == o)
-                or (r < H - 1 and ranks[r + 1, c] == o)
-                or (c > 0 and ranks[r, c - 1] == o)
-                or (c < W - 1 and ranks[r, c + 1] == o)
-            ):
+            if _touches_jit(ranks, r, c, o):
                 er = pts[i, 0] - r
                 ec = pts[i, 1] - c
                 best = min(best, er * er + ec * ec)  # squares: 1 is its own root
         out[i] = math.sqrt(best)
+
+
+def _touches(ranks, r, c, o):
+    """Pixel (r, c) shares an edge with a pixel of rank `o`."""
+    H, W = ranks.shape
+    return (
+        (r > 0 and ranks[r - 1, c] == o)
+        or (r < H - 1 and ranks[r + 1, c] == o)
+        or (c > 0 and ranks[r, c - 1] == o)
+        or (c < W - 1 and ranks[r, c + 1] == o)
+    )
+
+
+_touches_jit = _touches  # replaced by its compiled version in `_build`
 
 
 def _near_two_centres_kernel(pts, ranks, a, b, out_a, out_b):
@@ -764,12 +774,7 @@ def _near_two_centres_kernel(pts, ranks, a, b, out_a, out_b):
             if own != a and own != b:
                 continue
             o = b if own == a else a
-            if (
-                (r > 0 and ranks[r - 1, c] == o)
-                or (r < H - 1 and ranks[r + 1, c] == o)
-                or (c > 0 and ranks[r, c - 1] == o)
-                or (c < W - 1 and ranks[r, c + 1] == o)
-            ):
+            if _touches_jit(ranks, r, c, o):
                 er = pts[i, 0] - r
                 ec = pts[i, 1] - c
                 if own == a:

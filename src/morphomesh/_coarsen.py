@@ -29,7 +29,7 @@ from ._accel import kernels
 MAX_RING = 12
 
 #: Rounds of independent sets per pass (measured at 2048²: 6 rounds remove 1.3 times what 3
-#: separated by smoothing, which frees more).
+#: do); passes are separated by smoothing, which frees more.
 ROUNDS = 6
 
 
@@ -53,7 +53,7 @@ def _best_triangulations(P, poly, max_edge, max_area):
     minimises the largest smallest-angle cosine, with no new edge (diagonal) longer than
     `max_edge` (m,) and no triangle of area over `max_area` (inf for none). Returns that cosine
     (m,), 3 where there is none, and the (m, k-2, 3) triangles (counter-clockwise).
-    The reference for the kernel ``coarsen_dp``, which gives the same, bit for bit."""
+    The reference for `_accel`'s compiled programme, which gives the same, bit for bit."""
     m, k = poly.shape
     X, Y = P[poly, 0], P[poly, 1]  # (m, k)
     inf = 3.0
@@ -66,7 +66,6 @@ def _best_triangulations(P, poly, max_edge, max_area):
     best = np.full((m, k, k), inf)
     choice = np.zeros((m, k, k), np.int64)
     best[:, idx[:-1], idx[1:]] = -inf
-    rows = np.arange(m)[:, None, None]
     for g in range(2, k):  # every sub-polygon of g + 1 vertices at once
         i = np.arange(k - g)
         j = i + g
@@ -82,7 +81,6 @@ def _best_triangulations(P, poly, max_edge, max_area):
         arg = np.argmin(cand, axis=2)  # (m, k - g)
         best[:, i, j] = np.take_along_axis(cand, arg[..., None], 2)[..., 0]
         choice[:, i, j] = mm[np.arange(k - g), arg]
-    del rows
     # unfold the choices depth first: only intervals that hold a triangle are pushed, so each
     # of the k - 2 steps pops one and emits its triangle
     tris = np.zeros((m, k - 2, 3), np.int64)
@@ -118,6 +116,7 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap):
     T = len(tri)
     v = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
     a = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
+    b = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
     deg = np.bincount(v, minlength=n)
     cand = free & (deg <= MAX_RING)
     # an independent set: higher priority than every neighbouring candidate
@@ -125,9 +124,8 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap):
     lose = ~cand
     lose[v[pri[a] >= pri[v]]] = True
     sel = np.flatnonzero(~lose[v])
-    v, a, t_of = v[sel], a[sel], sel % T
-    o = np.argsort(v, kind="stable")
-    v, a, t_of = v[o], a[o], t_of[o]
+    o = sel[np.argsort(v[sel], kind="stable")]
+    v, a, b, t_of = v[o], a[o], b[o], o % T
     verts, start, cnt = np.unique(v, return_index=True, return_counts=True)
     if not len(verts):
         return np.zeros(n, bool), np.zeros(T, bool), np.zeros((0, 3), np.int64)
@@ -136,7 +134,7 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap):
     worst = np.maximum.reduceat(c_old, start)
     # the ring of each picked vertex, counter-clockwise from its smallest neighbour id: the
     # corner (v, a, b) of a counter-clockwise triangle is followed by the one whose a is this b
-    ring = a[_ring_order(v, a, tri[t_of], start, cnt, n)]
+    ring = a[_ring_order(a, b, start, cnt, n)]
     ok = np.zeros(len(verts), bool)
     new_tris, owner = [], []
     for k in np.unique(cnt):
@@ -155,10 +153,9 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap):
     return gone, dead, new_tris[np.argsort(owner, kind="stable")]
 
 
-def _ring_order(v, a, tt, start, cnt, n):
-    """Positions (into the corner arrays, grouped by `v` from `start`) of each star's corners in
-    ring order, from the corner of its smallest neighbour id."""
-    b = np.where(tt[:, 0] == v, tt[:, 2], np.where(tt[:, 1] == v, tt[:, 0], tt[:, 1]))
+def _ring_order(a, b, start, cnt, n):
+    """Positions (into the corners (v, a, b), grouped by v from `start`) of each star's corners
+    in ring order, from the corner of its smallest neighbour id."""
     group = np.repeat(np.arange(len(start)), cnt)
     # the corner whose a is this corner's b, in the same star
     key = group * n + a
