@@ -387,6 +387,13 @@ EVOL
     return -_mean_per_step(dat, "heat flux", [2, 3]).T  # step j: the mean (q_x, q_y) for e_j
 
 
+def _ccx_against_homogenize(tmp_path, mesh, k):
+    """CalculiX's periodic conductivity, homogenize's P1 tensor, and their relative gap."""
+    K_ccx = _ccx_periodic_conductivity(tmp_path, mesh, k)
+    K_ref = _to_xy(morphomesh.homogenize(mesh, conductivity=k, element="P1").tensor)
+    return K_ccx, K_ref, np.abs(K_ccx - K_ref).max() / np.abs(K_ref).max()
+
+
 @needs_ccx
 @pytest.mark.parametrize("image", ["stripes", "stripes_t", "square"])
 def test_calculix_periodic_heat_gives_homogenize_conductivity(tmp_path, image):
@@ -396,9 +403,7 @@ def test_calculix_periodic_heat_gives_homogenize_conductivity(tmp_path, image):
     img = {"stripes": stripes(), "stripes_t": stripes().T, "square": square_inclusion()}[image]
     mesh = grid_mesh(img, sub=2)
     k = {0: 1.0, 1: 10.0}
-    K_ccx = _ccx_periodic_conductivity(tmp_path, mesh, k)
-    K_ref = _to_xy(morphomesh.homogenize(mesh, conductivity=k, element="P1").tensor)
-    rel = np.abs(K_ccx - K_ref).max() / np.abs(K_ref).max()
+    K_ccx, K_ref, rel = _ccx_against_homogenize(tmp_path, mesh, k)
     print(f"{image}: CalculiX {K_ccx.ravel()}, homogenize {K_ref.ravel()}, rel {rel:.1e}")
     assert rel < 1e-6
     if image.startswith("stripes"):
@@ -462,9 +467,7 @@ def test_a_real_periodic_mesh_in_every_format_and_in_calculix(tmp_path):
         assert np.array_equal(back.periodic_pairs, periodic_pairs_of(back))
         assert np.allclose(back.points[back.periodic_pairs], mesh.points[mesh.periodic_pairs])
     k = {0: 1.0, 1: 10.0}
-    K_ccx = _ccx_periodic_conductivity(tmp_path, mesh, k)
-    K_ref = _to_xy(morphomesh.homogenize(mesh, conductivity=k, element="P1").tensor)
-    rel = np.abs(K_ccx - K_ref).max() / np.abs(K_ref).max()
+    K_ccx, K_ref, rel = _ccx_against_homogenize(tmp_path, mesh, k)
     print(f"mesh_image periodic: CalculiX {K_ccx.ravel()}, homogenize {K_ref.ravel()}, {rel:.1e}")
     assert rel < 1e-6
 
