@@ -8,6 +8,7 @@ from skimage.filters import threshold_otsu
 import morphomesh
 from morphomesh import _accel
 from morphomesh._coarsen import _best_triangulations, coarsen
+from morphomesh._mesh import INTERFACE
 
 
 def _images():
@@ -32,6 +33,39 @@ def _lengths(mesh):
     return E, np.linalg.norm(mesh.points[E[:, 0]] - mesh.points[E[:, 1]], axis=1)
 
 
+def _same_boundary(fine, coarse):
+    """Every constrained edge of `fine` lies on one of `coarse` of the same kind and phases,
+    and the lengths add up per kind and phases: the two are the same set of points. A coarse
+    edge's ends are vertices of the fine mesh."""
+
+    def rows(m):
+        """Kind and phases on each side, the edge oriented from its lexicographically first
+        end (pieces of one segment then have the same orientation)."""
+        p, q = m.points[m.edges[:, 0]], m.points[m.edges[:, 1]]
+        flip = (p[:, 0] > q[:, 0]) | ((p[:, 0] == q[:, 0]) & (p[:, 1] > q[:, 1]))
+        ph = np.where(flip[:, None], m.edge_phase[:, ::-1], m.edge_phase)
+        return np.c_[m.edge_kind, ph]
+
+    pa, pb = fine.points[fine.edges[:, 0]], fine.points[fine.edges[:, 1]]
+    qa, qb = coarse.points[coarse.edges[:, 0]], coarse.points[coarse.edges[:, 1]]
+    fine_pts = {tuple(x) for x in fine.points}
+    assert all(tuple(x) in fine_pts for x in coarse.points[coarse.edges.ravel()])
+    d = qb - qa
+    L2 = np.maximum((d * d).sum(1), 1e-300)
+    for i in range(0, len(pa), 512):  # fine edges in chunks, against every coarse edge
+        far = np.zeros((len(pa[i : i + 512]), len(qa)))
+        for p in (pa[i : i + 512], pb[i : i + 512]):
+            w = p[:, None, :] - qa[None]
+            t = np.clip((w * d[None]).sum(2) / L2[None], 0.0, 1.0)
+            far = np.maximum(far, np.linalg.norm(w - t[..., None] * d[None], axis=2))
+        same = (rows(fine)[i : i + 512, None, :] == rows(coarse)[None]).all(2)
+        assert np.all(np.where(same, far, np.inf).min(1) <= 1e-9)
+    for key in np.unique(rows(fine), axis=0):
+        lf = np.linalg.norm(pb - pa, axis=1)[(rows(fine) == key).all(1)].sum()
+        lc = np.linalg.norm(qb - qa, axis=1)[(rows(coarse) == key).all(1)].sum()
+        assert np.isclose(lf, lc, rtol=1e-12), (key, lf, lc)
+
+
 @pytest.mark.parametrize("name,img,labelled", list(_images()), ids=[n for n, *_ in _images()])
 def test_coarsening_keeps_the_boundary_and_the_bound(name, img, labelled):
     fn = morphomesh.mesh_labels if labelled else morphomesh.mesh_image
@@ -41,10 +75,10 @@ def test_coarsening_keeps_the_boundary_and_the_bound(name, img, labelled):
     # fewer triangles: at least 4 % (measured 6-10 % on these)
     assert b.n_triangles <= 0.96 * a.n_triangles, (a.n_triangles, b.n_triangles)
     assert b.info["coarsened_vertices"] == a.n_points - b.n_points > 0
-    # the boundary is the same: the same constrained edges, same kinds and phases on each side
-    ka = np.c_[a.points[a.edges].reshape(-1, 4), a.edge_kind, a.edge_phase]
-    kb = np.c_[b.points[b.edges].reshape(-1, 4), b.edge_kind, b.edge_phase]
-    np.testing.assert_array_equal(ka, kb)
+    # the boundary is the same set of points, with the same kinds and phases on each side:
+    # pieces of an interface segment may have merged, nothing else changed
+    _same_boundary(a, b)
+    assert len(b.edges) < len(a.edges)  # some pieces merged (measured 3-13 % of the edges)
     # the quality bound holds: no triangle under min(28°, the finer mesh's smallest angle)
     bound = min(28.0, a.angles().min())
     assert b.angles().min() >= bound - 1e-9
@@ -89,18 +123,18 @@ def test_a_regular_star_goes_and_a_fine_bound_keeps_it():
     tri = np.array([[0, 1 + k, 1 + (k + 1) % 6] for k in range(6)])
     segs = np.array([[1 + k, 1 + (k + 1) % 6] for k in range(6)])
     locked = np.zeros(7, bool)
-    p, t, s, alive = coarsen(pts, tri, segs, locked, 28.0)
+    p, t, s, alive, _ = coarsen(pts, tri, segs, locked, 28.0)
     assert not alive[0] and alive[1:].all() and len(t) == 4
     from morphomesh._coarsen import _max_cos3
 
     worst = max(_max_cos3(*p[a], *p[b], *p[c]) for a, b, c in t)
     assert np.isclose(np.degrees(np.arccos(worst)), 30.0)
-    _, t, _, alive = coarsen(pts, tri, segs, locked, 31.0)
+    _, t, _, alive, _ = coarsen(pts, tri, segs, locked, 31.0)
     assert alive.all() and len(t) == 6
     # a short cap on new edges keeps it too: every triangulation draws a diagonal of 5√3
-    _, _, _, alive = coarsen(pts, tri, segs, locked, 28.0, max_edge=np.full(7, 8.0))
+    _, _, _, alive, _ = coarsen(pts, tri, segs, locked, 28.0, max_edge=np.full(7, 8.0))
     assert alive.all()
-    _, _, _, alive = coarsen(pts, tri, segs, locked, 28.0, max_edge=np.full(7, 8.7))
+    _, _, _, alive, _ = coarsen(pts, tri, segs, locked, 28.0, max_edge=np.full(7, 8.7))
     assert not alive[0]
 
 
@@ -142,13 +176,60 @@ def test_coarsening_kernel_matches_numpy():
     m = res.mesh
     locked = np.zeros(m.n_points, bool)
     locked[: len(res.pslg.vertices)] = True
-    fast = coarsen(m.points, m.triangles, m.edges, locked, 28.0, max_edge=np.full(m.n_points, 24.0))
+    # the pieces of each interface segment (found by their PSLG segment) may merge
+    marks = np.where(m.edge_kind == INTERFACE, _pslg_segment_of(res.pslg, m), -1)
+    kw = dict(max_edge=np.full(m.n_points, 24.0), seg_marks=marks)
+    fast = coarsen(m.points, m.triangles, m.edges, locked, 28.0, **kw)
     with _accel.numpy_only():
-        slow = coarsen(
-            m.points, m.triangles, m.edges, locked, 28.0, max_edge=np.full(m.n_points, 24.0)
-        )
+        slow = coarsen(m.points, m.triangles, m.edges, locked, 28.0, **kw)
     assert (~fast[3]).sum() > 50
+    assert len(fast[2]) < len(m.edges)  # some pieces merged
     for x, y in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def _pslg_segment_of(pslg, mesh):
+    """For each constrained edge of the mesh, the PSLG segment it lies on (-1: none)."""
+    a, b = pslg.vertices[pslg.segments[:, 0]], pslg.vertices[pslg.segments[:, 1]]
+    mid = mesh.points[mesh.edges].mean(1)
+    d = b - a
+    w = mid[:, None, :] - a[None]
+    t = np.clip((w * d[None]).sum(2) / np.maximum((d * d).sum(1), 1e-300)[None], 0, 1)
+    far = np.linalg.norm(w - t[..., None] * d[None], axis=2)
+    return np.where(far.min(1) < 1e-9, far.argmin(1), -1)
+
+
+def test_a_vertex_inside_a_segment_goes_and_its_pieces_merge():
+    """The middle vertex of a straight segment between two regular half-hexagons: without it
+    each side is a trapezoid whose best triangulation has 30° angles, so under 28° it goes and
+    the segment's two pieces become one; unmarked, or under 31°, it stays."""
+    ang = np.arange(7) * np.pi / 6 * 2 / 2  # 0, 30, ..., 180 degrees: the top half
+    top = np.c_[np.cos(ang[::2]), np.sin(ang[::2])]  # 0, 60, 120, 180
+    pts = np.r_[[[0.0, 0.0]], top, -top[1:3]] * 5 + 10  # centre, the upper and lower halves
+    # ring around the centre (1..6), counter-clockwise: 0°, 60°, 120°, 180°, 240°, 300°
+    ring = [1, 2, 3, 4, 5, 6]
+    tri = np.array([[0, ring[k], ring[(k + 1) % 6]] for k in range(6)])
+    segs = np.r_[[[1, 0], [0, 4]], [[ring[k], ring[(k + 1) % 6]] for k in range(6)]]
+    locked = np.zeros(7, bool)
+    marks = np.r_[[7, 7], -np.ones(6, np.int64)]
+    p, t, s, alive, rows = coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)
+    assert not alive[0] and alive[1:].all() and len(t) == 4
+    # the merged edge joins the two ends along the segment and comes from one of its pieces
+    merged = [tuple(sorted(e)) for e in s[np.isin(rows, [0, 1])]]
+    assert merged == [tuple(sorted((0, 3)))]  # vertices 1 and 4, renumbered 0 and 3
+    assert sorted(rows) == [0, 2, 3, 4, 5, 6, 7]
+    # both sides keep the segment as an edge: no new triangle crosses it
+    from morphomesh._coarsen import _max_cos3
+
+    worst = max(_max_cos3(*p[a], *p[b], *p[c]) for a, b, c in t)
+    assert np.isclose(np.degrees(np.arccos(worst)), 30.0)
+    assert all({0, 3} <= set(x) for x in t if len({0, 3} & set(x)) == 2)
+    for kw in (dict(seg_marks=None), dict(seg_marks=np.r_[[7, 8], -np.ones(6, np.int64)])):
+        assert coarsen(pts, tri, segs, locked, 28.0, **kw)[3].all()  # not one segment
+    assert coarsen(pts, tri, segs, locked, 31.0, seg_marks=marks)[3].all()
+    with _accel.numpy_only():
+        slow = coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)
+    for x, y in zip((p, t, s, alive, rows), slow, strict=True):
         np.testing.assert_array_equal(x, y)
 
 

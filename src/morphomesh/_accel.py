@@ -160,8 +160,9 @@ def _smoke(K: dict) -> None:
     ns = np.array([2], np.int64)
     K["sample_segments"](pos[:1], pos[1:2], ns, np.zeros((2, 2)), np.zeros(2, np.int64))
     no = np.zeros(4, bool)
-    K["coarsen_round"](pts, tri, no, np.ones(4), np.ones(4), 0.88, np.inf, 12, no.copy(),
-                       no[:2].copy(), np.zeros((2, 3), np.int64))  # fmt: skip
+    K["coarsen_round"](pts, tri, no, np.ones(4), np.ones(4), 0.88, np.inf, 12,
+                       np.full((4, 2), -1, np.int64), no.copy(), no[:2].copy(),
+                       np.zeros((2, 3), np.int64))  # fmt: skip
     K["sweep_rows"](z, z, z, z, np.zeros((1, 2), np.int32), np.zeros((1, 2), bool),
                     np.zeros((1, 2), np.int32))  # fmt: skip
     tri1 = tri[:1]
@@ -443,8 +444,8 @@ def _coarsen_dp_kernel(P, poly, max_edge, max_area, best_out, tris_out):
                 top += 1
 
 
-def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring, gone, dead,
-                          new):  # fmt: skip
+def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring, seg_nb, gone,
+                          dead, new):  # fmt: skip
     """One round of `_coarsen._round`: fills `gone` (vertices), `dead` (triangles) and the first
     rows of `new`; returns how many new triangles."""
     n = pts.shape[0]
@@ -486,9 +487,12 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
                 ct[fill[v]] = t
                 fill[v] += 1
     poly = np.empty((1, max_ring), np.int64)
+    half = np.empty((2, max_ring), np.int64)
     cap = np.empty(1)
     best = np.empty(1)
+    best2 = np.empty(1)
     tris = np.empty((1, max_ring - 2, 3), np.int64)
+    tris2 = np.empty((1, max_ring - 2, 3), np.int64)
     n_new = 0
     for v in range(n):
         s0, k = start[v], start[v + 1] - start[v]
@@ -512,12 +516,44 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
                     cur = cb[c]
                     break
         cap[0] = max_edge[v]
-        _coarsen_dp_jit(pts, poly[:, :k], cap, max_area, best, tris[:, : k - 2])
-        if best[0] <= max(cos_q, worst):
+        if seg_nb[v, 0] < 0:
+            _coarsen_dp_jit(pts, poly[:, :k], cap, max_area, best, tris[:, : k - 2])
+            if best[0] <= max(cos_q, worst):
+                gone[v] = True
+                for q in range(k - 2):
+                    for z in range(3):
+                        new[n_new, z] = tris[0, q, z]
+                    n_new += 1
+            continue
+        # inside a segment: the ring from each neighbour along it to the other, each closed
+        # by the merged subsegment
+        pa = pb = -1
+        for step in range(k):
+            if poly[0, step] == seg_nb[v, 0]:
+                pa = step
+            if poly[0, step] == seg_nb[v, 1]:
+                pb = step
+        if pa < 0 or pb < 0:
+            continue
+        la = (pb - pa + k) % k + 1
+        lb = (pa - pb + k) % k + 1
+        if la < 3 or lb < 3:
+            continue
+        for step in range(la):
+            half[0, step] = poly[0, (pa + step) % k]
+        for step in range(lb):
+            half[1, step] = poly[0, (pb + step) % k]
+        _coarsen_dp_jit(pts, half[0:1, :la], cap, max_area, best, tris[:, : la - 2])
+        _coarsen_dp_jit(pts, half[1:2, :lb], cap, max_area, best2, tris2[:, : lb - 2])
+        if max(best[0], best2[0]) <= max(cos_q, worst):
             gone[v] = True
-            for q in range(k - 2):
+            for q in range(la - 2):
                 for z in range(3):
                     new[n_new, z] = tris[0, q, z]
+                n_new += 1
+            for q in range(lb - 2):
+                for z in range(3):
+                    new[n_new, z] = tris2[0, q, z]
                 n_new += 1
     for t in range(T):
         dead[t] = gone[tri[t, 0]] or gone[tri[t, 1]] or gone[tri[t, 2]]

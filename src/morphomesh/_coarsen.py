@@ -13,10 +13,13 @@ beside a small input angle), and the mesh is no coarser than the caller allows: 
 allows twice the local interior spacing, the longest edge its point process makes.
 
 Candidates are the free vertices (interior points and the refiner's Steiner points off the
-segments) and the Steiner points on interface segments: removing one of those merges its two
-subsegments, which lie on the same PSLG segment, so the boundary is the same set of points.
-The PSLG's own vertices and the vertices on the image border never go, so the interfaces,
-junctions and (for periodic meshes) the sides are untouched.
+segments) and the refiner's Steiner points on interface segments. Such a point's star is two
+polygons, one on each side of its segment, each closed by the segment's piece from one of its
+neighbours along it to the other; it goes when both can be triangulated within the bounds, and
+its two subsegments then merge into one. They lie on the same PSLG segment, so the boundary is
+the same set of points (on the samples this removes a fifth of those points, 1-3 % of the
+triangles). The PSLG's own vertices and the vertices on the image border never go, so the
+junctions, the border and (for periodic meshes) the sides are untouched.
 """
 
 from __future__ import annotations
@@ -108,12 +111,20 @@ def _priority(n: int, round_: int) -> np.ndarray:
     return ((v >> np.uint64(7)) & np.uint64(0xFFFFFF)).astype(np.float64)
 
 
-def _round(pts, tri, free, h, max_edge, cos_q, area_cap):
+def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
     """One round of `coarsen` (the reference for the kernel ``coarsen_round``): the vertices
     removed, the triangles of their stars, and the new triangles (by removed vertex, then as
-    the programme unfolds them)."""
+    the programme unfolds them: for a vertex inside a segment, the side from its first
+    neighbour along the segment, then the other side).
+
+    `seg_nb` (N, 2): for a vertex inside a straight constrained segment that may go, its two
+    neighbours along it (smaller id first), -1 elsewhere. Its star is two polygons, one on
+    each side of the segment, each closed by the merged subsegment; it goes when both can be
+    triangulated within the bounds."""
     n = len(pts)
     T = len(tri)
+    if seg_nb is None:
+        seg_nb = np.full((n, 2), -1, np.int64)
     v = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
     a = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
     b = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
@@ -135,22 +146,83 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap):
     # the ring of each picked vertex, counter-clockwise from its smallest neighbour id: the
     # corner (v, a, b) of a counter-clockwise triangle is followed by the one whose a is this b
     ring = a[_ring_order(a, b, start, cnt, n)]
-    ok = np.zeros(len(verts), bool)
-    new_tris, owner = [], []
-    for k in np.unique(cnt):
-        idx = np.flatnonzero(cnt == k)
-        poly = ring[start[idx, None] + np.arange(k)]
-        cbest, tris = _best_triangulations(pts, poly, max_edge[verts[idx]], area_cap)
-        ok[idx] = cbest <= np.maximum(cos_q, worst[idx])
-        new_tris.append(tris[ok[idx]].reshape(-1, 3))
-        owner.append(np.repeat(verts[idx][ok[idx]], k - 2))
+    # the polygons to triangulate: the whole ring, or for a vertex inside a segment the ring
+    # from one neighbour along the segment to the other, each way round
+    nb = seg_nb[verts]
+    split = nb[:, 0] >= 0
+    grp = np.repeat(np.arange(len(verts)), cnt)
+    local = np.arange(len(ring)) - start[grp]
+    pos = np.full((len(verts), 2), -1, np.int64)
+    for q in range(2):
+        hit = split[grp] & (ring == nb[grp, q])
+        pos[grp[hit], q] = local[hit]
+    whole = np.flatnonzero(~split)
+    halves = np.flatnonzero(split & (pos >= 0).all(1))
+    n_w, n_h = len(whole), len(halves)
+    owner = np.r_[whole, halves, halves]
+    part = np.r_[np.zeros(n_w + n_h, np.int64), np.ones(n_h, np.int64)]
+    first = np.r_[np.zeros(n_w, np.int64), pos[halves, 0], pos[halves, 1]]
+    last = np.r_[pos[halves, 1], pos[halves, 0]]
+    k_all = cnt[owner]
+    # a whole ring has its k vertices; a half those from its first end to its last, both in
+    length = np.r_[k_all[:n_w], (last - first[n_w:]) % k_all[n_w:] + 1]
+    best = np.full(len(owner), 3.0)
+    new_tris, keys = [], []
+    for k in np.unique(length[length >= 3]):
+        idx = np.flatnonzero(length == k)
+        ring_pos = (first[idx, None] + np.arange(k)) % k_all[idx, None]
+        poly = ring[start[owner[idx], None] + ring_pos]
+        cbest, tris = _best_triangulations(pts, poly, max_edge[verts[owner[idx]]], area_cap)
+        best[idx] = cbest
+        new_tris.append(tris.reshape(-1, 3))
+        keys.append(
+            np.c_[
+                np.repeat(owner[idx], k - 2),
+                np.repeat(part[idx], k - 2),
+                np.tile(np.arange(k - 2), len(idx)),
+            ]
+        )
+    # a vertex goes when every polygon of its star is triangulated within the bounds
+    worst_new = np.full(len(verts), 3.0)
+    worst_new[whole] = best[:n_w]
+    worst_new[halves] = np.maximum(best[n_w : n_w + n_h], best[n_w + n_h :])
+    ok = worst_new <= np.maximum(cos_q, worst)
     gone = np.zeros(n, bool)
     gone[verts[ok]] = True
     dead = gone[tri].any(1)
     if not ok.any():
         return gone, dead, np.zeros((0, 3), np.int64)
-    new_tris, owner = np.concatenate(new_tris), np.concatenate(owner)
-    return gone, dead, new_tris[np.argsort(owner, kind="stable")]
+    new_tris, keys = np.concatenate(new_tris), np.concatenate(keys)
+    keep = ok[keys[:, 0]]
+    new_tris, keys = new_tris[keep], keys[keep]
+    order = np.lexsort((keys[:, 2], keys[:, 1], verts[keys[:, 0]]))
+    return gone, dead, new_tris[order]
+
+
+def _segment_neighbours(segs: np.ndarray, marks: np.ndarray, stay: np.ndarray, n: int):
+    """(n, 2) for each vertex inside a straight constrained segment (on exactly two
+    constrained edges, of the same mark >= 0) and not in `stay`: its two neighbours along the
+    segment, the smaller id first; -1 elsewhere. Also, per vertex, one of those two rows."""
+    nb = np.full((n, 2), -1, np.int64)
+    row_of = np.full(n, -1, np.int64)
+    if not len(segs):
+        return nb, row_of
+    ends = segs.ravel()
+    other = segs[:, ::-1].ravel()
+    row = np.repeat(np.arange(len(segs)), 2)
+    o = np.argsort(ends, kind="stable")
+    ends, other, row = ends[o], other[o], row[o]
+    cnt = np.bincount(ends, minlength=n)
+    at = np.searchsorted(ends, np.arange(n))
+    v = np.flatnonzero((cnt == 2) & ~stay)
+    i = at[v]
+    r1, r2 = row[i], row[i + 1]
+    good = (marks[r1] >= 0) & (marks[r1] == marks[r2])
+    v, i, r1 = v[good], i[good], r1[good]
+    p, q = other[i], other[i + 1]
+    nb[v, 0], nb[v, 1] = np.minimum(p, q), np.maximum(p, q)
+    row_of[v] = r1
+    return nb, row_of
 
 
 def _ring_order(a, b, start, cnt, n):
@@ -181,36 +253,55 @@ def coarsen(
     max_edge: np.ndarray | None = None,
     max_area: float | None = None,
     rounds: int | None = None,
+    seg_marks: np.ndarray | None = None,
 ):
     """Remove vertices while every triangle stays at least min(`min_angle`, its star's angle).
 
     Parameters
     ----------
     pts, tri : the mesh ((N, 2) points, (T, 3) counter-clockwise triangles).
-    segs : (E, 2) constrained edges: their vertices stay, and so do the edges.
+    segs : (E, 2) constrained edges: their vertices stay, and so do the edges, except as
+        `seg_marks` allows.
     locked : (N,) bool, other vertices that stay.
     min_angle : the bound (degrees).
     max_edge : (N,) no new edge in the cavity of a vertex longer than this (px), if given.
     max_area : no new triangle larger than this (px²), if given.
+    seg_marks : (E,) int, optional
+        Constrained edges with the same mark (>= 0) are pieces of one straight segment: a
+        vertex on exactly two of them (and not locked) may go, its two edges then merged into
+        one. -1 (the default for all): never merged.
 
     Returns
     -------
     pts, tri, segs : the coarser mesh, renumbered.
     alive : (N,) bool, the vertices kept (in order: the new numbering).
+    seg_rows : (E',) int, for each constrained edge of the result the row of `segs` it
+        comes from (a merged edge: the row of one of its pieces).
     """
     n = len(pts)
     pts = np.ascontiguousarray(pts, np.float64)
     tri = np.asarray(tri, np.int64)
     segs = np.asarray(segs, np.int64).reshape(-1, 2)
+    marks = (
+        np.full(len(segs), -1, np.int64) if seg_marks is None else np.asarray(seg_marks, np.int64)
+    )
+    if marks.shape != (len(segs),):
+        raise ValueError(f"seg_marks must have one mark per constrained edge ({len(segs)})")
+    rows = np.arange(len(segs))
     max_edge = np.full(n, np.inf) if max_edge is None else np.asarray(max_edge, np.float64)
     area_cap = np.inf if max_area is None else float(max_area)
     alive = np.ones(n, bool)
     cos_q = float(np.cos(np.radians(min_angle)))
     free0 = ~locked & (np.bincount(segs.ravel(), minlength=n) == 0)  # on no constrained edge
+    mergeable = bool((marks >= 0).any())
     rounds = ROUNDS if rounds is None else int(rounds)
     K = kernels(len(tri) * rounds)
     for r in range(rounds):
-        free = alive & free0
+        if mergeable:
+            seg_nb, row_of = _segment_neighbours(segs, marks, locked | ~alive, n)
+        else:
+            seg_nb, row_of = np.full((n, 2), -1, np.int64), np.full(n, -1, np.int64)
+        free = alive & (free0 | (seg_nb[:, 0] >= 0))
         if not free.any():
             break
         h = _priority(n, r)
@@ -219,14 +310,21 @@ def coarsen(
             dead = np.zeros(len(tri), bool)
             new = np.empty((len(tri), 3), np.int64)
             n_new = K["coarsen_round"](
-                pts, tri, free, h, max_edge, cos_q, area_cap, MAX_RING, gone, dead, new
+                pts, tri, free, h, max_edge, cos_q, area_cap, MAX_RING, seg_nb, gone, dead, new
             )
             new = new[:n_new]
         else:
-            gone, dead, new = _round(pts, tri, free, h, max_edge, cos_q, area_cap)
+            gone, dead, new = _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb)
         if not gone.any():
             continue
         tri = np.concatenate([tri[~dead], new])
         alive &= ~gone
+        merged = np.flatnonzero(gone & (seg_nb[:, 0] >= 0))
+        if len(merged):  # the two pieces of a segment around each removed vertex become one
+            keep = ~gone[segs].any(1)
+            segs = np.concatenate([segs[keep], seg_nb[merged]])
+            src = row_of[merged]
+            marks = np.concatenate([marks[keep], marks[src]])
+            rows = np.concatenate([rows[keep], rows[src]])
     new_id = np.cumsum(alive) - 1
-    return pts[alive], new_id[tri], new_id[segs], alive
+    return pts[alive], new_id[tri], new_id[segs], alive, rows

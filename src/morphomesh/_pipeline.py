@@ -90,12 +90,12 @@ class MeshParams:
         opposite side, and the mesh's opposite sides match vertex for vertex
         (``mesh.periodic_pairs``).
     coarsen : bool
-        After refinement, remove the free vertices (interior points, Steiner points off the
-        segments) that the quality bound does not need, while every angle stays above
-        `min_angle` and no new edge is longer than 2θ (2θ/f in thin zones): 5–10 % fewer
-        triangles with Triangle, 7–19 % with CDT, the boundary untouched (see
-        `triangulate_pslg`). It costs about 0.5 s at 2048², so it is off by default; off,
-        every interior point is a mesh vertex.
+        After refinement, remove the vertices that the quality bound does not need (interior
+        points, Steiner points, and those on interface segments, whose two pieces then
+        merge), while every angle stays above `min_angle` and no new edge is longer than 2θ
+        (2θ/f in thin zones): 6–11 % fewer triangles with Triangle, 8–24 % with CDT, the
+        boundary the same set of points (see `triangulate_pslg`). It costs about 0.5 s at
+        2048², so it is off by default; off, every interior point is a mesh vertex.
     """
 
     spacing: float = 10.0
@@ -750,9 +750,10 @@ def mesh_labels(
         has a partner at the same place on the opposite side (``mesh.periodic_pairs``), and
         each label's components are those of the image on the torus.
     coarsen : bool
-        Remove the free vertices the quality bound does not need after refinement (no angle
-        under `min_angle`, no new edge over 2θ; the boundary untouched): 5–10 % fewer
-        triangles with Triangle, 7–19 % with CDT, for about 0.5 s at 2048². Off by default:
+        Remove the vertices the quality bound does not need after refinement (no angle under
+        `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
+        interface segment merged): 6–11 % fewer triangles with Triangle, 8–24 % with CDT,
+        for about 0.5 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
@@ -856,10 +857,10 @@ def mesh_image(
         has a partner at the same place on the opposite side (``mesh.periodic_pairs``), and
         each label's components are those of the image on the torus.
     coarsen : bool
-        Remove the free vertices the quality bound does not need after refinement (no angle
-        under `min_angle`, no new edge over 2θ; the boundary untouched): 5–10 % fewer
-        triangles with Triangle, 7–19 % with CDT, for about 0.5 s at 2048². Off by default:
-        every interior point is then a vertex.
+        Remove the vertices the quality bound does not need after refinement (no angle under
+        `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
+        interface segment merged): 6–11 % fewer triangles with Triangle, 8–24 % with CDT,
+        for about 0.5 s at 2048². Off by default: every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.

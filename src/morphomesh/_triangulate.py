@@ -80,11 +80,12 @@ def triangulate_pslg(
         without it, keeps every angle at least min(max(`min_angle`, 10°), the star's smallest
         angle)
         and has no new edge longer than `coarsen_edge` (px; divided by `thin_factor` within
-        that distance of an interior point in a thin zone). The PSLG's vertices, the
-        refiner's points on segments and the image border stay, so the boundary and its
-        fidelity are the same. `mesh_image(..., coarsen=True)` passes twice the interior
-        spacing θ (the longest edge its point process makes); None (the default) removes
-        nothing.
+        that distance of an interior point in a thin zone). A refiner's point on an interface
+        segment may go too (its star is then one polygon on each side, and its two pieces of
+        the segment merge); the PSLG's vertices and the image border stay, so the boundary is
+        the same set of points and its fidelity the same. `mesh_image(..., coarsen=True)`
+        passes twice the interior spacing θ (the longest edge its point process makes); None
+        (the default) removes nothing.
     thin_factor : float
         f, for `coarsen_edge` in thin zones.
 
@@ -129,10 +130,13 @@ def triangulate_pslg(
         raise ValueError(f"smoothing must be >= 0, got {smoothing}")
     n_removed = 0
     if coarsen_edge is not None:  # passes of coarsening, smoothed between them
-        pts, tri, osegs, n_removed = _coarsen_mesh(
-            pts, tri, osegs, interior, len(pslg.vertices), coarsen_edge, thin_factor,
-            max(ma, SMOOTHING_FLOOR), max_area, n_smooth,
+        # pieces of one interface segment may merge where a vertex between them goes
+        interface = (omark >= 0) & (pslg.kind[np.clip(omark, 0, None)] == INTERFACE)
+        pts, tri, osegs, rows, n_removed = _coarsen_mesh(
+            pts, tri, osegs, np.where(interface, omark, -1), interior, len(pslg.vertices),
+            coarsen_edge, thin_factor, max(ma, SMOOTHING_FLOOR), max_area, n_smooth,
         )  # fmt: skip
+        omark = omark[rows]
         nbr = _neighbours(tri, len(pts))
     if n_smooth:  # even with no quality bound, smoothing never flattens a triangle
         pts = _smooth(pts, tri, osegs, n_smooth, max(ma, SMOOTHING_FLOOR))
@@ -223,11 +227,12 @@ def triangulate_pslg(
 COARSEN_PASSES = 3
 
 
-def _coarsen_mesh(pts, tri, segs, interior, n_pslg, edge, thin_factor, min_angle, max_area,
-                  n_smooth):  # fmt: skip
+def _coarsen_mesh(pts, tri, segs, marks, interior, n_pslg, edge, thin_factor, min_angle,
+                  max_area, n_smooth):  # fmt: skip
     """`coarsen` the refined mesh in passes, smoothed between them (not after the last: the
-    caller smooths the result as it would have smoothed the refined mesh); returns the points,
-    triangles, constrained edges (renumbered) and how many vertices went."""
+    caller smooths the result as it would have smoothed the refined mesh); `marks` as
+    `coarsen`'s `seg_marks`. Returns the points, triangles, constrained edges (renumbered),
+    the row of `segs` each comes from, and how many vertices went."""
     from ._coarsen import coarsen
 
     edge = check_positive(edge, "coarsen_edge")
@@ -242,16 +247,17 @@ def _coarsen_mesh(pts, tri, segs, interior, n_pslg, edge, thin_factor, min_angle
         d, _ = cKDTree(thin_pts).query(pts, distance_upper_bound=edge)
         cap[d <= edge] = edge / float(thin_factor)
     before = n
+    rows = np.arange(len(segs))
     for k in range(COARSEN_PASSES):
         if k and n_smooth:  # the last pass is smoothed by the caller
             pts = _smooth(pts, tri, segs, n_smooth, min_angle)
-        pts, tri, segs, alive = coarsen(
-            pts, tri, segs, locked, min_angle, max_edge=cap, max_area=max_area
+        pts, tri, segs, alive, kept = coarsen(
+            pts, tri, segs, locked, min_angle, max_edge=cap, max_area=max_area, seg_marks=marks
         )
-        locked, cap = locked[alive], cap[alive]
+        locked, cap, marks, rows = locked[alive], cap[alive], marks[kept], rows[kept]
         if alive.all():
             break
-    return pts, tri, segs, before - len(pts)
+    return pts, tri, segs, rows, before - len(pts)
 
 
 def _max_cos(P: np.ndarray) -> np.ndarray:

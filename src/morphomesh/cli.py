@@ -341,8 +341,9 @@ def _common_options(ap: argparse.ArgumentParser, periodic: bool = True) -> None:
     par.add_argument(
         "--coarsen",
         action="store_true",
-        help="remove the vertices the quality bound does not need after refinement (5-10 %% "
-        "fewer triangles with Triangle, 7-19 %% with CDT; the boundary untouched; slower)",
+        help="remove the vertices the quality bound does not need after refinement (6-11 %% "
+        "fewer triangles with Triangle, 8-24 %% with CDT; the boundary the same set of points; "
+        "slower)",
     )
     other = ap.add_argument_group("other")
     other.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

@@ -533,8 +533,8 @@ def triangulation_widget(
         'triangle' (Shewchuk's Triangle) or 'cdt' (the CDT library, MPL-2.0).
     coarsen : bool
         Remove the vertices the quality bound does not need after refinement (fewer
-        triangles, the boundary untouched; the edited interior points may then not all be
-        vertices).
+        triangles, the boundary the same set of points; the edited interior points may then not
+        all be vertices).
     """
     if pslg is None or interior is None:
         raise ValueError("choose the PSLG layer (Shapes) and a Points layer of interior points")
