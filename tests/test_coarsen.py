@@ -240,3 +240,18 @@ def test_the_default_keeps_every_interior_point():
     np.testing.assert_array_equal(res.mesh.points[n : n + len(res.interior)], res.interior.points)
     with pytest.raises(TypeError, match="coarsen must be True or False"):
         morphomesh.MeshParams(coarsen=1)
+
+
+def test_cdt_meshes_get_the_passes_they_need():
+    """CDT's refinement leaves more to remove: passes go on while one removes 3 % of the
+    triangles, so coarsened CDT comes within 10 % of Triangle's default count on the article's
+    sample (measured 1.06; three passes alone give 1.18), at the same bound and boundary."""
+    pytest.importorskip("pythoncdt")
+    mask = morphomesh.load_sample("article")
+    default = morphomesh.mesh_image(mask, seed=0, report=False)
+    plain = morphomesh.mesh_image(mask, seed=0, triangulator="cdt", report=False)
+    coarse = morphomesh.mesh_image(mask, seed=0, triangulator="cdt", coarsen=True)
+    assert coarse.mesh.n_triangles <= 1.1 * default.mesh.n_triangles
+    assert coarse.report.ok, coarse.report.summary()
+    assert coarse.mesh.angles().min() >= min(28.0, plain.mesh.angles().min()) - 1e-9
+    _same_boundary(plain.mesh, coarse.mesh)

@@ -93,7 +93,7 @@ class MeshParams:
         After refinement, remove the vertices that the quality bound does not need (interior
         points, Steiner points, and those on interface segments, whose two pieces then
         merge), while every angle stays above `min_angle` and no new edge is longer than 2θ
-        (2θ/f in thin zones): 6–11 % fewer triangles with Triangle, 8–24 % with CDT, the
+        (2θ/f in thin zones): 6–11 % fewer triangles with Triangle, 8–32 % with CDT, the
         boundary the same set of points (see `triangulate_pslg`). It costs about 0.5 s at
         2048², so it is off by default; off, every interior point is a mesh vertex.
     """
@@ -752,7 +752,7 @@ def mesh_labels(
     coarsen : bool
         Remove the vertices the quality bound does not need after refinement (no angle under
         `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
-        interface segment merged): 6–11 % fewer triangles with Triangle, 8–24 % with CDT,
+        interface segment merged): 6–11 % fewer triangles with Triangle, 8–32 % with CDT,
         for about 0.5 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional
@@ -859,7 +859,7 @@ def mesh_image(
     coarsen : bool
         Remove the vertices the quality bound does not need after refinement (no angle under
         `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
-        interface segment merged): 6–11 % fewer triangles with Triangle, 8–24 % with CDT,
+        interface segment merged): 6–11 % fewer triangles with Triangle, 8–32 % with CDT,
         for about 0.5 s at 2048². Off by default: every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its

@@ -225,6 +225,12 @@ def triangulate_pslg(
 #: measured at 2048², 2.0 %, then 3.4 %, then 1.7 % of the triangles, the first on the mesh
 #: before any smoothing).
 COARSEN_PASSES = 3
+#: After those, another pass follows one that removed at least this fraction of the triangles,
+#: up to `COARSEN_MAX_PASSES`. Triangle's third pass removes 1.3-2.9 % on the samples, so its
+#: meshes get three; CDT's refinement leaves more to remove (its third pass 4-6 %), and it
+#: gets four to six: on the article's sample 2435 triangles after three, 2189 after six.
+COARSEN_MORE = 0.03
+COARSEN_MAX_PASSES = 6
 
 
 def _coarsen_mesh(pts, tri, segs, marks, interior, n_pslg, edge, thin_factor, min_angle,
@@ -248,14 +254,15 @@ def _coarsen_mesh(pts, tri, segs, marks, interior, n_pslg, edge, thin_factor, mi
         cap[d <= edge] = edge / float(thin_factor)
     before = n
     rows = np.arange(len(segs))
-    for k in range(COARSEN_PASSES):
+    for k in range(COARSEN_MAX_PASSES):
         if k and n_smooth:  # the last pass is smoothed by the caller
             pts = _smooth(pts, tri, segs, n_smooth, min_angle)
+        n_tri = len(tri)
         pts, tri, segs, alive, kept = coarsen(
             pts, tri, segs, locked, min_angle, max_edge=cap, max_area=max_area, seg_marks=marks
         )
         locked, cap, marks, rows = locked[alive], cap[alive], marks[kept], rows[kept]
-        if alive.all():
+        if alive.all() or (k + 1 >= COARSEN_PASSES and n_tri - len(tri) < COARSEN_MORE * n_tri):
             break
     return pts, tri, segs, rows, before - len(pts)
 
