@@ -6,7 +6,9 @@
 For each image the pipeline runs once up to the interior points; then, on that same PSLG and
 those same points, the triangulation stage runs with Triangle and with CDT (pythoncdt) at the
 same smallest-angle bound (28°, three rounds of smoothing as `mesh_image` does), timed best of
-`--repeat`. The second table triangulates the PSLG alone (no interior point) with Triangle `q28`:
+`--repeat`. CDT's stage takes back the Steiner points the bound does not need (every interior
+point stays); "CDT raw" is the count of its refinement alone. The second table triangulates
+the PSLG alone (no interior point) with Triangle `q28`:
 the issue's yardstick for the point process ("default / PSLG-only" should be at most 0.95;
 "coarsened /" is the same with `coarsen=True`), with
 the Steiner points each refinement adds (vertices beyond the PSLG's and the interior points).
@@ -82,6 +84,12 @@ def main(argv=None) -> int:
                 "min": float(ang.min()),
                 "ok": rep.ok,
             }
+        # CDT's own refinement, before its Steiner points are taken back (the default does that)
+        raw = triangulate_pslg(
+            res.pslg, res.interior, min_angle=p.min_angle, default_phase=lo,
+            smoothing=p.smoothing, triangulator="cdt",
+        )  # fmt: skip
+        row["cdt_raw"] = raw.n_triangles
         alone = triangulate_pslg(res.pslg, None, min_angle=p.min_angle, default_phase=lo)
         row["pslg_only"] = {
             "triangles": alone.n_triangles,
@@ -97,6 +105,7 @@ def main(argv=None) -> int:
         print(
             f"{'image':>11} {'size':>10} {'Triangle':>9} {'CDT':>7} {'ratio':>6} {'T s':>7} "
             f"{'CDT s':>7} {'ratio':>6} {'p5 T':>5} {'p5 CDT':>6} {'ok T/CDT':>9}"
+            + (f" {'CDT raw':>8}" if not suffix else "")
         )
         for r in rows:
             a, b = r["triangle" + suffix], r["cdt" + suffix]
@@ -105,6 +114,7 @@ def main(argv=None) -> int:
                 f"{b['triangles']:>7} {b['triangles'] / a['triangles']:>6.2f} "
                 f"{a['time']:>7.3f} {b['time']:>7.3f} {b['time'] / a['time']:>6.2f} "
                 f"{a['p5']:>5.1f} {b['p5']:>6.1f} {str(a['ok'])[0]}/{str(b['ok'])[0]:>7}"
+                + (f" {r['cdt_raw']:>8}" if not suffix else "")
             )
     print()
     print("CDT coarsened against Triangle as refined (the default)")

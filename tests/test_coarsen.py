@@ -247,11 +247,39 @@ def test_cdt_meshes_get_the_passes_they_need():
     triangles, so coarsened CDT comes within 10 % of Triangle's default count on the article's
     sample (measured 1.06; three passes alone give 1.18), at the same bound and boundary."""
     pytest.importorskip("pythoncdt")
+    from morphomesh import triangulate_pslg
+
     mask = morphomesh.load_sample("article")
     default = morphomesh.mesh_image(mask, seed=0, report=False)
-    plain = morphomesh.mesh_image(mask, seed=0, triangulator="cdt", report=False)
     coarse = morphomesh.mesh_image(mask, seed=0, triangulator="cdt", coarsen=True)
+    raw = triangulate_pslg(
+        coarse.pslg, coarse.interior, min_angle=28, smoothing=3, triangulator="cdt"
+    )  # CDT's refinement alone
     assert coarse.mesh.n_triangles <= 1.1 * default.mesh.n_triangles
     assert coarse.report.ok, coarse.report.summary()
-    assert coarse.mesh.angles().min() >= min(28.0, plain.mesh.angles().min()) - 1e-9
-    _same_boundary(plain.mesh, coarse.mesh)
+    assert coarse.mesh.angles().min() >= min(28.0, raw.angles().min()) - 1e-9
+    _same_boundary(raw, coarse.mesh)
+
+
+def test_cdt_takes_back_the_steiner_points_the_bound_does_not_need():
+    """With CDT (and coarsen=False) the refiner's Steiner points that the bound does not need
+    go, and only those: every interior point stays a vertex, where the process put it, and the
+    count comes within 15 % of Triangle's (measured 1.08; CDT's refinement alone gives 1.56)."""
+    pytest.importorskip("pythoncdt")
+    from morphomesh import triangulate_pslg
+
+    mask = morphomesh.load_sample("article")
+    tri = morphomesh.mesh_image(mask, seed=0, report=False)
+    cdt = morphomesh.mesh_image(mask, seed=0, triangulator="cdt", report=False)
+    assert cdt.mesh.n_triangles <= 1.15 * tri.mesh.n_triangles
+    raw = triangulate_pslg(cdt.pslg, cdt.interior, min_angle=28, smoothing=3, triangulator="cdt")
+    assert raw.n_triangles >= 1.3 * tri.mesh.n_triangles
+    # unsmoothed, the interior points are exactly where the process put them
+    res = morphomesh.mesh_image(mask, seed=0, smoothing=0, triangulator="cdt")
+    m = res.mesh
+    assert m.info["coarsened_vertices"] > 0
+    n = len(res.pslg.vertices)
+    np.testing.assert_array_equal(m.points[:n], res.pslg.vertices)
+    np.testing.assert_array_equal(m.points[n : n + len(res.interior)], res.interior.points)
+    assert res.report.ok, res.report.summary()
+    assert m.angles().min() >= min(28.0, raw.angles().min()) - 1e-9

@@ -84,7 +84,10 @@ class MeshParams:
         Seed of the hit-and-run walks.
     triangulator : str
         'triangle' (Shewchuk's Triangle, free for non-commercial use only) or 'cdt' (the CDT
-        library through pythoncdt, MPL-2.0: free for commercial use).
+        library through pythoncdt, MPL-2.0: free for commercial use). CDT refines by
+        circumcentres, which adds more Steiner points than Triangle's off-centres; those the
+        quality bound does not need are then removed (as `coarsen` does, but every interior
+        point stays), for 1.01–1.12× Triangle's count.
     periodic : bool
         The image is one tile of a periodic medium: objects cut by a side continue on the
         opposite side, and the mesh's opposite sides match vertex for vertex
@@ -93,9 +96,10 @@ class MeshParams:
         After refinement, remove the vertices that the quality bound does not need (interior
         points, Steiner points, and those on interface segments, whose two pieces then
         merge), while every angle stays above `min_angle` and no new edge is longer than 2θ
-        (2θ/f in thin zones): 6–11 % fewer triangles with Triangle, 8–32 % with CDT, the
-        boundary the same set of points (see `triangulate_pslg`). It costs about 0.5 s at
-        2048², so it is off by default; off, every interior point is a mesh vertex.
+        (2θ/f in thin zones): 6–11 % fewer triangles with Triangle, 0–5 % with CDT (whose
+        extra Steiner points go anyway), the boundary the same set of points (see
+        `triangulate_pslg`). It costs about 0.5 s at 2048², so it is off by default; off,
+        every interior point is a mesh vertex.
     """
 
     spacing: float = 10.0
@@ -374,10 +378,16 @@ def triangulation_stage(pslg: PSLG, interior, p: MeshParams, default_phase: int)
 
 
 def _coarsening(p: MeshParams) -> dict:
-    """`triangulate_pslg`'s coarsening keywords for `p`."""
-    if not p.coarsen:
-        return {}
-    return {"coarsen_edge": 2.0 * p.interior_spacing, "thin_factor": p.thin_factor}
+    """`triangulate_pslg`'s coarsening keywords for `p`: with ``coarsen=True`` every vertex
+    the bound does not need may go; with CDT and ``coarsen=False``, the refiner's Steiner
+    points only (CDT refines by circumcentres and adds a third more than Triangle: this takes
+    those the bound does not need back, and every interior point stays a vertex)."""
+    kw = {"coarsen_edge": 2.0 * p.interior_spacing, "thin_factor": p.thin_factor}
+    if p.coarsen:
+        return kw
+    if p.triangulator == "cdt":
+        return {**kw, "keep_interior": True}
+    return {}
 
 
 #: Peak memory per pixel of the whole pipeline with its report (measured: 1.9 GB at 4096²,
@@ -743,7 +753,8 @@ def mesh_labels(
         Seed of the hit-and-run walks (same seed, same mesh).
     triangulator : {'triangle', 'cdt'}
         Shewchuk's Triangle (free for non-commercial use) or CDT (MPL-2.0, free for
-        commercial use).
+        commercial use; its Steiner points that the quality bound does not need are removed
+        after refinement: 1.01–1.12× Triangle's count, in 3–6× its time).
     periodic : bool
         Take the image as one tile of a periodic medium (a representative volume element): the
         morphology wraps around the sides, and the mesh is periodic: every vertex on a side
@@ -752,8 +763,8 @@ def mesh_labels(
     coarsen : bool
         Remove the vertices the quality bound does not need after refinement (no angle under
         `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
-        interface segment merged): 6–11 % fewer triangles with Triangle, 8–32 % with CDT,
-        for about 0.5 s at 2048². Off by default:
+        interface segment merged): 6–11 % fewer triangles with Triangle, 0–5 % with CDT
+        (whose extra Steiner points go anyway), for about 0.5 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
@@ -850,7 +861,8 @@ def mesh_image(
         Seed of the hit-and-run walks (same seed, same mesh).
     triangulator : {'triangle', 'cdt'}
         Shewchuk's Triangle (free for non-commercial use) or CDT (MPL-2.0, free for
-        commercial use).
+        commercial use; its Steiner points that the quality bound does not need are removed
+        after refinement: 1.01–1.12× Triangle's count, in 3–6× its time).
     periodic : bool
         Take the image as one tile of a periodic medium (a representative volume element): the
         morphology wraps around the sides, and the mesh is periodic: every vertex on a side
@@ -859,8 +871,9 @@ def mesh_image(
     coarsen : bool
         Remove the vertices the quality bound does not need after refinement (no angle under
         `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
-        interface segment merged): 6–11 % fewer triangles with Triangle, 8–32 % with CDT,
-        for about 0.5 s at 2048². Off by default: every interior point is then a vertex.
+        interface segment merged): 6–11 % fewer triangles with Triangle, 0–5 % with CDT
+        (whose extra Steiner points go anyway), for about 0.5 s at 2048². Off by default:
+        every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.

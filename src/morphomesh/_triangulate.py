@@ -44,6 +44,7 @@ def triangulate_pslg(
     triangulator: str = "triangle",
     coarsen_edge: float | None = None,
     thin_factor: float = 1.0,
+    keep_interior: bool = False,
 ) -> Mesh:
     """Constrained Delaunay triangulation of the PSLG and the interior points.
 
@@ -88,6 +89,9 @@ def triangulate_pslg(
         (the default) removes nothing.
     thin_factor : float
         f, for `coarsen_edge` in thin zones.
+    keep_interior : bool
+        With `coarsen_edge`: the interior points stay too, only the refiner's Steiner points
+        may go (`mesh_image` does this with ``triangulator="cdt"``).
 
     Returns
     -------
@@ -133,8 +137,9 @@ def triangulate_pslg(
         # pieces of one interface segment may merge where a vertex between them goes
         interface = (omark >= 0) & (pslg.kind[np.clip(omark, 0, None)] == INTERFACE)
         pts, tri, osegs, rows, n_removed = _coarsen_mesh(
-            pts, tri, osegs, np.where(interface, omark, -1), interior, len(pslg.vertices),
-            coarsen_edge, thin_factor, max(ma, SMOOTHING_FLOOR), max_area, n_smooth,
+            pts, tri, osegs, np.where(interface, omark, -1), interior,
+            len(V) if keep_interior else len(pslg.vertices), coarsen_edge, thin_factor,
+            max(ma, SMOOTHING_FLOOR), max_area, n_smooth,
         )  # fmt: skip
         omark = omark[rows]
         nbr = _neighbours(tri, len(pts))
@@ -233,18 +238,19 @@ COARSEN_MORE = 0.03
 COARSEN_MAX_PASSES = 6
 
 
-def _coarsen_mesh(pts, tri, segs, marks, interior, n_pslg, edge, thin_factor, min_angle,
+def _coarsen_mesh(pts, tri, segs, marks, interior, n_locked, edge, thin_factor, min_angle,
                   max_area, n_smooth):  # fmt: skip
     """`coarsen` the refined mesh in passes, smoothed between them (not after the last: the
     caller smooths the result as it would have smoothed the refined mesh); `marks` as
-    `coarsen`'s `seg_marks`. Returns the points, triangles, constrained edges (renumbered),
-    the row of `segs` each comes from, and how many vertices went."""
+    `coarsen`'s `seg_marks`; the first `n_locked` vertices stay (the PSLG's, and the interior
+    points if they must). Returns the points, triangles, constrained edges (renumbered), the
+    row of `segs` each comes from, and how many vertices went."""
     from ._coarsen import coarsen
 
     edge = check_positive(edge, "coarsen_edge")
     n = len(pts)
     locked = np.zeros(n, bool)
-    locked[:n_pslg] = True  # the PSLG's vertices (those on segments stay anyway)
+    locked[:n_locked] = True
     cap = np.full(n, float(edge))
     if interior is not None and len(interior) and interior.thin.any() and thin_factor > 1:
         from ._light import cKDTree

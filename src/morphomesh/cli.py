@@ -45,7 +45,8 @@ PARAM_HELP = {
     "connectivity": "2: X 8-connected and its complement 4-connected; 1: the opposite",
     "smoothing": "rounds of guarded smoothing of the free vertices (0 for none)",
     "seed": "seed of the point process",
-    "triangulator": "triangle (free for non-commercial use only) or cdt (MPL-2.0)",
+    "triangulator": "triangle (free for non-commercial use only) or cdt (MPL-2.0, slower; "
+    "its extra Steiner points are taken back)",
 }
 PARAM_TYPES = {"connectivity": int, "smoothing": int, "seed": int, "triangulator": str}
 PARAM_CHOICES = {"connectivity": [1, 2], "triangulator": ["triangle", "cdt"]}
@@ -342,7 +343,7 @@ def _common_options(ap: argparse.ArgumentParser, periodic: bool = True) -> None:
         "--coarsen",
         action="store_true",
         help="remove the vertices the quality bound does not need after refinement (6-11 %% "
-        "fewer triangles with Triangle, 8-32 %% with CDT; the boundary the same set of points; "
+        "fewer triangles with Triangle, 0-5 %% with CDT; the boundary the same set of points; "
         "slower)",
     )
     other = ap.add_argument_group("other")

@@ -530,7 +530,8 @@ def triangulation_widget(
         Rounds of guarded smoothing of the free vertices (0: the interior points stay where
         they are).
     triangulator : str
-        'triangle' (Shewchuk's Triangle) or 'cdt' (the CDT library, MPL-2.0).
+        'triangle' (Shewchuk's Triangle) or 'cdt' (the CDT library, MPL-2.0; its Steiner
+        points the bound does not need are then removed, the interior points kept).
     coarsen : bool
         Remove the vertices the quality bound does not need after refinement (fewer
         triangles, the boundary the same set of points; the edited interior points may then not
