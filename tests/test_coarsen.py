@@ -8,7 +8,6 @@ from skimage.filters import threshold_otsu
 import morphomesh
 from morphomesh import _accel
 from morphomesh._coarsen import _best_triangulations, coarsen
-from morphomesh._mesh import INTERFACE
 
 
 def _images():
@@ -176,8 +175,8 @@ def test_coarsening_kernel_matches_numpy():
     m = res.mesh
     locked = np.zeros(m.n_points, bool)
     locked[: len(res.pslg.vertices)] = True
-    # the pieces of each interface segment (found by their PSLG segment) may merge
-    marks = np.where(m.edge_kind == INTERFACE, _pslg_segment_of(res.pslg, m), -1)
+    # the pieces of each interface or border segment (found by their PSLG segment) may merge
+    marks = _pslg_segment_of(res.pslg, m)
     kw = dict(max_edge=np.full(m.n_points, 24.0), seg_marks=marks)
     fast = coarsen(m.points, m.triangles, m.edges, locked, 28.0, **kw)
     with _accel.numpy_only():
@@ -283,3 +282,35 @@ def test_cdt_takes_back_the_steiner_points_the_bound_does_not_need():
     np.testing.assert_array_equal(m.points[n : n + len(res.interior)], res.interior.points)
     assert res.report.ok, res.report.summary()
     assert m.angles().min() >= min(28.0, raw.angles().min()) - 1e-9
+
+
+def test_a_vertex_on_the_border_goes_and_its_pieces_merge():
+    """The middle of a straight border piece, its star a regular half-hexagon (an open ring):
+    the trapezoid left without it has 30° as its best smallest angle, so it goes under 28°
+    (the border's two pieces merging) and stays under 31°."""
+    ang = np.radians([0, 60, 120, 180])
+    pts = np.r_[[[10.0, 10.0]], np.c_[10 + 5 * np.sin(ang), 10 + 5 * np.cos(ang)]]
+    from morphomesh._coarsen import _max_cos3
+
+    tri = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4]])
+    flip = np.array([_max_cos3(*pts[a], *pts[b], *pts[c]) == 2 for a, b, c in tri])
+    tri[flip] = tri[flip][:, ::-1]  # counter-clockwise, as the mesh's are
+    segs = np.array([[4, 0], [0, 1], [1, 2], [2, 3], [3, 4]])
+    marks = np.array([5, 5, -1, -1, -1])
+    locked = np.zeros(5, bool)
+    for numpy_only in (False, True):
+        ctx = _accel.numpy_only() if numpy_only else _nothing()
+        with ctx:
+            p, t, s, alive, rows = coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)
+            assert not alive[0] and alive[1:].all() and len(t) == 2
+            assert sorted(map(tuple, np.sort(s, 1))) == [(0, 1), (0, 3), (1, 2), (2, 3)]
+            assert coarsen(pts, tri, segs, locked, 31.0, seg_marks=marks)[3].all()
+            assert coarsen(pts, tri, segs, locked, 28.0)[3].all()  # unmarked: not one segment
+    worst = max(_max_cos3(*p[a], *p[b], *p[c]) for a, b, c in t)
+    assert np.isclose(np.degrees(np.arccos(worst)), 30.0)
+
+
+def _nothing():
+    import contextlib
+
+    return contextlib.nullcontext()

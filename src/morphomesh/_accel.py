@@ -462,8 +462,8 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
         lose[v] = pri[v] < 0
     for t in range(T):
         for q in range(3):
-            v, a = tri[t, q], tri[t, (q + 1) % 3]
-            if pri[a] >= pri[v]:
+            v, a, b = tri[t, q], tri[t, (q + 1) % 3], tri[t, (q + 2) % 3]
+            if pri[a] >= pri[v] or pri[b] >= pri[v]:
                 lose[v] = True
     # the corners of the picked vertices, grouped by vertex, in triangle order
     start = np.zeros(n + 1, np.int64)
@@ -486,12 +486,12 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
                 cb[fill[v]] = tri[t, (q + 2) % 3]
                 ct[fill[v]] = t
                 fill[v] += 1
-    poly = np.empty((1, max_ring), np.int64)
+    poly = np.empty((1, max_ring + 1), np.int64)
     half = np.empty((2, max_ring), np.int64)
     cap = np.empty(1)
     best = np.empty(1)
     best2 = np.empty(1)
-    tris = np.empty((1, max_ring - 2, 3), np.int64)
+    tris = np.empty((1, max_ring - 1, 3), np.int64)
     tris2 = np.empty((1, max_ring - 2, 3), np.int64)
     n_new = 0
     for v in range(n):
@@ -500,6 +500,7 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
             continue
         worst = -1.0
         ref = ca[s0]
+        opening = -1
         for c in range(s0, s0 + k):
             t = ct[c]
             i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
@@ -507,8 +508,15 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
                               pts[i2, 1])  # fmt: skip
             worst = max(worst, w)
             ref = min(ref, ca[c])
-        # the ring from its smallest neighbour, each corner followed by the one whose a is its b
-        cur = ref
+            follows = False
+            for c2 in range(s0, s0 + k):
+                if cb[c2] == ca[c]:
+                    follows = True
+            if not follows:
+                opening = c
+        # the ring from its smallest neighbour (an open ring from its start), each corner
+        # followed by the one whose a is its b
+        cur = ca[opening] if opening >= 0 else ref
         for step in range(k):
             poly[0, step] = cur
             for c in range(s0, s0 + k):
@@ -516,6 +524,22 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
                     cur = cb[c]
                     break
         cap[0] = max_edge[v]
+        if opening >= 0:  # on the border: the open ring whole, if it ends at both neighbours
+            poly[0, k] = cur
+            e0, e1 = poly[0, 0], poly[0, k]
+            if seg_nb[v, 0] < 0 or not (
+                (e0 == seg_nb[v, 0] and e1 == seg_nb[v, 1])
+                or (e0 == seg_nb[v, 1] and e1 == seg_nb[v, 0])
+            ):
+                continue
+            _coarsen_dp_jit(pts, poly[:, : k + 1], cap, max_area, best, tris[:, : k - 1])
+            if best[0] <= max(cos_q, worst):
+                gone[v] = True
+                for q in range(k - 1):
+                    for z in range(3):
+                        new[n_new, z] = tris[0, q, z]
+                    n_new += 1
+            continue
         if seg_nb[v, 0] < 0:
             _coarsen_dp_jit(pts, poly[:, :k], cap, max_area, best, tris[:, : k - 2])
             if best[0] <= max(cos_q, worst):

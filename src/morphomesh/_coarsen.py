@@ -13,13 +13,14 @@ beside a small input angle), and the mesh is no coarser than the caller allows: 
 allows twice the local interior spacing, the longest edge its point process makes.
 
 Candidates are the free vertices (interior points and the refiner's Steiner points off the
-segments) and the refiner's Steiner points on interface segments. Such a point's star is two
-polygons, one on each side of its segment, each closed by the segment's piece from one of its
-neighbours along it to the other; it goes when both can be triangulated within the bounds, and
-its two subsegments then merge into one. They lie on the same PSLG segment, so the boundary is
-the same set of points (on the samples this removes a fifth of those points, 1-3 % of the
-triangles). The PSLG's own vertices and the vertices on the image border never go, so the
-junctions, the border and (for periodic meshes) the sides are untouched.
+segments) and the refiner's Steiner points on interface segments, and on the image border if
+the caller allows it (not for a periodic mesh, whose sides must match). Such a point's star is
+two polygons, one on each side of its segment, each closed by the segment's piece from one of
+its neighbours along it to the other (on the border, one: its star is an open ring from one
+neighbour to the other); it goes when they can be triangulated within the bounds, and its two
+subsegments then merge into one. They lie on the same PSLG segment, so the boundary is the same
+set of points (on the samples this removes a fifth of those points, 1-3 % of the triangles).
+The PSLG's own vertices never go, so the junctions and the corners are untouched.
 """
 
 from __future__ import annotations
@@ -130,10 +131,11 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
     b = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
     deg = np.bincount(v, minlength=n)
     cand = free & (deg <= MAX_RING)
-    # an independent set: higher priority than every neighbouring candidate
+    # an independent set: higher priority than every neighbouring candidate (both the next and
+    # the previous vertex of each corner: on the border a star's last neighbour is no a)
     pri = np.where(cand, h, -1.0)
     lose = ~cand
-    lose[v[pri[a] >= pri[v]]] = True
+    lose[v[(pri[a] >= pri[v]) | (pri[b] >= pri[v])]] = True
     sel = np.flatnonzero(~lose[v])
     o = sel[np.argsort(v[sel], kind="stable")]
     v, a, b, t_of = v[o], a[o], b[o], o % T
@@ -143,35 +145,55 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
     tt = tri[t_of]
     c_old = _max_cos3(*(pts[tt[:, q], s] for q in range(3) for s in (0, 1)))
     worst = np.maximum.reduceat(c_old, start)
-    # the ring of each picked vertex, counter-clockwise from its smallest neighbour id: the
-    # corner (v, a, b) of a counter-clockwise triangle is followed by the one whose a is this b
-    ring = a[_ring_order(a, b, start, cnt, n)]
-    # the polygons to triangulate: the whole ring, or for a vertex inside a segment the ring
-    # from one neighbour along the segment to the other, each way round
+    # the ring of each picked vertex, counter-clockwise: the corner (v, a, b) of a
+    # counter-clockwise triangle is followed by the one whose a is this b. A closed ring starts
+    # at its smallest neighbour id; an open one (a vertex on the image border) at the corner
+    # whose a is no corner's b, and the last corner's b ends it (k + 1 vertices for k corners)
+    grp = np.repeat(np.arange(len(verts)), cnt)
+    opening = ~np.isin(grp * n + a, grp * n + b)
+    is_open = np.zeros(len(verts), bool)
+    is_open[grp[opening]] = True
+    ref = np.minimum.reduceat(a, start)
+    ref[grp[opening]] = a[opening]
+    at = _ring_order(a, b, start, cnt, n, ref)
+    rlen = cnt + is_open
+    rstart = np.cumsum(rlen) - rlen
+    ring = np.empty(int(rlen.sum()), np.int64)
+    ring[rstart[grp] + np.arange(len(a)) - start[grp]] = a[at]
+    ring[(rstart + cnt)[is_open]] = b[at[start + cnt - 1]][is_open]
+    # the polygons to triangulate: a closed ring whole; for a vertex inside a segment, the
+    # ring from one neighbour along the segment to the other, each way round (closed), or the
+    # open ring whole if its ends are those two neighbours (on the border)
     nb = seg_nb[verts]
     split = nb[:, 0] >= 0
-    grp = np.repeat(np.arange(len(verts)), cnt)
-    local = np.arange(len(ring)) - start[grp]
+    rgrp = np.repeat(np.arange(len(verts)), rlen)
+    local = np.arange(len(ring)) - rstart[rgrp]
     pos = np.full((len(verts), 2), -1, np.int64)
     for q in range(2):
-        hit = split[grp] & (ring == nb[grp, q])
-        pos[grp[hit], q] = local[hit]
-    whole = np.flatnonzero(~split)
-    halves = np.flatnonzero(split & (pos >= 0).all(1))
-    n_w, n_h = len(whole), len(halves)
-    owner = np.r_[whole, halves, halves]
-    part = np.r_[np.zeros(n_w + n_h, np.int64), np.ones(n_h, np.int64)]
-    first = np.r_[np.zeros(n_w, np.int64), pos[halves, 0], pos[halves, 1]]
-    last = np.r_[pos[halves, 1], pos[halves, 0]]
-    k_all = cnt[owner]
-    # a whole ring has its k vertices; a half those from its first end to its last, both in
-    length = np.r_[k_all[:n_w], (last - first[n_w:]) % k_all[n_w:] + 1]
+        hit = split[rgrp] & (ring == nb[rgrp, q])
+        pos[rgrp[hit], q] = local[hit]
+    whole = np.flatnonzero(~is_open & ~split)
+    halves = np.flatnonzero(~is_open & split & (pos >= 0).all(1))
+    ends = np.sort(pos, axis=1)
+    opened = np.flatnonzero(is_open & split & (ends[:, 0] == 0) & (ends[:, 1] == cnt))
+    n_w, n_o, n_h = len(whole), len(opened), len(halves)
+    owner = np.r_[whole, opened, halves, halves]
+    part = np.r_[np.zeros(n_w + n_o + n_h, np.int64), np.ones(n_h, np.int64)]
+    first = np.r_[np.zeros(n_w + n_o, np.int64), pos[halves, 0], pos[halves, 1]]
+    k_h = cnt[halves]
+    length = np.r_[
+        cnt[whole],
+        cnt[opened] + 1,
+        (pos[halves, 1] - pos[halves, 0]) % k_h + 1,
+        (pos[halves, 0] - pos[halves, 1]) % k_h + 1,
+    ]
+    modulus = rlen[owner]
     best = np.full(len(owner), 3.0)
     new_tris, keys = [], []
     for k in np.unique(length[length >= 3]):
         idx = np.flatnonzero(length == k)
-        ring_pos = (first[idx, None] + np.arange(k)) % k_all[idx, None]
-        poly = ring[start[owner[idx], None] + ring_pos]
+        ring_pos = (first[idx, None] + np.arange(k)) % modulus[idx, None]
+        poly = ring[rstart[owner[idx], None] + ring_pos]
         cbest, tris = _best_triangulations(pts, poly, max_edge[verts[owner[idx]]], area_cap)
         best[idx] = cbest
         new_tris.append(tris.reshape(-1, 3))
@@ -185,7 +207,8 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
     # a vertex goes when every polygon of its star is triangulated within the bounds
     worst_new = np.full(len(verts), 3.0)
     worst_new[whole] = best[:n_w]
-    worst_new[halves] = np.maximum(best[n_w : n_w + n_h], best[n_w + n_h :])
+    worst_new[opened] = best[n_w : n_w + n_o]
+    worst_new[halves] = np.maximum(best[n_w + n_o : n_w + n_o + n_h], best[n_w + n_o + n_h :])
     ok = worst_new <= np.maximum(cos_q, worst)
     gone = np.zeros(n, bool)
     gone[verts[ok]] = True
@@ -225,15 +248,17 @@ def _segment_neighbours(segs: np.ndarray, marks: np.ndarray, stay: np.ndarray, n
     return nb, row_of
 
 
-def _ring_order(a, b, start, cnt, n):
+def _ring_order(a, b, start, cnt, n, ref=None):
     """Positions (into the corners (v, a, b), grouped by v from `start`) of each star's corners
-    in ring order, from the corner of its smallest neighbour id."""
+    in ring order, from the corner whose a is `ref` (default: its smallest neighbour id)."""
     group = np.repeat(np.arange(len(start)), cnt)
     # the corner whose a is this corner's b, in the same star
     key = group * n + a
     order = np.argsort(key, kind="stable")
-    succ = order[np.searchsorted(key[order], group * n + b)]
-    ref = np.minimum.reduceat(a, start)
+    # (an open ring's last corner has none: any index, never read as its ring has ended)
+    succ = order[np.minimum(np.searchsorted(key[order], group * n + b), len(a) - 1)]
+    if ref is None:
+        ref = np.minimum.reduceat(a, start)
     cur = order[np.searchsorted(key[order], np.arange(len(start)) * n + ref)]
     pos = np.empty(len(a), np.int64)
     for step in range(int(cnt.max(initial=0))):

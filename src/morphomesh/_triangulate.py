@@ -45,6 +45,7 @@ def triangulate_pslg(
     coarsen_edge: float | None = None,
     thin_factor: float = 1.0,
     keep_interior: bool = False,
+    coarsen_border: bool = False,
 ) -> Mesh:
     """Constrained Delaunay triangulation of the PSLG and the interior points.
 
@@ -83,15 +84,19 @@ def triangulate_pslg(
         and has no new edge longer than `coarsen_edge` (px; divided by `thin_factor` within
         that distance of an interior point in a thin zone). A refiner's point on an interface
         segment may go too (its star is then one polygon on each side, and its two pieces of
-        the segment merge); the PSLG's vertices and the image border stay, so the boundary is
-        the same set of points and its fidelity the same. `mesh_image(..., coarsen=True)`
-        passes twice the interior spacing θ (the longest edge its point process makes); None
-        (the default) removes nothing.
+        the segment merge), and with `coarsen_border` one on the image border; the PSLG's
+        vertices stay, so the boundary is the same set of points and its fidelity the same.
+        `mesh_image(..., coarsen=True)` passes twice the interior spacing θ (the longest edge
+        its point process makes); None (the default) removes nothing.
     thin_factor : float
         f, for `coarsen_edge` in thin zones.
     keep_interior : bool
         With `coarsen_edge`: the interior points stay too, only the refiner's Steiner points
         may go (`mesh_image` does this with ``triangulator="cdt"``).
+    coarsen_border : bool
+        With `coarsen_edge`: the refiner's points on the image border may go too, their two
+        pieces of the border merging (`mesh_image` does this unless the mesh is periodic,
+        whose sides must match vertex for vertex).
 
     Returns
     -------
@@ -134,8 +139,12 @@ def triangulate_pslg(
         raise ValueError(f"smoothing must be >= 0, got {smoothing}")
     n_removed = 0
     if coarsen_edge is not None:  # passes of coarsening, smoothed between them
-        # pieces of one interface segment may merge where a vertex between them goes
-        interface = (omark >= 0) & (pslg.kind[np.clip(omark, 0, None)] == INTERFACE)
+        # pieces of one interface segment (or border segment) may merge where a vertex
+        # between them goes
+        seg_kind = pslg.kind[np.clip(omark, 0, None)]
+        interface = (omark >= 0) & (
+            (seg_kind == INTERFACE) | ((seg_kind == BORDER) & bool(coarsen_border))
+        )
         pts, tri, osegs, rows, n_removed = _coarsen_mesh(
             pts, tri, osegs, np.where(interface, omark, -1), interior,
             len(V) if keep_interior else len(pslg.vertices), coarsen_edge, thin_factor,
