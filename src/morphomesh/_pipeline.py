@@ -98,7 +98,7 @@ class MeshParams:
         pieces then merge), while every angle stays above `min_angle` and no new edge is
         longer than 2θ (2θ/f in thin zones): 6–11 % fewer triangles with Triangle, 0–4 % with
         CDT (whose extra Steiner points go anyway), the boundary the same set of points (see
-        `triangulate_pslg`). It costs about 0.5 s at 2048², so it is off by default; off,
+        `triangulate_pslg`). It costs about 0.6 s at 2048², so it is off by default; off,
         every interior point is a mesh vertex.
     """
 
@@ -768,7 +768,7 @@ def mesh_labels(
         Remove the vertices the quality bound does not need after refinement (no angle under
         `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
         interface segment merged): 6–11 % fewer triangles with Triangle, 0–4 % with CDT
-        (whose extra Steiner points go anyway), for about 0.5 s at 2048². Off by default:
+        (whose extra Steiner points go anyway), for about 0.6 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
@@ -876,7 +876,7 @@ def mesh_image(
         Remove the vertices the quality bound does not need after refinement (no angle under
         `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
         interface segment merged): 6–11 % fewer triangles with Triangle, 0–4 % with CDT
-        (whose extra Steiner points go anyway), for about 0.5 s at 2048². Off by default:
+        (whose extra Steiner points go anyway), for about 0.6 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
