@@ -162,7 +162,7 @@ def _smoke(K: dict) -> None:
     no = np.zeros(4, bool)
     K["coarsen_round"](pts, tri, no, np.ones(4), np.ones(4), 0.88, np.inf, 12,
                        np.full((4, 2), -1, np.int64), no.copy(), no[:2].copy(),
-                       np.zeros((2, 3), np.int64))  # fmt: skip
+                       np.zeros((2, 3), np.int64), no.copy())  # fmt: skip
     K["sweep_rows"](z, z, z, z, np.zeros((1, 2), np.int32), np.zeros((1, 2), bool),
                     np.zeros((1, 2), np.int32))  # fmt: skip
     tri1 = tri[:1]
@@ -187,6 +187,7 @@ def _build(numba, cache: bool) -> dict:
     globals()["_pseudo_angle_jit"] = jit(_pseudo_angle)
     globals()["_tri_max_cos_jit"] = jit(_tri_max_cos)
     globals()["_max_cos3_jit"] = jit(_max_cos3)
+    globals()["_emit_jit"] = jit(_emit)
     globals()["_touches_jit"] = jit(_touches)
     globals()["_coarsen_dp_jit"] = jit(_coarsen_dp_kernel)
     globals()["_find_jit"] = jit(_find)
@@ -445,9 +446,10 @@ def _coarsen_dp_kernel(P, poly, max_edge, max_area, best_out, tris_out):
 
 
 def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring, seg_nb, gone,
-                          dead, new):  # fmt: skip
-    """One round of `_coarsen._round`: fills `gone` (vertices), `dead` (triangles) and the first
-    rows of `new`; returns how many new triangles."""
+                          dead, new, tried):  # fmt: skip
+    """One round of `_coarsen._round`: fills `gone` (vertices), `dead` (triangles), the first
+    rows of `new` and `tried` (the vertices picked and tested); returns how many new
+    triangles."""
     n = pts.shape[0]
     T = tri.shape[0]
     deg = np.zeros(n, np.int64)
@@ -498,6 +500,7 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
         s0, k = start[v], start[v + 1] - start[v]
         if lose[v] or k == 0:
             continue
+        tried[v] = True
         worst = -1.0
         ref = ca[s0]
         opening = -1
@@ -524,30 +527,21 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
                     cur = cb[c]
                     break
         cap[0] = max_edge[v]
-        if opening >= 0:  # on the border: the open ring whole, if it ends at both neighbours
+        m = k
+        if opening >= 0:  # on the border: the open ring, if it ends at both neighbours
             poly[0, k] = cur
+            m = k + 1
             e0, e1 = poly[0, 0], poly[0, k]
             if seg_nb[v, 0] < 0 or not (
                 (e0 == seg_nb[v, 0] and e1 == seg_nb[v, 1])
                 or (e0 == seg_nb[v, 1] and e1 == seg_nb[v, 0])
             ):
                 continue
-            _coarsen_dp_jit(pts, poly[:, : k + 1], cap, max_area, best, tris[:, : k - 1])
+        if opening >= 0 or seg_nb[v, 0] < 0:  # one polygon: the open ring or the whole one
+            _coarsen_dp_jit(pts, poly[:, :m], cap, max_area, best, tris[:, : m - 2])
             if best[0] <= max(cos_q, worst):
                 gone[v] = True
-                for q in range(k - 1):
-                    for z in range(3):
-                        new[n_new, z] = tris[0, q, z]
-                    n_new += 1
-            continue
-        if seg_nb[v, 0] < 0:
-            _coarsen_dp_jit(pts, poly[:, :k], cap, max_area, best, tris[:, : k - 2])
-            if best[0] <= max(cos_q, worst):
-                gone[v] = True
-                for q in range(k - 2):
-                    for z in range(3):
-                        new[n_new, z] = tris[0, q, z]
-                    n_new += 1
+                n_new = _emit_jit(new, n_new, tris, m - 2)
             continue
         # inside a segment: the ring from each neighbour along it to the other, each closed
         # by the merged subsegment
@@ -571,14 +565,8 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
         _coarsen_dp_jit(pts, half[1:2, :lb], cap, max_area, best2, tris2[:, : lb - 2])
         if max(best[0], best2[0]) <= max(cos_q, worst):
             gone[v] = True
-            for q in range(la - 2):
-                for z in range(3):
-                    new[n_new, z] = tris[0, q, z]
-                n_new += 1
-            for q in range(lb - 2):
-                for z in range(3):
-                    new[n_new, z] = tris2[0, q, z]
-                n_new += 1
+            n_new = _emit_jit(new, n_new, tris, la - 2)
+            n_new = _emit_jit(new, n_new, tris2, lb - 2)
     for t in range(T):
         dead[t] = gone[tri[t, 0]] or gone[tri[t, 1]] or gone[tri[t, 2]]
     return n_new
@@ -601,7 +589,18 @@ def _max_cos3(ax, ay, bx, by, cx, cy):
     return c
 
 
+def _emit(new, n_new, tris, count):
+    """Copy the first `count` triangles of ``tris[0]`` to ``new`` from row `n_new`; returns
+    the next free row."""
+    for q in range(count):
+        for z in range(3):
+            new[n_new, z] = tris[0, q, z]
+        n_new += 1
+    return n_new
+
+
 _max_cos3_jit = _max_cos3  # replaced by its compiled version in `_build`
+_emit_jit = _emit  # replaced by its compiled version in `_build`
 _coarsen_dp_jit = _coarsen_dp_kernel  # replaced by its compiled version in `_build`
 
 

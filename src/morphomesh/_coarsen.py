@@ -114,9 +114,9 @@ def _priority(n: int, round_: int) -> np.ndarray:
 
 def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
     """One round of `coarsen` (the reference for the kernel ``coarsen_round``): the vertices
-    removed, the triangles of their stars, and the new triangles (by removed vertex, then as
-    the programme unfolds them: for a vertex inside a segment, the side from its first
-    neighbour along the segment, then the other side).
+    removed, the triangles of their stars, the new triangles (by removed vertex, then as the
+    programme unfolds them: for a vertex inside a segment, the side from its first neighbour
+    along the segment, then the other side), and the vertices picked and tested.
 
     `seg_nb` (N, 2): for a vertex inside a straight constrained segment that may go, its two
     neighbours along it (smaller id first), -1 elsewhere. Its star is two polygons, one on
@@ -140,8 +140,10 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
     o = sel[np.argsort(v[sel], kind="stable")]
     v, a, b, t_of = v[o], a[o], b[o], o % T
     verts, start, cnt = np.unique(v, return_index=True, return_counts=True)
+    tried = np.zeros(n, bool)
+    tried[verts] = True
     if not len(verts):
-        return np.zeros(n, bool), np.zeros(T, bool), np.zeros((0, 3), np.int64)
+        return np.zeros(n, bool), np.zeros(T, bool), np.zeros((0, 3), np.int64), tried
     tt = tri[t_of]
     c_old = _max_cos3(*(pts[tt[:, q], s] for q in range(3) for s in (0, 1)))
     worst = np.maximum.reduceat(c_old, start)
@@ -214,12 +216,12 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
     gone[verts[ok]] = True
     dead = gone[tri].any(1)
     if not ok.any():
-        return gone, dead, np.zeros((0, 3), np.int64)
+        return gone, dead, np.zeros((0, 3), np.int64), tried
     new_tris, keys = np.concatenate(new_tris), np.concatenate(keys)
     keep = ok[keys[:, 0]]
     new_tris, keys = new_tris[keep], keys[keep]
     order = np.lexsort((keys[:, 2], keys[:, 1], verts[keys[:, 0]]))
-    return gone, dead, new_tris[order]
+    return gone, dead, new_tris[order], tried
 
 
 def _segment_neighbours(segs: np.ndarray, marks: np.ndarray, stay: np.ndarray, n: int):
@@ -321,12 +323,15 @@ def coarsen(
     mergeable = bool((marks >= 0).any())
     rounds = ROUNDS if rounds is None else int(rounds)
     K = kernels(len(tri) * rounds)
+    # vertices tested and kept whose star has not changed since: they would fail again, so
+    # they are no candidates (nor block their neighbours' candidacy)
+    kept = np.zeros(n, bool)
     for r in range(rounds):
         if mergeable:
             seg_nb, row_of = _segment_neighbours(segs, marks, locked | ~alive, n)
         else:
             seg_nb, row_of = np.full((n, 2), -1, np.int64), np.full(n, -1, np.int64)
-        free = alive & (free0 | (seg_nb[:, 0] >= 0))
+        free = alive & (free0 | (seg_nb[:, 0] >= 0)) & ~kept
         if not free.any():
             break
         h = _priority(n, r)
@@ -334,12 +339,18 @@ def coarsen(
             gone = np.zeros(n, bool)
             dead = np.zeros(len(tri), bool)
             new = np.empty((len(tri), 3), np.int64)
+            tried = np.zeros(n, bool)
             n_new = K["coarsen_round"](
-                pts, tri, free, h, max_edge, cos_q, area_cap, MAX_RING, seg_nb, gone, dead, new
-            )
+                pts, tri, free, h, max_edge, cos_q, area_cap, MAX_RING, seg_nb, gone, dead, new,
+                tried,
+            )  # fmt: skip
             new = new[:n_new]
         else:
-            gone, dead, new = _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb)
+            gone, dead, new, tried = _round(
+                pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb
+            )  # fmt: skip
+        kept |= tried & ~gone
+        kept[new.ravel()] = False  # their stars changed
         if not gone.any():
             continue
         tri = np.concatenate([tri[~dead], new])
