@@ -87,7 +87,7 @@ class MeshParams:
         library through pythoncdt, MPL-2.0: free for commercial use). CDT refines by
         circumcentres, which adds more Steiner points than Triangle's off-centres; those the
         quality bound does not need are then removed (as `coarsen` does, but every interior
-        point stays), for 1.00–1.09× Triangle's count.
+        point stays), for 0.99–1.08× Triangle's count.
     periodic : bool
         The image is one tile of a periodic medium: objects cut by a side continue on the
         opposite side, and the mesh's opposite sides match vertex for vertex
@@ -96,7 +96,7 @@ class MeshParams:
         After refinement, remove the vertices that the quality bound does not need (interior
         points, Steiner points, and those on interface segments or the border, whose two
         pieces then merge), while every angle stays above `min_angle` and no new edge is
-        longer than 2θ (2θ/f in thin zones): 6–11 % fewer triangles with Triangle, 0–4 % with
+        longer than 2θ (2θ/f in thin zones): 8–14 % fewer triangles with Triangle, 1–6 % with
         CDT (whose extra Steiner points go anyway), the boundary the same set of points (see
         `triangulate_pslg`). It costs about 0.6 s at 2048², so it is off by default; off,
         every interior point is a mesh vertex.
@@ -758,7 +758,7 @@ def mesh_labels(
     triangulator : {'triangle', 'cdt'}
         Shewchuk's Triangle (free for non-commercial use) or CDT (MPL-2.0, free for
         commercial use; its Steiner points that the quality bound does not need are removed
-        after refinement: 1.00–1.09× Triangle's count, in 4–10× its time).
+        after refinement: 0.99–1.08× Triangle's count, in 4–9× its time).
     periodic : bool
         Take the image as one tile of a periodic medium (a representative volume element): the
         morphology wraps around the sides, and the mesh is periodic: every vertex on a side
@@ -767,7 +767,7 @@ def mesh_labels(
     coarsen : bool
         Remove the vertices the quality bound does not need after refinement (no angle under
         `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
-        interface segment merged): 6–11 % fewer triangles with Triangle, 0–4 % with CDT
+        interface segment merged): 8–14 % fewer triangles with Triangle, 1–6 % with CDT
         (whose extra Steiner points go anyway), for about 0.6 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional
@@ -866,7 +866,7 @@ def mesh_image(
     triangulator : {'triangle', 'cdt'}
         Shewchuk's Triangle (free for non-commercial use) or CDT (MPL-2.0, free for
         commercial use; its Steiner points that the quality bound does not need are removed
-        after refinement: 1.00–1.09× Triangle's count, in 4–10× its time).
+        after refinement: 0.99–1.08× Triangle's count, in 4–9× its time).
     periodic : bool
         Take the image as one tile of a periodic medium (a representative volume element): the
         morphology wraps around the sides, and the mesh is periodic: every vertex on a side
@@ -875,7 +875,7 @@ def mesh_image(
     coarsen : bool
         Remove the vertices the quality bound does not need after refinement (no angle under
         `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
-        interface segment merged): 6–11 % fewer triangles with Triangle, 0–4 % with CDT
+        interface segment merged): 8–14 % fewer triangles with Triangle, 1–6 % with CDT
         (whose extra Steiner points go anyway), for about 0.6 s at 2048². Off by default:
         every interior point is then a vertex.
     params : MeshParams, optional

@@ -342,8 +342,8 @@ def _common_options(ap: argparse.ArgumentParser, periodic: bool = True) -> None:
     par.add_argument(
         "--coarsen",
         action="store_true",
-        help="remove the vertices the quality bound does not need after refinement (6-11 %% "
-        "fewer triangles with Triangle, 0-4 %% with CDT; the boundary the same set of points; "
+        help="remove the vertices the quality bound does not need after refinement (8-14 %% "
+        "fewer triangles with Triangle, 1-6 %% with CDT; the boundary the same set of points; "
         "slower)",
     )
     other = ap.add_argument_group("other")
