@@ -156,6 +156,45 @@ def test_periodic_with_cdt():
     assert res.report.ok
 
 
+def test_periodic_coarsening_keeps_the_sides_and_runs_once():
+    """Coarsening a periodic mesh removes no side vertex, so the side rounds run without it
+    and the last triangulation alone is coarsened: the same mesh as coarsening every round,
+    fewer triangles than without, sides still matching."""
+    from morphomesh import _periodic
+    from morphomesh._pipeline import _coarsening
+    from morphomesh._triangulate import triangulate_pslg
+
+    mask = _disc(0, 0, 15)  # a disc at a corner: cut by two sides
+    plain = morphomesh.mesh_image(mask, periodic=True, seed=0, report=False)
+    res = morphomesh.mesh_image(mask, periodic=True, coarsen=True, seed=0)
+    _check_periodic(res.mesh)
+    assert res.report.ok, res.report.summary()
+    assert res.mesh.n_triangles < plain.mesh.n_triangles
+    assert res.mesh.info["periodic_side_rounds"] >= 1  # the side rounds did run
+    # the same tile through triangulate_periodic: coarsened on the last call only, and the
+    # same mesh as coarsening every round (the side points do not depend on it)
+    p = res.params
+    kw = dict(min_angle=p.min_angle, smoothing=p.smoothing, default_phase=0, **_coarsening(p))
+    calls = []
+
+    def once(pslg, interior, **k):
+        calls.append(k.get("coarsen_edge"))
+        return triangulate_pslg(pslg, interior, **k)
+
+    def every_round(pslg, interior, **k):
+        return triangulate_pslg(pslg, interior, **{**kw, **k})
+
+    for fn in (once, every_round):
+        mesh = _periodic.triangulate_periodic(res.pslg, res.interior, fn, **kw)
+        np.testing.assert_array_equal(mesh.points, res.mesh.points)
+        np.testing.assert_array_equal(mesh.triangles, res.mesh.triangles)
+    assert len(calls) >= 2 and calls[-1] is not None and set(calls[:-1]) == {None}
+    with pytest.raises(ValueError, match="coarsen_border"):
+        _periodic.triangulate_periodic(
+            res.pslg, res.interior, once, **{**kw, "coarsen_border": True}
+        )
+
+
 def test_periodic_stages_keep_the_tile_shape():
     mask = _disc(30, 78, 15)
     res = morphomesh.mesh_image(mask, periodic=True, until="interior points")

@@ -316,6 +316,11 @@ def _side_splits(current: np.ndarray, new_a: np.ndarray, new_b: np.ndarray) -> n
     return np.sort(np.r_[new_a[use_a[sa]], new_b[~use_a[sb]]])
 
 
+#: `triangulate_pslg`'s coarsening keywords, which `triangulate_periodic` holds back until the
+#: sides match.
+COARSEN_KEYWORDS = ("coarsen_edge", "thin_factor", "keep_interior", "coarsen_border")
+
+
 def triangulate_periodic(cut: TileCut | PSLG, interior, triangulate, **kw):
     """Triangulate the tile so that opposite sides match vertex for vertex.
 
@@ -326,7 +331,14 @@ def triangulate_periodic(cut: TileCut | PSLG, interior, triangulate, **kw):
     which cannot be told so, gives up with a ValueError after `MAX_SIDE_ROUNDS_CDT`).
     `cut` is a `TileCut`, or a tile's PSLG (`TileCut.from_tile` cuts it); `triangulate` is
     `triangulate_pslg`, `kw` its keywords. Returns the mesh with `periodic_pairs` set.
+
+    Coarsening (`kw`'s ``coarsen_edge``) runs on the last triangulation only: it never moves
+    or removes a vertex on the border (``coarsen_border`` must be false here), so the side
+    rounds see the same side points without it.
     """
+    if kw.get("coarsen_border"):
+        raise ValueError("a periodic mesh's sides must match: coarsen_border must be False")
+    coarsen_kw = {k: kw.pop(k) for k in COARSEN_KEYWORDS if k in kw}
     if isinstance(cut, PSLG):  # a tile's PSLG (e.g. edited in napari): its cut
         cut = TileCut.from_tile(cut)
     H, W = cut.shape
@@ -351,12 +363,15 @@ def triangulate_periodic(cut: TileCut | PSLG, interior, triangulate, **kw):
                     "triangulator='triangle' or a lower min_angle"
                 )
             # the sides as they are: Triangle's Y keeps it from splitting them
-            mesh = triangulate(current, interior, **kw, boundary_steiner=False)
+            kw = dict(kw, boundary_steiner=False)
+            mesh = triangulate(current, interior, **kw)
             break
         add_r = _side_splits(rows, np.setdiff1d(left, rows), np.setdiff1d(right, rows))
         add_c = _side_splits(cols, np.setdiff1d(top, cols), np.setdiff1d(bottom, cols))
         rows, cols = np.union1d(rows, add_r), np.union1d(cols, add_c)
         current = cut.assemble(rows, cols)
+    if coarsen_kw.get("coarsen_edge") is not None:  # the same sides, coarsened inside
+        mesh = triangulate(current, interior, **kw, **coarsen_kw)
     from ._homogenize import periodic_pairs_of
 
     pairs = periodic_pairs_of(mesh, tol=0.0)
