@@ -202,6 +202,7 @@ def test_a_vertex_inside_a_segment_goes_and_its_pieces_merge():
     """The middle vertex of a straight segment between two regular half-hexagons: without it
     each side is a trapezoid whose best triangulation has 30° angles, so under 28° it goes and
     the segment's two pieces become one; unmarked, or under 31°, it stays."""
+    _load_the_kernels()  # so that the first call below runs the kernel, the last numpy
     ang = np.arange(7) * np.pi / 6 * 2 / 2  # 0, 30, ..., 180 degrees: the top half
     top = np.c_[np.cos(ang[::2]), np.sin(ang[::2])]  # 0, 60, 120, 180
     pts = np.r_[[[0.0, 0.0]], top, -top[1:3]] * 5 + 10  # centre, the upper and lower halves
@@ -288,6 +289,7 @@ def test_a_vertex_on_the_border_goes_and_its_pieces_merge():
     """The middle of a straight border piece, its star a regular half-hexagon (an open ring):
     the trapezoid left without it has 30° as its best smallest angle, so it goes under 28°
     (the border's two pieces merging) and stays under 31°."""
+    _load_the_kernels()  # so that the runs outside numpy_only() run the kernel
     ang = np.radians([0, 60, 120, 180])
     pts = np.r_[[[10.0, 10.0]], np.c_[10 + 5 * np.sin(ang), 10 + 5 * np.cos(ang)]]
     from morphomesh._coarsen import _max_cos3
@@ -314,3 +316,12 @@ def _nothing():
     import contextlib
 
     return contextlib.nullcontext()
+
+
+def _load_the_kernels():
+    """Load the compiled kernels if numba is there (small meshes use them only once loaded)."""
+    import importlib.util
+    import os
+
+    if importlib.util.find_spec("numba") and not os.environ.get("MORPHOMESH_NO_NUMBA"):
+        assert _accel.kernels() is not None

@@ -538,6 +538,8 @@ def _coarsen_round_kernel(pts, tri, free, h, max_edge, cos_q, max_area, max_ring
             ):
                 continue
         if opening >= 0 or seg_nb[v, 0] < 0:  # one polygon: the open ring or the whole one
+            if m < 3:  # an open star of one triangle: nothing to triangulate again
+                continue
             _coarsen_dp_jit(pts, poly[:, :m], cap, max_area, best, tris[:, : m - 2])
             if best[0] <= max(cos_q, worst):
                 gone[v] = True

@@ -291,7 +291,9 @@ def coarsen(
         `seg_marks` allows.
     locked : (N,) bool, other vertices that stay.
     min_angle : the bound (degrees).
-    max_edge : (N,) no new edge in the cavity of a vertex longer than this (px), if given.
+    max_edge : (N,) no new edge in the cavity of a vertex longer than this (px), if given
+        (the merged piece of a segment is no new edge: it lies on the caller's segment, and is
+        not held to it).
     max_area : no new triangle larger than this (px²), if given.
     seg_marks : (E,) int, optional
         Constrained edges with the same mark (>= 0) are pieces of one straight segment: a
