@@ -325,3 +325,17 @@ def _load_the_kernels():
 
     if importlib.util.find_spec("numba") and not os.environ.get("MORPHOMESH_NO_NUMBA"):
         assert _accel.kernels() is not None
+
+
+def test_a_corner_marked_as_one_segment_stays():
+    """A corner whose two border pieces a caller marks as one segment has an open star of one
+    triangle: nothing to triangulate again, so it stays, in the kernel as in numpy."""
+    _load_the_kernels()
+    pts = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
+    tri = np.array([[0, 1, 2], [0, 2, 3]])
+    segs = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
+    locked = np.array([True, False, True, True])
+    marks = np.array([5, 5, -1, -1])
+    assert coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)[3].all()
+    with _accel.numpy_only():
+        assert coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)[3].all()
