@@ -112,7 +112,7 @@ def _priority(n: int, round_: int) -> np.ndarray:
     return ((v >> np.uint64(7)) & np.uint64(0xFFFFFF)).astype(np.float64)
 
 
-def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
+def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb):
     """One round of `coarsen` (the reference for the kernel ``coarsen_round``): the vertices
     removed, the triangles of their stars, the new triangles (by removed vertex, then as the
     programme unfolds them: for a vertex inside a segment, the side from its first neighbour
@@ -124,8 +124,6 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb=None):
     triangulated within the bounds."""
     n = len(pts)
     T = len(tri)
-    if seg_nb is None:
-        seg_nb = np.full((n, 2), -1, np.int64)
     v = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
     a = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
     b = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
@@ -250,17 +248,15 @@ def _segment_neighbours(segs: np.ndarray, marks: np.ndarray, stay: np.ndarray, n
     return nb, row_of
 
 
-def _ring_order(a, b, start, cnt, n, ref=None):
+def _ring_order(a, b, start, cnt, n, ref):
     """Positions (into the corners (v, a, b), grouped by v from `start`) of each star's corners
-    in ring order, from the corner whose a is `ref` (default: its smallest neighbour id)."""
+    in ring order, from the corner whose a is `ref` (one neighbour id per star)."""
     group = np.repeat(np.arange(len(start)), cnt)
     # the corner whose a is this corner's b, in the same star
     key = group * n + a
     order = np.argsort(key, kind="stable")
     # (an open ring's last corner has none: any index, never read as its ring has ended)
     succ = order[np.minimum(np.searchsorted(key[order], group * n + b), len(a) - 1)]
-    if ref is None:
-        ref = np.minimum.reduceat(a, start)
     cur = order[np.searchsorted(key[order], np.arange(len(start)) * n + ref)]
     pos = np.empty(len(a), np.int64)
     for step in range(int(cnt.max(initial=0))):

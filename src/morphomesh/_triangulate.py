@@ -142,11 +142,11 @@ def triangulate_pslg(
         # pieces of one interface segment (or border segment) may merge where a vertex
         # between them goes
         seg_kind = pslg.kind[np.clip(omark, 0, None)]
-        interface = (omark >= 0) & (
+        mergeable = (omark >= 0) & (
             (seg_kind == INTERFACE) | ((seg_kind == BORDER) & bool(coarsen_border))
         )
         pts, tri, osegs, rows, n_removed = _coarsen_mesh(
-            pts, tri, osegs, np.where(interface, omark, -1), interior,
+            pts, tri, osegs, np.where(mergeable, omark, -1), interior,
             len(V) if keep_interior else len(pslg.vertices), coarsen_edge, thin_factor,
             max(ma, SMOOTHING_FLOOR), max_area, n_smooth,
         )  # fmt: skip
