@@ -265,7 +265,7 @@ def main(argv=None) -> int:
     import morphomesh
     from morphomesh._pipeline import mesh_labels
 
-    kern = morphomesh._accel.kernels() is not None  # load the compiled kernels
+    kern = morphomesh._kernels.kernels() is not None  # load the compiled kernels
     warm = grain_map((96, 96), n=12, seed=1)
     mesh_labels(warm, seed=0, report=True)  # warm up imports and kernels
     morphomesh.mesh_image(warm > 6, seed=0, report=True)

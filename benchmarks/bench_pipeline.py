@@ -71,7 +71,7 @@ def run_one(size: int, report: bool, repeat: int = 3) -> dict:
 
     mask = make_mask(size)
     mesh_image = morphomesh.mesh_image
-    morphomesh._accel.kernels()  # load the compiled kernels (if numba is installed)
+    morphomesh._kernels.kernels()  # load the compiled kernels (if numba is installed)
     mesh_image(mask[:64, :64], report=False)  # warm up imports
     total = np.inf
     for _ in range(repeat):  # the best of `repeat` runs: this machine's timings are noisy
@@ -128,7 +128,7 @@ def run_one(size: int, report: bool, repeat: int = 3) -> dict:
             "ok": rep.ok,
         }
     out["baseline"] = min((baseline(mask) for _ in range(repeat)), key=lambda b: b["time"])
-    out["kernels"] = morphomesh._accel.kernels() is not None
+    out["kernels"] = morphomesh._kernels.kernels() is not None
     return out
 
 

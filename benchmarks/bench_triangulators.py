@@ -59,7 +59,7 @@ def main(argv=None) -> int:
     from morphomesh._pipeline import triangulation_stage
     from morphomesh._triangulate import triangulate_pslg
 
-    morphomesh._accel.kernels()
+    morphomesh._kernels.kernels()
     rows = []
     for name, img, labelled in images():
         fn = morphomesh.mesh_labels if labelled else morphomesh.mesh_image

@@ -17,6 +17,19 @@ def ring(shape=(64, 64), centre=(32, 32), r_out=22.0, r_in=9.0):
     return (d < r_out) & (d >= r_in)
 
 
+@pytest.fixture(autouse=True)
+def _kernels_not_loaded():
+    """Each test leaves the compiled kernels as it found them (not loaded, as in a fresh
+    process): under the default rule a small input takes the numpy code unless a larger one
+    loaded numba earlier in the process, so otherwise the path a test exercises would depend
+    on the tests run before it. Loading them again costs about 0.1 s."""
+    from morphomesh import _kernels
+
+    saved = (_kernels._KERNELS, _kernels._TRIED)
+    yield
+    _kernels._KERNELS, _kernels._TRIED = saved
+
+
 @pytest.fixture
 def disc_mask():
     return disc()

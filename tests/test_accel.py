@@ -6,7 +6,7 @@ from skimage import data
 from skimage.morphology import skeletonize
 
 import morphomesh
-from morphomesh import _accel
+from morphomesh import _kernels
 from morphomesh import _pslg as pg
 from morphomesh._pipeline import mesh_labels
 
@@ -14,9 +14,12 @@ pytest.importorskip("numba")
 
 
 @pytest.fixture(autouse=True)
-def _loaded():
-    # load the kernels whatever the size (small inputs alone would not load numba)
-    assert _accel.kernels() is not None
+def _compiled():
+    # the kernels whatever the size (small inputs alone would not load numba), in this test
+    # only: the loader forgets them afterwards (tests/conftest.py)
+    with _kernels.use_kernels(True):
+        assert _kernels.kernels() is not None
+        yield
 
 
 def _masks():
@@ -41,7 +44,7 @@ def test_kernels_match_numpy(name, mask, monkeypatch):
         with monkeypatch.context() as mp:  # the sleeve scan in two threads, two halves
             mp.setattr(_sleeve, "PARALLEL_CANDIDATES", 2)
             np.testing.assert_array_equal(pg._reach(d, spacing, tol, 3.0), fast)
-        with _accel.numpy_only():
+        with _kernels.use_kernels(False):
             slow = pg._reach(d, spacing, tol, 3.0)
             slow_path = pg._choose_path(d, slow)
         np.testing.assert_array_equal(fast, slow)
@@ -51,7 +54,7 @@ def test_kernels_match_numpy(name, mask, monkeypatch):
 def test_same_mesh_with_and_without_kernels():
     mask = morphomesh.synthetic_micrograph((192, 192), n_particles=40, seed=5)
     fast = morphomesh.mesh_image(mask, report=False, seed=1).mesh
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = morphomesh.mesh_image(mask, report=False, seed=1).mesh
     np.testing.assert_array_equal(fast.points, slow.points)
     np.testing.assert_array_equal(fast.triangles, slow.triangles)
@@ -87,7 +90,7 @@ def test_far_check_kernel_matches_numpy(labelled):
     i = rng.integers(0, n - 30, 4000)
     j = i + rng.integers(1, 30, 4000)
     fast = pg._far_from_centres(d, i, j, ranks, chain_ranks)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = pg._far_from_centres(d, i, j, ranks, chain_ranks)
     assert 0 < slow.sum() < len(slow)  # both answers occur
     np.testing.assert_array_equal(fast, slow)
@@ -98,7 +101,7 @@ def test_far_check_kernel_matches_numpy(labelled):
         pairs = chain_ranks.copy()
         pairs[:, 1] = (pairs[:, 1] + rng.integers(1, L, len(pairs))) % L
         fast2 = pg._far_from_centres(d, i, j, ranks, pairs)
-        with _accel.numpy_only():
+        with _kernels.use_kernels(False):
             slow2 = pg._far_from_centres(d, i, j, ranks, pairs)
         np.testing.assert_array_equal(fast2, slow2)
         assert not np.array_equal(slow2, slow)
@@ -111,7 +114,7 @@ def test_smoothing_kernel_matches_numpy():
         morphomesh.synthetic_micrograph((160, 160), n_particles=30, seed=4), report=False
     )
     fast = triangulate_pslg(res.pslg, res.interior, min_angle=28, smoothing=3)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = triangulate_pslg(res.pslg, res.interior, min_angle=28, smoothing=3)
     np.testing.assert_array_equal(fast.points, slow.points)
     np.testing.assert_array_equal(fast.triangles, slow.triangles)
@@ -125,7 +128,7 @@ def test_repulsion_kernel_matches_numpy(name, mask):
     g = res.graph
     kw = dict(values=g.values, spacing=6.0, thin=res.thin.region, seed=3)
     fast = label_interior_points(g.ranks, res.pslg.vertices, res.pslg.segments, **kw)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = label_interior_points(g.ranks, res.pslg.vertices, res.pslg.segments, **kw)
     assert len(fast) > 10
     np.testing.assert_array_equal(fast.points, slow.points)
@@ -134,30 +137,31 @@ def test_repulsion_kernel_matches_numpy(name, mask):
 
 
 def test_small_inputs_do_not_need_numba():
-    assert _accel.kernels(_accel.MIN_WORK - 1) is not None  # loaded already: used
-    saved = (_accel._KERNELS, _accel._TRIED)
-    _accel._KERNELS, _accel._TRIED = None, False
-    try:
-        assert _accel.kernels(_accel.MIN_WORK - 1) is None  # not loaded for little work
-        assert not _accel._TRIED
-    finally:
-        _accel._KERNELS, _accel._TRIED = saved
+    with _kernels.use_kernels(None):  # the default rule
+        assert _kernels.kernels(_kernels.MIN_WORK - 1) is not None  # loaded already: used
+        saved = (_kernels._KERNELS, _kernels._TRIED)
+        _kernels._KERNELS, _kernels._TRIED = None, False
+        try:
+            assert _kernels.kernels(_kernels.MIN_WORK - 1) is None  # not loaded for little work
+            assert not _kernels._TRIED
+        finally:
+            _kernels._KERNELS, _kernels._TRIED = saved
 
 
 def test_a_numba_that_fails_falls_back_to_numpy(monkeypatch):
     def broken(numba, cache):
         raise TypeError("no such signature")
 
-    saved = (_accel._KERNELS, _accel._TRIED)
-    _accel._KERNELS, _accel._TRIED = None, False
-    monkeypatch.setattr(_accel, "_build", broken)
+    saved = (_kernels._KERNELS, _kernels._TRIED)
+    _kernels._KERNELS, _kernels._TRIED = None, False
+    monkeypatch.setattr(_kernels, "_build", broken)
     try:
         with pytest.warns(RuntimeWarning, match="using the numpy code"):
-            assert _accel.kernels() is None
+            assert _kernels.kernels() is None
         mesh = morphomesh.mesh_image(morphomesh.article_shape()).report
         assert mesh.ok
     finally:
-        _accel._KERNELS, _accel._TRIED = saved
+        _kernels._KERNELS, _kernels._TRIED = saved
 
 
 def test_report_distance_kernels_match_numpy():
@@ -169,11 +173,11 @@ def test_report_distance_kernels_match_numpy():
     a, b = res.mesh.points[lx[:, 0]], res.mesh.points[lx[:, 1]]
     rng = np.random.default_rng(2)
     q = np.concatenate(
-        [rng.uniform(-0.5, 159.5, (_accel.MIN_WORK, 2)), a + rng.normal(0, 0.5, a.shape)]
+        [rng.uniform(-0.5, 159.5, (_kernels.MIN_WORK, 2)), a + rng.normal(0, 0.5, a.shape)]
     )
     for near in (_NearSegments(a, b, mask.shape), _NearCrack(mask)):
         fast = near(q)
-        with _accel.numpy_only():
+        with _kernels.use_kernels(False):
             slow = near(q)
         np.testing.assert_array_equal(fast, slow)
     # both labels' contour centres in one pass, against each label's own distance
@@ -184,12 +188,12 @@ def test_report_distance_kernels_match_numpy():
     near_x = _NearCentres(lambda: img.rasters()[0], R, 1, 0)
     near_c = _NearCentres(lambda: img.rasters()[1], R, 0, 1)
     fast = _two_centres(q, R, near_x, near_c)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = _two_centres(q, R, near_x, near_c)
     np.testing.assert_array_equal(fast, slow)
     assert (fast < 1).mean() > 0.01 and (fast >= 1).any()
     fast = morphomesh.fidelity_report(res.mesh, mask)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = morphomesh.fidelity_report(res.mesh, mask)
     assert fast.hausdorff_contour == slow.hausdorff_contour
     assert fast.hausdorff_interpixel == slow.hausdorff_interpixel
@@ -205,25 +209,25 @@ def test_pair_distance_kernels_match_numpy():
     R = res.graph.ranks
     crack, pair, _ = _crack_pairs(R)
     rng = np.random.default_rng(5)
-    k = rng.integers(0, len(crack), _accel.MIN_WORK)
+    k = rng.integers(0, len(crack), _kernels.MIN_WORK)
     q = crack[k, 0] + rng.uniform(-1.2, 1.2, (len(k), 2))
     qpair = pair[k].copy()
     qpair[::7] = pair[rng.integers(0, len(pair), len(qpair[::7]))]  # other pairs too
     near = _PairSegments(crack[:, 0], crack[:, 1], pair, R.shape)
     fast = near(q, qpair)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = near(q, qpair)
     np.testing.assert_array_equal(fast, slow)
     assert np.isfinite(fast).mean() > 0.9
     L = int(R.max()) + 1
     own, other = qpair // L, qpair % L
     fast = near_centre_distance(q, R, own, other)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = near_centre_distance(q, R, own, other)
     np.testing.assert_array_equal(fast, slow)
     assert (fast < 1).mean() > 0.5
     rep = morphomesh.fidelity_report(res.mesh, labels)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         rep_np = morphomesh.fidelity_report(res.mesh, labels)
     assert rep.interfaces == rep_np.interfaces and rep.ok and rep_np.ok
 
@@ -232,12 +236,12 @@ def test_segment_sampling_kernel_matches_numpy():
     from morphomesh._geometry import sample_segments
 
     rng = np.random.default_rng(4)
-    a = rng.uniform(-1, 200, (_accel.MIN_WORK, 2))
+    a = rng.uniform(-1, 200, (_kernels.MIN_WORK, 2))
     b = a + rng.normal(0, 3, a.shape)
     b[:10] = a[:10]  # zero-length segments: one point each
     for h in (0.02, 0.5, 7.0):
         fast = sample_segments(a, b, h)
-        with _accel.numpy_only():
+        with _kernels.use_kernels(False):
             slow = sample_segments(a, b, h)
         np.testing.assert_array_equal(fast[0], slow[0])
         np.testing.assert_array_equal(fast[1], slow[1])
@@ -273,7 +277,7 @@ def test_segment_lists_kernel_matches_numpy():
     a = np.concatenate([a, [[-0.5, -0.5], [3.0, 3.0]]])  # a corner and a point-like segment
     b = np.concatenate([b, [[-0.5, 199.5], [3.0, 3.0]]])
     fast = _NearSegments(a, b, mask.shape)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = _NearSegments(a, b, mask.shape)
     for name in ("seg", "cells", "starts"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
@@ -305,7 +309,7 @@ def test_pixel_sweep_kernel_matches_numpy(sample):
     table = edge_table(mesh.triangles, mesh.n_points)
     comp, _ = _triangle_components(mesh, table)
     fast = _sweep_pixel_ranks(mesh, rank_of_tri, comp, table, order.ranks)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = _sweep_pixel_ranks(mesh, rank_of_tri, comp, table, order.ranks)
     for f, s in zip(fast, slow, strict=True):
         assert f.dtype == s.dtype
@@ -331,7 +335,7 @@ def test_quality_and_edge_table_kernels_match_numpy():
         fast_q = _quality(m, 28.0)
         fast_e = edge_table(m.triangles, m.n_points, directions=True)
         fast_e3 = edge_table(m.triangles, m.n_points)
-        with _accel.numpy_only():
+        with _kernels.use_kernels(False):
             slow_q = _quality(m, 28.0)
             slow_e = edge_table(m.triangles, m.n_points, directions=True)
         assert fast_q[:2] == slow_q[:2]
@@ -350,7 +354,7 @@ def test_components_kernel_numbers_as_scipy():
     from morphomesh._metrics import _triangle_components
 
     rng = np.random.default_rng(7)
-    K = _accel.kernels()
+    K = _kernels.kernels()
     for n, m in ((1, 0), (10, 3), (500, 300), (5000, 4000), (5000, 9000)):
         u, v = rng.integers(0, n, m), rng.integers(0, n, m)
         want_n, want = connected_components(coo_matrix((np.ones(m), (u, v)), shape=(n, n)), False)
@@ -360,7 +364,7 @@ def test_components_kernel_numbers_as_scipy():
     mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=4)
     mesh = morphomesh.mesh_image(mask, report=False).mesh
     fast = _triangle_components(mesh)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = _triangle_components(mesh)
     np.testing.assert_array_equal(fast[0], slow[0])
     assert fast[1] == slow[1] > 2 and fast[0].dtype == slow[0].dtype
@@ -371,14 +375,14 @@ def test_walk_kernels_match_numpy(labelled):
     """The hit-and-run steps compiled around numpy's draws: the same points, bit for bit."""
     from morphomesh._points import hit_and_run
 
-    _accel.kernels()
+    _kernels.kernels()
     lab = _three_labels()
     region = lab > 0
     kw = dict(spacing=5.0, seed=3, margin=2.5, walkers=512)
     if labelled:
         kw.update(labels=lab)
     fast = hit_and_run(region, **kw)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = hit_and_run(region, **kw)
     np.testing.assert_array_equal(fast[0], slow[0])
     np.testing.assert_array_equal(fast[1], slow[1])
@@ -392,14 +396,14 @@ def test_image_components_kernel_matches_numpy(connectivity):
     from morphomesh._metrics import _image_components
 
     rng = np.random.default_rng(connectivity)
-    _accel.kernels()
+    _kernels.kernels()
     images = [rng.random((50, 60)) < p for p in (0.3, 0.5, 0.7)]
     images += [rng.integers(0, k, (40, 45)) for k in (1, 3, 6)]
     images += [morphomesh.article_shape(), _three_labels()]
     for img in images:
         R = morphomesh._graph.label_order(img).ranks
         fast = _image_components(R, connectivity)
-        with _accel.numpy_only():
+        with _kernels.use_kernels(False):
             slow = _image_components(R, connectivity)
         assert fast[1] == slow[1] and fast[0].dtype == slow[0].dtype
         np.testing.assert_array_equal(fast[0], slow[0])

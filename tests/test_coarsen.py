@@ -6,7 +6,7 @@ from skimage import data
 from skimage.filters import threshold_otsu
 
 import morphomesh
-from morphomesh import _accel
+from morphomesh import _kernels
 from morphomesh._coarsen import _best_triangulations, coarsen
 
 
@@ -169,7 +169,7 @@ def test_the_programme_finds_the_best_triangulation():
 
 def test_coarsening_kernel_matches_numpy():
     pytest.importorskip("numba")
-    assert _accel.kernels() is not None
+    assert _kernels.kernels() is not None
     mask = morphomesh.synthetic_micrograph((256, 256), n_particles=50, seed=3)
     res = morphomesh.mesh_image(mask, report=False)
     m = res.mesh
@@ -179,7 +179,7 @@ def test_coarsening_kernel_matches_numpy():
     marks = _pslg_segment_of(res.pslg, m)
     kw = dict(max_edge=np.full(m.n_points, 24.0), seg_marks=marks)
     fast = coarsen(m.points, m.triangles, m.edges, locked, 28.0, **kw)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = coarsen(m.points, m.triangles, m.edges, locked, 28.0, **kw)
     assert (~fast[3]).sum() > 50
     assert len(fast[2]) < len(m.edges)  # some pieces merged
@@ -227,7 +227,7 @@ def test_a_vertex_inside_a_segment_goes_and_its_pieces_merge():
     for kw in (dict(seg_marks=None), dict(seg_marks=np.r_[[7, 8], -np.ones(6, np.int64)])):
         assert coarsen(pts, tri, segs, locked, 28.0, **kw)[3].all()  # not one segment
     assert coarsen(pts, tri, segs, locked, 31.0, seg_marks=marks)[3].all()
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         slow = coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)
     for x, y in zip((p, t, s, alive, rows), slow, strict=True):
         np.testing.assert_array_equal(x, y)
@@ -301,7 +301,7 @@ def test_a_vertex_on_the_border_goes_and_its_pieces_merge():
     marks = np.array([5, 5, -1, -1, -1])
     locked = np.zeros(5, bool)
     for numpy_only in (False, True):
-        ctx = _accel.numpy_only() if numpy_only else _nothing()
+        ctx = _kernels.use_kernels(False) if numpy_only else _nothing()
         with ctx:
             p, t, s, alive, rows = coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)
             assert not alive[0] and alive[1:].all() and len(t) == 2
@@ -324,7 +324,7 @@ def _load_the_kernels():
     import os
 
     if importlib.util.find_spec("numba") and not os.environ.get("MORPHOMESH_NO_NUMBA"):
-        assert _accel.kernels() is not None
+        assert _kernels.kernels() is not None
 
 
 def test_a_corner_marked_as_one_segment_stays():
@@ -337,5 +337,5 @@ def test_a_corner_marked_as_one_segment_stays():
     locked = np.array([True, False, True, True])
     marks = np.array([5, 5, -1, -1])
     assert coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)[3].all()
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         assert coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)[3].all()

@@ -689,10 +689,10 @@ def test_random_label_images_keep_every_invariant(lab, connectivity, seed):
 @pytest.mark.parametrize("shape", [(1, 2), (1, 9), (2, 1), (7, 1)])
 def test_one_row_or_column_strips_with_the_numpy_code(shape):
     """Found by the local sweep: two-label strips crashed the report's numpy crack lookup."""
-    from morphomesh import _accel
+    from morphomesh import _kernels
 
     lab = (np.arange(shape[0] * shape[1]).reshape(shape) % 3 == 1).astype(int)
-    with _accel.numpy_only():
+    with _kernels.use_kernels(False):
         res = mesh_labels(lab, seed=0)
         binary = mesh_image(lab.astype(bool), seed=0)
     assert res.report.ok and binary.report.ok

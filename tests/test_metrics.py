@@ -97,7 +97,7 @@ def _brute(q, a, b):
 
 
 def test_near_distances_are_exact_below_a_pixel():
-    from morphomesh import _accel
+    from morphomesh import _kernels
     from morphomesh._metrics import _crack_segments, _NearCrack, _NearSegments
 
     mask = disc((60, 70), (29.3, 35.1), 17.0) & ~disc((60, 70), (29.0, 33.0), 6.0)
@@ -110,7 +110,7 @@ def test_near_distances_are_exact_below_a_pixel():
     q = np.concatenate(
         [rng.uniform(-0.5, 59.5, (300, 2)), near_pts + rng.normal(0, 0.5, near_pts.shape)]
     )
-    with _accel.numpy_only():  # the numpy code (the kernels are compared in test_accel)
+    with _kernels.use_kernels(False):  # the numpy code (the kernels are compared in test_accel)
         for near, sa, sb in ((_NearSegments(a, b, mask.shape), a, b),
                              (_NearCrack(mask), crack[:, 0], crack[:, 1])):  # fmt: skip
             got, exact = near(q), _brute(q, sa, sb)

@@ -244,7 +244,7 @@ def benchmark():
 
     sizes = [256, 512, 1024]
     rows = []
-    morphomesh._accel.kernels()  # load the compiled kernels (if numba is installed)
+    morphomesh._kernels.kernels()  # load the compiled kernels (if numba is installed)
     morphomesh.mesh_image(morphomesh.load_sample("article"), report=False)  # warm up
 
     def best_of_3(run):

@@ -73,6 +73,7 @@ _EXPORTS = {
     "EffectiveProperties": "_homogenize",
     "homogenize": "_homogenize",
     "periodic_pairs_of": "_homogenize",
+    "use_kernels": "_kernels",
 }
 _SUBMODULES = {"io", "samples", "batch", "cli"}  # fmt: skip
 
@@ -80,6 +81,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from ._contour import ContourLoops, geodesic_loops
     from ._graph import BoundaryGraph, LabelOrder, boundary_graph, label_order
     from ._homogenize import EffectiveProperties, homogenize, periodic_pairs_of
+    from ._kernels import use_kernels
     from ._mesh import Mesh
     from ._metrics import FidelityReport, fidelity_report, phase_boundary, topology
     from ._morphology import (
@@ -193,4 +195,5 @@ __all__ = [
     "EffectiveProperties",
     "homogenize",
     "periodic_pairs_of",
+    "use_kernels",
 ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._accel import kernels
+from ._kernels import kernels
 
 __all__ = ["near_centre_distance", "pair_contour"]
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._accel import kernels
+from ._kernels import kernels
 
 #: Star polygons with more vertices than this are left alone (the programme costs k³).
 MAX_RING = 12
@@ -57,7 +57,7 @@ def _best_triangulations(P, poly, max_edge, max_area):
     minimises the largest smallest-angle cosine, with no new edge (diagonal) longer than
     `max_edge` (m,) and no triangle of area over `max_area` (inf for none). Returns that cosine
     (m,), 3 where there is none, and the (m, k-2, 3) triangles (counter-clockwise).
-    The reference for `_accel`'s compiled programme, which gives the same, bit for bit."""
+    The reference for `_coarsen_kernels`' compiled programme, which gives the same, bit for bit."""
     m, k = poly.shape
     X, Y = P[poly, 0], P[poly, 1]  # (m, k)
     inf = 3.0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._accel import kernels
+from ._kernels import kernels
 
 
 def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:

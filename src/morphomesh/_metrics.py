@@ -17,9 +17,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from ._accel import kernels
 from ._centres import near_centre_distance
 from ._geometry import ragged_ranges, sample_segments, segment_distance, triangle_pixels
+from ._kernels import kernels
 from ._light import cKDTree, connected_components
 from ._mesh import Mesh
 from ._morphology import label_contour
@@ -1189,9 +1189,8 @@ def fidelity_report(
     >>> rep.checks["conforming"]
     True
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     from ._graph import label_order
+    from ._kernels import ContextPool as ThreadPoolExecutor
 
     conn = check_connectivity(connectivity)
     lab = _as_label_image(labels)

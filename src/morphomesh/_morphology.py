@@ -295,10 +295,10 @@ def label_erosion(ranks, radius: float) -> np.ndarray:
     if r < 8:
         fp = disk(r)
         if R.size and R.max() - R.min() <= 1:  # two labels: two binary erosions, side by side
-            from concurrent.futures import ThreadPoolExecutor
+            from ._kernels import ContextPool
 
             x = R > R.min()
-            with ThreadPoolExecutor(max_workers=2) as pool:
+            with ContextPool(max_workers=2) as pool:
                 a, b = pool.map(lambda m: binary_erosion(m, fp, True), (x, ~x))
             return a | b
         return ~_differs_within(R, fp)

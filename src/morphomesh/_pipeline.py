@@ -507,7 +507,7 @@ def _steps(lab, x, p, report, until):
     futures: dict = {}
 
     def start(name, fn):
-        from concurrent.futures import ThreadPoolExecutor
+        from ._kernels import ContextPool
 
         def work():
             t0 = time.perf_counter()
@@ -516,7 +516,7 @@ def _steps(lab, x, p, report, until):
             finally:
                 background[name] = time.perf_counter() - t0
 
-        pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="morphomesh")
+        pool = ContextPool(max_workers=1, thread_name_prefix="morphomesh")
         futures[name] = pool.submit(work)
         pool.shutdown(wait=False)
 
@@ -563,17 +563,18 @@ def _steps(lab, x, p, report, until):
             ),
             "report": fidelity,
         }
-    from ._accel import image_hint
+    from ._kernels import image_hint
 
     overlap = "report" in names and lab.size <= SIDE_BY_SIDE_PIXELS
     for k, name in enumerate(names):
         yield name, k / n_stages
-        if name == GRAPH_BESIDE and "boundary graph" in names and not p.periodic:
-            # the boundary graph depends on the image alone: beside the skeletons
-            start("boundary graph", lambda: boundary_graph(lab, connectivity=conn, order=order))
-        if overlap and name == IMAGE_SIDE_FROM:
-            start(REPORT_IMAGE_SIDE, lambda: ImageSide(order, conn, periodic=p.periodic))
-        with image_hint(lab.size):  # small images: the numpy code, no numba to load
+        # small images: the numpy code, no numba to load (in the work started here too)
+        with image_hint(lab.size):
+            if name == GRAPH_BESIDE and "boundary graph" in names and not p.periodic:
+                # the boundary graph depends on the image alone: beside the skeletons
+                start("boundary graph", lambda: boundary_graph(lab, connectivity=conn, order=order))
+            if overlap and name == IMAGE_SIDE_FROM:
+                start(REPORT_IMAGE_SIDE, lambda: ImageSide(order, conn, periodic=p.periodic))
             done.update(run(name, table[name]))
     for k in [k for k in done if k.startswith("_")]:
         done.pop(k)

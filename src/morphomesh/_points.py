@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._accel import kernels
 from ._geometry import cell_lists
 from ._geometry import sample_segments as _sample
+from ._kernels import kernels
 from ._light import cKDTree
 from ._morphology import diamond_erosion
 from ._validate import as_mask, check_positive
@@ -524,10 +524,9 @@ def label_interior_points(
     -------
     InteriorPoints
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     from scipy import ndimage as ndi
 
+    from ._kernels import ContextPool
     from ._morphology import label_contour
 
     R = np.asarray(ranks)
@@ -587,7 +586,7 @@ def label_interior_points(
             allowed = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1 >= margin
         if thin is not None:
             allowed |= np.asarray(thin, bool)
-    with ThreadPoolExecutor(max_workers=2) as pool:
+    with ContextPool(max_workers=2) as pool:
         outs = list(pool.map(run, (0, 1)))
     pts, phases, thins, stats = [], [], [], {}
     for k, (p, tf, st) in enumerate(outs):

@@ -57,7 +57,7 @@ def skeletons(mask, *, band: float | None = None) -> tuple[np.ndarray, np.ndarra
     -------
     skel_x, skel_complement : (M, N) ndarrays of bool
     """
-    from concurrent.futures import ThreadPoolExecutor
+    from ._kernels import ContextPool
 
     x = as_mask(mask)
     if band is not None:
@@ -71,7 +71,7 @@ def skeletons(mask, *, band: float | None = None) -> tuple[np.ndarray, np.ndarra
         def restrict(region):
             return region
 
-    with ThreadPoolExecutor(max_workers=2) as pool:
+    with ContextPool(max_workers=2) as pool:
         sx, sc = pool.map(lambda region: skeleton(restrict(region)), (x, ~x))
     return sx, sc
 
@@ -365,7 +365,7 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
         Per label: the end points (K, 2) int64, where their branches leave the set (K, 2),
         and whether each comes from the complement's skeleton.
     """
-    from concurrent.futures import ThreadPoolExecutor
+    from ._kernels import ContextPool
 
     R = order.ranks
     H, W = R.shape
@@ -386,7 +386,7 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
             e = np.argwhere(end_points(sk))
             return sk, e, _branch_tip(sk, region, e, depth)
 
-        with ThreadPoolExecutor(max_workers=2) as pool:
+        with ContextPool(max_workers=2) as pool:
             (sx, ex, tx), (sc, ec, tc) = pool.map(phase, (x, ~x))
         skel |= sx | sc
         skel_c |= sx | sc
@@ -414,7 +414,7 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
             return None
         return sl, skeleton(np.pad(region, 1))[1:-1, 1:-1] & own
 
-    with ThreadPoolExecutor(max_workers=2) as pool:
+    with ContextPool(max_workers=2) as pool:
         for out in pool.map(one, range(L)):
             if out is not None:
                 skel[out[0]] |= out[1]

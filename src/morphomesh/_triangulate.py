@@ -14,9 +14,9 @@ import numpy as np
 import triangle as tr
 from scipy.sparse import coo_matrix
 
-from ._accel import kernels
 from ._coarsen import _max_cos3
 from ._geometry import cross
+from ._kernels import kernels
 from ._light import connected_components
 from ._mesh import BORDER, INTERFACE, Mesh
 from ._points import InteriorPoints

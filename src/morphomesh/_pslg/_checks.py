@@ -7,9 +7,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._accel import kernels
 from .._centres import near_centre_distance
 from .._geometry import cross, sample_segments
+from .._kernels import kernels
 
 if TYPE_CHECKING:
     from ._candidates import _Dense

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._accel import kernels
+from .._kernels import kernels
 
 _CORNER_MARGIN = 0.04
 
@@ -69,10 +69,10 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
             return valid
         # each candidate's row on its own: the two halves side by side (the kernel releases
         # the GIL)
-        from concurrent.futures import ThreadPoolExecutor
+        from .._kernels import ContextPool
 
         half = n // 2
-        with ThreadPoolExecutor(max_workers=1) as pool:
+        with ContextPool(max_workers=1) as pool:
             other = pool.submit(K["reach"], *args, half, n)
             K["reach"](*args, 0, half)
             other.result()
