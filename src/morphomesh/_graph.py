@@ -32,93 +32,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import coo_matrix
 
+from ._labels import LabelOrder, label_order, saddle_joins
 from ._light import connected_components
 from ._validate import check_connectivity
 
 __all__ = ["BoundaryGraph", "LabelOrder", "boundary_graph", "label_order", "saddle_joins"]
 
 from ._contour import DIRECTIONS, _run_rank  # noqa: E402  (directions: east, south, west, north)
-
-
-@dataclass(frozen=True, eq=False)
-class LabelOrder:
-    """The labels of an image in priority order, and the image as ranks in that order.
-
-    Attributes
-    ----------
-    values : (L,) ndarray of int64
-        The label values; ``values[k]`` has rank k. The background 0, if present, comes first,
-        then the others by increasing value.
-    ranks : (M, N) ndarray of int32
-        The rank of each pixel's label.
-    """
-
-    values: np.ndarray
-    ranks: np.ndarray
-
-    @property
-    def n_labels(self) -> int:
-        return len(self.values)
-
-    def __repr__(self) -> str:
-        return f"LabelOrder({self.n_labels} labels, shape={self.ranks.shape})"
-
-
-def label_order(labels) -> LabelOrder:
-    """Rank the labels of an integer image: background 0 lowest, then by value."""
-    lab = np.asarray(labels)
-    if lab.dtype == bool:
-        lab = lab.view(np.uint8)
-    lo_v, hi_v = (int(lab.min()), int(lab.max())) if lab.size else (0, 0)
-    if hi_v - lo_v <= max(4 * lab.size, 1 << 16):  # a lookup table: O(N), no sort
-        present = np.bincount((lab.ravel() - lo_v).astype(np.int64), minlength=hi_v - lo_v + 1)
-        values = np.flatnonzero(present).astype(np.int64) + lo_v
-        lut = np.zeros(hi_v - lo_v + 1, np.int32)
-        lut[values - lo_v] = np.arange(len(values), dtype=np.int32)
-        ranks = lut[lab - lo_v] if lo_v else lut[lab]
-    else:
-        values, inverse = np.unique(lab, return_inverse=True)
-        values = values.astype(np.int64)
-        ranks = inverse.reshape(lab.shape).astype(np.int32)
-    zero = np.flatnonzero(values == 0)
-    if len(zero) and zero[0] != 0:  # negative labels exist: move 0 to the front
-        z = int(zero[0])
-        perm = np.r_[z, np.arange(z), np.arange(z + 1, len(values))]
-        new_rank = np.empty(len(values), np.int32)
-        new_rank[perm] = np.arange(len(values), dtype=np.int32)
-        ranks = new_rank[ranks]
-        values = values[perm]
-    return LabelOrder(values=values, ranks=ranks)
-
-
-def saddle_joins(ranks: np.ndarray, connectivity: int = 2):
-    """Which diagonal pairs of pixels are joined through their common corner.
-
-    Parameters
-    ----------
-    ranks : (M, N) ndarray of int
-        Label ranks (see `label_order`): a higher rank has priority.
-    connectivity : {1, 2}
-
-    Returns
-    -------
-    main, anti : (M - 1, N - 1) ndarrays of bool
-        ``main[i, j]``: pixels (i, j) and (i + 1, j + 1) have the same label and join through
-        the corner between them; ``anti[i, j]``: pixels (i, j + 1) and (i + 1, j) do.
-    """
-    conn = check_connectivity(connectivity)
-    tl, tr = ranks[:-1, :-1], ranks[:-1, 1:]
-    bl, br = ranks[1:, :-1], ranks[1:, 1:]
-    d_main = (tl == br) & (tl != tr) & (tl != bl)
-    d_anti = (tr == bl) & (tr != tl) & (tr != br)
-    two = d_main & d_anti  # a b / b a: priority decides
-    if conn == 2:
-        main_wins = tl > tr
-    else:
-        main_wins = tl < tr
-    main = d_main & (~two | main_wins)
-    anti = d_anti & (~two | ~main_wins)
-    return main, anti
 
 
 @dataclass(frozen=True, eq=False)

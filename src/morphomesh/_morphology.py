@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage as ndi
 
+from ._labels import label_contour
 from ._validate import as_mask, check_positive
 
 __all__ = [
@@ -165,32 +166,6 @@ def thin_zones(mask, radius: float = 2.0, *, contour=None) -> ThinZones:
 # ---------------------------------------------------------------------------------------------
 # labelled images: every label at once
 # ---------------------------------------------------------------------------------------------
-
-
-def label_contour(ranks) -> np.ndarray:
-    """∂⁻ℓ for every label ℓ at once: the pixels sharing an edge with a pixel of another label.
-
-    The image border belongs to the domain, not to any contour. In a binary image this is
-    ∂⁻X ∪ ∂⁻(Xᶜ).
-
-    Parameters
-    ----------
-    ranks : (M, N) array_like of int
-        A label image (any integer values).
-
-    Returns
-    -------
-    contour : (M, N) ndarray of bool
-    """
-    R = np.asarray(ranks)
-    out = np.zeros(R.shape, bool)
-    dv = R[:-1, :] != R[1:, :]
-    dh = R[:, :-1] != R[:, 1:]
-    out[:-1, :] |= dv
-    out[1:, :] |= dv
-    out[:, :-1] |= dh
-    out[:, 1:] |= dh
-    return out
 
 
 def _erode_line(x: np.ndarray, k: int, axis: int, border: bool) -> np.ndarray:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ._geometry import ragged_ranges
-from ._graph import LabelOrder
+from ._labels import LabelOrder, wrap
 from ._mesh import INTERFACE
 from ._morphology import ThinZones
 from ._pslg import PSLG
@@ -45,11 +45,6 @@ def periodic_margin(p) -> int:
     morphology (thinned skeleton band, opening, remarkable depth) and of a chord."""
     reach = 2 * (2 * p.max_depth + 4) + 4 * p.thin_radius + p.spacing + 8
     return int(np.ceil(min(reach, 256.0)))
-
-
-def wrap(a: np.ndarray, m: int) -> np.ndarray:
-    """The image wrapped by `m` pixels on every side (the tile repeated periodically)."""
-    return np.pad(a, m, mode="wrap")
 
 
 def crop(a: np.ndarray | None, m: int, shape) -> np.ndarray | None:
