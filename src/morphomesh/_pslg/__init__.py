@@ -36,14 +36,13 @@ from .._mesh import INTERFACE
 from .._skeleton import RemarkablePoints
 from .._validate import check_positive
 from ._border import _assemble, _border_vertices, _on_rectangle
-from ._candidates import _dense_points
+from ._candidates import _MAX_SECTION, _dense_points  # noqa: F401  (_MAX_SECTION: the tests)
 from ._checks import (
     _chord_badness,
     _far_from_centres,
 )
 from ._intersections import segment_intersections
 from ._sleeve import (
-    _MAX_SECTION,  # noqa: F401  (for the tests)
     _choose_path,
     _path,
     _reach,
@@ -192,6 +191,13 @@ def build_pslg(
         If the graph could not be made valid within `max_repairs` rounds (a bug: the polygon
         through every candidate point is always valid).
     """
+    lam, f, tol, k_max = _checked(spacing, thin_factor, tolerance, k_max)
+    bsp = None if border_spacing is None else check_positive(border_spacing, "border_spacing")
+    return _build_pslg(graph, remarkable, thin_contour, lam, f, tol, k_max, bsp, max_repairs, seams)
+
+
+def _checked(spacing, thin_factor, tolerance, k_max) -> tuple[float, float, float, float]:
+    """`build_pslg`'s λ, f, tolerance and k_max, checked, as floats."""
     lam = check_positive(spacing, "spacing")
     f = check_positive(thin_factor, "thin_factor")
     if f < 1:
@@ -202,11 +208,19 @@ def build_pslg(
     k_max = check_positive(k_max, "k_max")
     if k_max < 1:
         raise ValueError(f"k_max must be >= 1, got {k_max}")
+    return lam, f, tol, k_max
+
+
+def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: float, k_max: float,
+                border_spacing: float | None, max_repairs: int, seams) -> PSLG:  # fmt: skip
+    """`build_pslg` on checked arguments (floats; the pipeline checks them once, in
+    `MeshParams`): the candidates, their valid chords, the border's points, then the chords
+    chosen and checked (`_chosen_chords`)."""
     shape = tuple(graph.shape)
     # no segment is longer than its chain, nor a border piece than a side: a larger spacing
     # gives the same graph (and must not size arrays by itself)
     lam = min(lam, float(graph.n_edges + 2 * (shape[0] + shape[1]) + 2))
-    bsp = 2.0 * lam if border_spacing is None else check_positive(border_spacing, "border_spacing")
+    bsp = 2.0 * lam if border_spacing is None else border_spacing
     bsp = min(bsp, float(2 * (shape[0] + shape[1]) + 2))
     stats: dict = {}
 
@@ -222,14 +236,24 @@ def build_pslg(
     else:
         ends = np.zeros((0, 2))
         valid = np.zeros((0, 2), bool)
-    fixed, fill, param, per = _border_vertices(shape, ends, bsp)
-    chain_ranks = graph.chain_ranks
+    border = _border_vertices(shape, ends, bsp)
+    kept, i, j, assembled = _chosen_chords(d, valid, graph, tol, border, shape, max_repairs, stats)
+    return _pslg_of(graph, d, kept, i, assembled, shape, stats)
 
-    # --- choose chords, check them exactly, reject the failures and choose again ------------
-    # The sleeve proposes; each chosen chord is then checked exactly (distances and sides),
-    # for its distance to the contour pixel centres all along it, and against every other
-    # segment for crossings. A chord that fails is removed from the valid set and the path is
-    # chosen again; single steps along the contour are always valid, so this ends.
+
+def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, stats):
+    """Choose chords, check them exactly, reject the failures and choose again.
+
+    The sleeve proposes (`valid`, changed in place); each chosen chord is then checked exactly
+    (distances and sides), for its distance to the contour pixel centres all along it, and
+    against every other segment for crossings. A chord that fails is removed from the valid set
+    and the path is chosen again; single steps along the contour are always valid, so this
+    ends. Returns the kept candidates, the chords (i -> j) and the assembled graph
+    (`_assemble`).
+    """
+    n = len(d.pos)
+    fixed, fill, param, per = border
+    chain_ranks = graph.chain_ranks
     rounds = 0
     rejected = 0
     T = valid.shape[1]
@@ -252,8 +276,8 @@ def build_pslg(
             tbad |= _far_from_centres(d, ti, tj, graph.ranks, chain_ranks) & ~tbad
             bad[todo] = tbad
             verified[ti[~tbad], (tj - ti)[~tbad]] = True
-        verts, segs, kind, side, vid = _assemble(d, kept, i, j, fixed, fill, param, per, shape)
-        hits = segment_intersections(verts, segs)
+        assembled = _assemble(d, kept, i, j, fixed, fill, param, per, shape)
+        hits = segment_intersections(assembled[0], assembled[1])
         if len(hits):
             hs = hits.ravel()
             hs = hs[hs < len(i)]
@@ -279,10 +303,15 @@ def build_pslg(
         rejected += int(bad.sum())
     stats["repair_rounds"] = rounds
     stats["rejected_chords"] = rejected
-    stats["vertices"] = int(len(verts))
+    stats["vertices"] = int(len(assembled[0]))
     stats["interface_segments"] = int(len(i))
+    return kept, i, j, assembled
 
-    # chains as vertex lists
+
+def _pslg_of(graph, d: _Dense, kept, i, assembled, shape, stats) -> PSLG:
+    """The PSLG of the chosen chords: the chains as vertex lists, the remarkable points, the
+    labels on each side of each segment, and the junctions."""
+    verts, segs, kind, side, vid = assembled
     ch = d.chain_of[kept]
     counts = np.bincount(ch, minlength=len(d.closed))
     chain_offsets = np.r_[0, np.cumsum(counts)].astype(np.int64)
@@ -291,7 +320,7 @@ def build_pslg(
     rem[vid[kept[is_rem]]] = d.remarkable[kept[is_rem]]
     seg_ranks = np.full((len(segs), 2), -1, np.int32)
     if len(i):
-        seg_ranks[: len(i)] = chain_ranks[d.chain_of[i]]
+        seg_ranks[: len(i)] = graph.chain_ranks[d.chain_of[i]]
     junction = np.zeros(len(verts), bool)
     if len(graph.junctions):
         key = np.rint(verts * 2).astype(np.int64)

@@ -18,9 +18,6 @@ if TYPE_CHECKING:
 _SHORT_WEIGHT = 0.5
 
 
-_MAX_SECTION = 256  # candidates between mandatory points (bounds the path search's steps)
-
-
 def _section_end(d) -> np.ndarray:
     """(n,) the first mandatory candidate after each one (its chain's last at the latest): no
     chord passes it."""
@@ -64,22 +61,36 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     if K is not None and n:
         args = (d.pos, d.chk, d.corner, d.arc, d.warc, limit, float(spacing), float(tol),
                 float(k_max), _CORNER_MARGIN, valid)  # fmt: skip
-        if n < PARALLEL_CANDIDATES:
-            K["reach"](*args, 0, n)
-            return valid
-        # each candidate's row on its own: the two halves side by side (the kernel releases
-        # the GIL)
-        from .._kernels import ContextPool
+        _reach_compiled(K["reach"], args, n)
+    else:
+        _reach_numpy(d, limit, spacing, tol, k_max, valid)
+    return valid
 
-        half = n // 2
-        with ContextPool(max_workers=1) as pool:
-            other = pool.submit(K["reach"], *args, half, n)
-            K["reach"](*args, 0, half)
-            other.result()
-        return valid
+
+def _reach_compiled(reach, args, n: int) -> None:
+    """The compiled scan (``reach``, see `_sleeve_kernels`) of the `n` candidates: each
+    candidate's row on its own, so from `PARALLEL_CANDIDATES` on two halves side by side (the
+    kernel releases the GIL)."""
+    if n < PARALLEL_CANDIDATES:
+        reach(*args, 0, n)
+        return
+    from .._kernels import ContextPool
+
+    half = n // 2
+    with ContextPool(max_workers=1) as pool:
+        other = pool.submit(reach, *args, half, n)
+        reach(*args, 0, half)
+        other.result()
+
+
+def _reach_numpy(d: _Dense, limit, spacing: float, tol: float, k_max: float, valid) -> None:
+    """The scan in numpy, into `valid`: every candidate at once, one chord length t at a time,
+    dropping the candidates whose sleeve has closed."""
+    n = len(d.pos)
+    max_steps = valid.shape[1] - 1
     alive = np.flatnonzero(limit > np.arange(n) + 1)
     if len(alive) == 0:
-        return valid
+        return
     m = alive.copy()
     p0 = d.pos[m]
     r = d.pos[m + 1] - p0
@@ -92,42 +103,7 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     for t in range(1, max_steps + 1):
         seg = m + t - 1  # the step (seg -> seg + 1) now covered by the chord
         for c in range(3):
-            v0 = d.chk[seg, c, 0] - p0[:, 0]
-            v1 = d.chk[seg, c, 1] - p0[:, 1]
-            x = r0 * v0 + r1 * v1
-            y = r0 * v1 - r1 * v0
-            rho = np.sqrt(v0 * v0 + v1 * v1)
-            far = rho > tol
-            sn = tol / np.where(far, rho, 1.0)
-            cs = np.sqrt(np.maximum(1.0 - sn * sn, 0.0))
-            if c != 1:  # lower tangent (clockwise): X centres and crack points
-                xr, yr = x * cs + y * sn, y * cs - x * sn
-                use = far & ~((y < 0) & (yr >= 0))
-                lo = np.where(use, np.maximum(lo, _pseudo_angle(xr, yr)), lo)
-            if c != 0:  # upper tangent (counter-clockwise): Xᶜ centres and crack points
-                xr, yr = x * cs - y * sn, y * cs + x * sn
-                use = far & ~((y >= 0) & (yr < 0))
-                hi = np.where(use, np.minimum(hi, _pseudo_angle(xr, yr)), hi)
-            if c != 2:  # the centre's own side, passed with a margin at corner pixels
-                bound = _pseudo_angle(x, y)
-                k = np.flatnonzero(d.corner[seg, c] & (rho > 0))
-                if len(k):
-                    sm = np.minimum(_CORNER_MARGIN / rho[k], 1.0)
-                    cm = np.sqrt(np.maximum(1.0 - sm * sm, 0.0))
-                    xk, yk = x[k], y[k]
-                    if c == 0:  # X centre: the chord passes to its left (clockwise of it)
-                        xr, yr = xk * cm + yk * sm, yk * cm - xk * sm
-                        wrap = (yk < 0) & (yr >= 0)
-                    else:  # Xᶜ centre: counter-clockwise of it
-                        xr, yr = xk * cm - yk * sm, yk * cm + xk * sm
-                        wrap = (yk >= 0) & (yr < 0)
-                    bound[k] = np.where(wrap, -np.inf if c == 0 else np.inf, _pseudo_angle(xr, yr))
-                here = rho > 1e-12
-                if c == 0:
-                    hi = np.where(here, np.minimum(hi, bound), hi)
-                else:
-                    lo = np.where(here, np.maximum(lo, bound), lo)
-            reach_far = np.maximum(reach_far, rho - tol)
+            lo, hi, reach_far = _narrowed(d, seg, c, p0, r0, r1, lo, hi, reach_far, tol)
         j = m + t
         w0 = d.pos[j, 0] - p0[:, 0]
         w1 = d.pos[j, 1] - p0[:, 1]
@@ -150,7 +126,48 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
             reach_far, lim = reach_far[idx], lim[idx]
             if len(m) == 0:
                 break
-    return valid
+
+
+def _narrowed(d: _Dense, seg, c: int, p0, r0, r1, lo, hi, reach_far, tol: float):
+    """The sleeves [lo, hi] (pseudo-angles from the first step r) narrowed by check point c of
+    step `seg` (0: the X centre, 1: the Xᶜ centre, 2: the crack point), and the farthest reach
+    of the check points so far."""
+    v0 = d.chk[seg, c, 0] - p0[:, 0]
+    v1 = d.chk[seg, c, 1] - p0[:, 1]
+    x = r0 * v0 + r1 * v1
+    y = r0 * v1 - r1 * v0
+    rho = np.sqrt(v0 * v0 + v1 * v1)
+    far = rho > tol
+    sn = tol / np.where(far, rho, 1.0)
+    cs = np.sqrt(np.maximum(1.0 - sn * sn, 0.0))
+    if c != 1:  # lower tangent (clockwise): X centres and crack points
+        xr, yr = x * cs + y * sn, y * cs - x * sn
+        use = far & ~((y < 0) & (yr >= 0))
+        lo = np.where(use, np.maximum(lo, _pseudo_angle(xr, yr)), lo)
+    if c != 0:  # upper tangent (counter-clockwise): Xᶜ centres and crack points
+        xr, yr = x * cs - y * sn, y * cs + x * sn
+        use = far & ~((y >= 0) & (yr < 0))
+        hi = np.where(use, np.minimum(hi, _pseudo_angle(xr, yr)), hi)
+    if c != 2:  # the centre's own side, passed with a margin at corner pixels
+        bound = _pseudo_angle(x, y)
+        k = np.flatnonzero(d.corner[seg, c] & (rho > 0))
+        if len(k):
+            sm = np.minimum(_CORNER_MARGIN / rho[k], 1.0)
+            cm = np.sqrt(np.maximum(1.0 - sm * sm, 0.0))
+            xk, yk = x[k], y[k]
+            if c == 0:  # X centre: the chord passes to its left (clockwise of it)
+                xr, yr = xk * cm + yk * sm, yk * cm - xk * sm
+                wrap = (yk < 0) & (yr >= 0)
+            else:  # Xᶜ centre: counter-clockwise of it
+                xr, yr = xk * cm - yk * sm, yk * cm + xk * sm
+                wrap = (yk >= 0) & (yr < 0)
+            bound[k] = np.where(wrap, -np.inf if c == 0 else np.inf, _pseudo_angle(xr, yr))
+        here = rho > 1e-12
+        if c == 0:
+            hi = np.where(here, np.minimum(hi, bound), hi)
+        else:
+            lo = np.where(here, np.maximum(lo, bound), lo)
+    return lo, hi, np.maximum(reach_far, rho - tol)
 
 
 def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIGHT) -> np.ndarray:
@@ -161,7 +178,7 @@ def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIG
     triangles Triangle's quality refinement would have to grade away with Steiner points.
     Chords never pass a mandatory point, so the sections between them are independent; the
     dynamic programme runs on all of them at once, one distance-to-the-section-end at a time
-    (sections are at most `_MAX_SECTION` candidates long). Ties go to the shorter chord.
+    (sections are at most `_candidates._MAX_SECTION` candidates long). Ties go to the shorter chord.
     """
     n, T = valid.shape
     idx = np.arange(n)
