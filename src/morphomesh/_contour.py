@@ -21,10 +21,93 @@ import numpy as np
 
 from ._validate import as_mask, check_connectivity
 
-__all__ = ["ContourLoops", "geodesic_loops", "DIRECTIONS"]
+__all__ = ["ContourLoops", "CrackEdges", "DIRECTIONS", "crack_edges", "geodesic_loops"]
 
 #: Unit steps (drow, dcol) of the four edge directions: east, south, west, north.
 DIRECTIONS = np.array([[0, 1], [1, 0], [0, -1], [-1, 0]], dtype=np.int64)
+
+#: The four directions of a crack edge between two pixels of different values, the higher on
+#: its left: (axis of the pixel pair, the first pixel of the pair is the higher, the start
+#: corner's offset from the first pixel). East and west edges separate a pixel from the one
+#: below it, south and north edges a pixel from the one on its right.
+_CRACK_TABLE = (
+    (0, True, (1, 0)),  # east: the pixel above is the higher
+    (1, False, (0, 1)),  # south: the pixel on the right
+    (0, False, (1, 1)),  # west: the pixel below
+    (1, True, (1, 1)),  # north: the pixel on the left
+)
+
+
+@dataclass(frozen=True, eq=False)
+class CrackEdges:
+    """The directed crack edges of an image, the higher value on their left, direction by
+    direction (east, south, west, north), in the lattice of the image padded by one pixel.
+
+    Attributes
+    ----------
+    sr, sc, er, ec : (E,) ndarray of int64
+        Start and end corners: corner (r, c) of the padded lattice is the point
+        (r - 1.5, c - 1.5) of the image.
+    dirs : (E,) ndarray of int8
+        The direction (an index into `DIRECTIONS`).
+    left, right : (E, 2) ndarray of int64
+        The higher and the lower pixel, in the padded image.
+    start_id, end_id : (E,) ndarray of int64
+        The corners as flat indices (``r * C + c``, C corners per row).
+    horizontal, vertical : ndarray of bool
+        The pixels that differ from the one below (``(M - 1, N)``) and from the one on their
+        right (``(M, N - 1)``).
+    """
+
+    sr: np.ndarray
+    sc: np.ndarray
+    er: np.ndarray
+    ec: np.ndarray
+    dirs: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    start_id: np.ndarray
+    end_id: np.ndarray
+    horizontal: np.ndarray
+    vertical: np.ndarray
+
+    def corners(self, order: np.ndarray):
+        """The start and end corners of the edges `order`, in image coordinates."""
+        start = np.stack([self.sr[order] - 1.5, self.sc[order] - 1.5], 1)
+        end = np.stack([self.er[order] - 1.5, self.ec[order] - 1.5], 1)
+        return start, end
+
+
+def crack_edges(image: np.ndarray, offset: int) -> CrackEdges:
+    """The crack edges between pixels of different values of `image` (`_CRACK_TABLE`): one
+    pass, the same for every direction. `offset` is 1 for an image given unpadded (its pixel
+    (i, j) is (i + 1, j + 1) of the padded lattice), 0 for one padded already."""
+    pairs = ((image[:-1, :], image[1:, :]), (image[:, :-1], image[:, 1:]))
+    differ = [a != b for a, b in pairs]
+    higher = [a > b for a, b in pairs]
+    sr, sc, left, right, counts = [], [], [], [], []
+    for axis, first_higher, (dr, dc) in _CRACK_TABLE:
+        i, j = np.nonzero(differ[axis] & (higher[axis] if first_higher else ~higher[axis]))
+        i, j = i + offset, j + offset
+        first = np.stack([i, j], 1)
+        second = np.stack([i + 1 - axis, j + axis], 1)
+        sr.append(i + dr)
+        sc.append(j + dc)
+        left.append(first if first_higher else second)
+        right.append(second if first_higher else first)
+        counts.append(len(i))
+    sr = np.concatenate(sr).astype(np.int64)
+    sc = np.concatenate(sc).astype(np.int64)
+    dirs = np.repeat(np.arange(4, dtype=np.int8), counts)
+    er = sr + DIRECTIONS[dirs, 0]
+    ec = sc + DIRECTIONS[dirs, 1]
+    C = image.shape[1] + 1 + 2 * offset  # corners per row of the padded lattice
+    return CrackEdges(
+        sr=sr, sc=sc, er=er, ec=ec, dirs=dirs,
+        left=np.concatenate(left).astype(np.int64).reshape(-1, 2),
+        right=np.concatenate(right).astype(np.int64).reshape(-1, 2),
+        start_id=sr * C + sc, end_id=er * C + ec, horizontal=differ[0], vertical=differ[1],
+    )  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,118 +268,30 @@ def geodesic_loops(mask, *, connectivity: int = 2) -> ContourLoops:
     conn = check_connectivity(connectivity)
     H, W = x.shape
     P = np.pad(x, 1)
-    C = W + 3  # corners per row of the padded corner lattice
-
-    # --- directed boundary edges, X on the left ---------------------------------------------
-    a, b = P[:-1, :], P[1:, :]  # pixel above, pixel below a horizontal edge
-    i, j = np.nonzero(a & ~b)  # east
-    e_r, e_c = i + 1, j
-    e_L = np.stack([i, j], 1)
-    e_R = np.stack([i + 1, j], 1)
-    i, j = np.nonzero(~a & b)  # west
-    w_r, w_c = i + 1, j + 1
-    w_L = np.stack([i + 1, j], 1)
-    w_R = np.stack([i, j], 1)
-    a, b = P[:, :-1], P[:, 1:]  # pixel left, pixel right of a vertical edge
-    i, j = np.nonzero(~a & b)  # south
-    s_r, s_c = i, j + 1
-    s_L = np.stack([i, j + 1], 1)
-    s_R = np.stack([i, j], 1)
-    i, j = np.nonzero(a & ~b)  # north
-    n_r, n_c = i + 1, j + 1
-    n_L = np.stack([i, j], 1)
-    n_R = np.stack([i, j + 1], 1)
-
-    counts = [len(e_r), len(s_r), len(w_r), len(n_r)]
-    sr = np.concatenate([e_r, s_r, w_r, n_r]).astype(np.int64)
-    sc = np.concatenate([e_c, s_c, w_c, n_c]).astype(np.int64)
-    dirs = np.repeat(np.arange(4, dtype=np.int8), counts)
-    left = np.concatenate([e_L, s_L, w_L, n_L]).astype(np.int64).reshape(-1, 2)
-    right = np.concatenate([e_R, s_R, w_R, n_R]).astype(np.int64).reshape(-1, 2)
-    E = len(sr)
-    empty_i = np.zeros(0, np.int64)
+    cr = crack_edges(P, offset=0)  # X on the left of every edge
+    E = len(cr.sr)
     if E == 0:
-        z2 = np.zeros((0, 2))
-        return ContourLoops(
-            shape=(H, W),
-            connectivity=conn,
-            start=z2,
-            end=z2.copy(),
-            direction=np.zeros(0, np.int8),
-            left=np.zeros((0, 2), np.int64),
-            right=np.zeros((0, 2), np.int64),
-            border=np.zeros(0, bool),
-            saddle_end=np.zeros(0, bool),
-            offsets=np.zeros(1, np.int64),
-            area=np.zeros(0),
-            chain_edges=empty_i,
-            chain_offsets=np.zeros(1, np.int64),
-            chain_closed=np.zeros(0, bool),
-            chain_loop=empty_i,
-        )
-    er = sr + DIRECTIONS[dirs, 0]
-    ec = sc + DIRECTIONS[dirs, 1]
-    start_id = sr * C + sc
-    end_id = er * C + ec
-
-    # --- saddles: 2x2 blocks with two diagonal X pixels ---------------------------------------
-    tl, tr, bl, br = P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]
-    sad = (tl == br) & (tr == bl) & (tl != tr)  # corner (r, c) -> block rows r-1..r
-    saddle_grid = np.zeros((H + 3, W + 3), bool)
-    saddle_grid[1:-1, 1:-1] = sad
-    saddle_flat = saddle_grid.ravel()
-    saddle_end = saddle_flat[end_id]
-
-    # --- successor of each edge ---------------------------------------------------------------
-    out_of = np.full((H + 3) * (W + 3), -1, dtype=np.int64)
-    plain = ~saddle_flat[start_id]
-    out_of[start_id[plain]] = np.flatnonzero(plain)
-    succ = out_of[end_id]
-    if saddle_end.any():
-        turn = 1 if conn == 2 else 3  # right turn keeps the diagonal X pixels together
-        sad_out = np.flatnonzero(~plain)
-        key_out = start_id[sad_out] * 4 + dirs[sad_out]
-        order = np.argsort(key_out)
-        key_sorted = key_out[order]
-        e_in = np.flatnonzero(saddle_end)
-        want = end_id[e_in] * 4 + (dirs[e_in].astype(np.int64) + turn) % 4
-        pos = np.searchsorted(key_sorted, want)
-        succ[e_in] = sad_out[order[pos]]
-    del out_of
-
-    # --- loops by pointer jumping ----------------------------------------------------------------
-    label = _pointer_labels(succ)
-    is_start = label == np.arange(E)
-    dist, length = _list_rank(succ, is_start)
-    rank = length[label] - 1 - dist
-    order = np.lexsort((rank, label))
-    label_sorted = label[order]
-    starts_pos = np.flatnonzero(np.r_[True, label_sorted[1:] != label_sorted[:-1]])
-    offsets = np.r_[starts_pos, E].astype(np.int64)
-
-    start = np.stack([sr[order] - 1.5, sc[order] - 1.5], 1)
-    end = np.stack([er[order] - 1.5, ec[order] - 1.5], 1)
-    dirs = dirs[order]
-    left = left[order] - 1
-    right = right[order] - 1
-    saddle_end = saddle_end[order]
+        return _no_loops((H, W), conn)
+    saddle_flat = _saddle_corners(P, H, W)
+    succ = _successors(cr, saddle_flat, conn)
+    order, offsets = _loops(succ)
+    start, end = cr.corners(order)
+    right = cr.right[order] - 1
     border = (right[:, 0] < 0) | (right[:, 0] >= H) | (right[:, 1] < 0) | (right[:, 1] >= W)
-
     # signed area (shoelace in x = col, y = -row) per loop
     cross = start[:, 1] * (-end[:, 0]) - end[:, 1] * (-start[:, 0])
     area = 0.5 * np.add.reduceat(cross, offsets[:-1])
-
     chain_edges, chain_offsets, chain_closed, chain_loop = _chains(border, offsets)
     return ContourLoops(
         shape=(H, W),
         connectivity=conn,
         start=start,
         end=end,
-        direction=dirs,
-        left=left,
+        direction=cr.dirs[order],
+        left=cr.left[order] - 1,
         right=right,
         border=border,
-        saddle_end=saddle_end,
+        saddle_end=saddle_flat[cr.end_id][order],
         offsets=offsets,
         area=area,
         chain_edges=chain_edges,
@@ -304,6 +299,63 @@ def geodesic_loops(mask, *, connectivity: int = 2) -> ContourLoops:
         chain_closed=chain_closed,
         chain_loop=chain_loop,
     )
+
+
+def _no_loops(shape, conn: int) -> ContourLoops:
+    """The loops of a phase with no boundary (empty, or the whole image)."""
+    z2, zi = np.zeros((0, 2)), np.zeros(0, np.int64)
+    return ContourLoops(
+        shape=shape, connectivity=conn, start=z2, end=z2.copy(), direction=np.zeros(0, np.int8),
+        left=np.zeros((0, 2), np.int64), right=np.zeros((0, 2), np.int64),
+        border=np.zeros(0, bool), saddle_end=np.zeros(0, bool), offsets=np.zeros(1, np.int64),
+        area=np.zeros(0), chain_edges=zi, chain_offsets=np.zeros(1, np.int64),
+        chain_closed=np.zeros(0, bool), chain_loop=zi.copy(),
+    )  # fmt: skip
+
+
+def _saddle_corners(P: np.ndarray, H: int, W: int) -> np.ndarray:
+    """Flat (over the padded corner lattice) bool: the corner is a saddle of the padded mask P,
+    a 2x2 block with two diagonal X pixels."""
+    tl, tr, bl, br = P[:-1, :-1], P[:-1, 1:], P[1:, :-1], P[1:, 1:]
+    sad = (tl == br) & (tr == bl) & (tl != tr)  # corner (r, c) -> block rows r-1..r
+    saddle_grid = np.zeros((H + 3, W + 3), bool)
+    saddle_grid[1:-1, 1:-1] = sad
+    return saddle_grid.ravel()
+
+
+def _successors(cr: CrackEdges, saddle_flat: np.ndarray, conn: int) -> np.ndarray:
+    """The edge that follows each one around its loop: the one leaving its end corner, and at a
+    saddle the turn the connectivity rule picks."""
+    out_of = np.full(len(saddle_flat), -1, dtype=np.int64)
+    plain = ~saddle_flat[cr.start_id]
+    out_of[cr.start_id[plain]] = np.flatnonzero(plain)
+    succ = out_of[cr.end_id]
+    saddle_end = saddle_flat[cr.end_id]
+    if saddle_end.any():
+        turn = 1 if conn == 2 else 3  # right turn keeps the diagonal X pixels together
+        sad_out = np.flatnonzero(~plain)
+        key_out = cr.start_id[sad_out] * 4 + cr.dirs[sad_out]
+        order = np.argsort(key_out)
+        key_sorted = key_out[order]
+        e_in = np.flatnonzero(saddle_end)
+        want = cr.end_id[e_in] * 4 + (cr.dirs[e_in].astype(np.int64) + turn) % 4
+        pos = np.searchsorted(key_sorted, want)
+        succ[e_in] = sad_out[order[pos]]
+    return succ
+
+
+def _loops(succ: np.ndarray):
+    """The edges in loop order (each loop from its smallest edge), and the loops' offsets:
+    the cycles of the permutation `succ`, ranked by pointer jumping."""
+    E = len(succ)
+    label = _pointer_labels(succ)
+    is_start = label == np.arange(E)
+    dist, length = _list_rank(succ, is_start)
+    rank = length[label] - 1 - dist
+    order = np.lexsort((rank, label))
+    label_sorted = label[order]
+    starts_pos = np.flatnonzero(np.r_[True, label_sorted[1:] != label_sorted[:-1]])
+    return order, np.r_[starts_pos, E].astype(np.int64)
 
 
 def _chains(border: np.ndarray, offsets: np.ndarray):

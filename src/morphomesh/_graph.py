@@ -38,7 +38,7 @@ from ._validate import check_connectivity
 
 __all__ = ["BoundaryGraph", "LabelOrder", "boundary_graph", "label_order", "saddle_joins"]
 
-from ._contour import DIRECTIONS, _run_rank  # noqa: E402  (directions: east, south, west, north)
+from ._contour import CrackEdges, _run_rank, crack_edges  # noqa: E402
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,65 +178,78 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
     (3, 2)
     """
     conn = check_connectivity(connectivity)
-    lo = label_order(labels) if order is None else order
+    return _boundary_graph(label_order(labels) if order is None else order, conn)
+
+
+def _boundary_graph(lo: LabelOrder, conn: int) -> BoundaryGraph:
+    """`boundary_graph` of a label order and a checked connectivity: the crack edges between
+    two labels (the higher rank on the left), the saddles the chains pass, each edge's
+    successor, the chains, and their junctions."""
     R = lo.ranks
     H, W = R.shape
-    C = W + 3  # corners per row of the padded corner lattice
-
-    # --- directed crack edges between two labels, the higher rank on the left ---------------
-    # (coordinates in the padded lattice: pixel (i, j) of the image is (i + 1, j + 1))
-    a, b = R[:-1, :], R[1:, :]  # pixel above, pixel below a horizontal edge
-    hx = a != b
-    gt = a > b
-    i, j = np.nonzero(hx & gt)  # east: the label above is on the left
-    i, j = i + 1, j + 1
-    e_r, e_c, e_L, e_R = i + 1, j, np.stack([i, j], 1), np.stack([i + 1, j], 1)
-    i, j = np.nonzero(hx & ~gt)  # west
-    i, j = i + 1, j + 1
-    w_r, w_c, w_L, w_R = i + 1, j + 1, np.stack([i + 1, j], 1), np.stack([i, j], 1)
-    a, b = R[:, :-1], R[:, 1:]  # pixel left, pixel right of a vertical edge
-    vx = a != b
-    gt = b > a
-    i, j = np.nonzero(vx & gt)  # south: the label on the right of the screen is left
-    i, j = i + 1, j + 1
-    s_r, s_c, s_L, s_R = i, j + 1, np.stack([i, j + 1], 1), np.stack([i, j], 1)
-    i, j = np.nonzero(vx & ~gt)  # north
-    i, j = i + 1, j + 1
-    n_r, n_c, n_L, n_R = i + 1, j + 1, np.stack([i, j], 1), np.stack([i, j + 1], 1)
-
-    counts = [len(e_r), len(s_r), len(w_r), len(n_r)]
-    sr = np.concatenate([e_r, s_r, w_r, n_r]).astype(np.int64)
-    sc = np.concatenate([e_c, s_c, w_c, n_c]).astype(np.int64)
-    dirs = np.repeat(np.arange(4, dtype=np.int8), counts)
-    left = np.concatenate([e_L, s_L, w_L, n_L]).astype(np.int64).reshape(-1, 2)
-    right = np.concatenate([e_R, s_R, w_R, n_R]).astype(np.int64).reshape(-1, 2)
-    E = len(sr)
-    lr = R[left[:, 0] - 1, left[:, 1] - 1].astype(np.int32)
-    rr = R[right[:, 0] - 1, right[:, 1] - 1].astype(np.int32)
+    cr = crack_edges(R, offset=1)  # pixel (i, j) of the image is (i + 1, j + 1) of the lattice
+    E = len(cr.sr)
+    lr = R[cr.left[:, 0] - 1, cr.left[:, 1] - 1].astype(np.int32)
+    rr = R[cr.right[:, 0] - 1, cr.right[:, 1] - 1].astype(np.int32)
     if E == 0:
-        z2, zi = np.zeros((0, 2)), np.zeros((0, 2), np.int64)
-        return BoundaryGraph(
-            shape=(H, W), connectivity=conn, values=lo.values, start=z2, end=z2.copy(),
-            direction=np.zeros(0, np.int8), left=zi, right=zi.copy(),
-            left_rank=np.zeros(0, np.int32), right_rank=np.zeros(0, np.int32),
-            saddle_end=np.zeros(0, bool), chain_offsets=np.zeros(1, np.int64),
-            chain_closed=np.zeros(0, bool), junctions=z2.copy(), junction_border=np.zeros(0, bool),
-            ranks=R,
-        )  # fmt: skip
-    er = sr + DIRECTIONS[dirs, 0]
-    ec = sc + DIRECTIONS[dirs, 1]
-    start_id = sr * C + sc
-    end_id = er * C + ec
-    L = len(lo.values)
+        return _no_chains(R, lo.values, conn)
+    pair, n_pair = _pair_keys(lr, rr, len(lo.values), H, W)
+    saddle_grid, two_grid = _saddles(R, cr)
+    succ = _successors(cr, pair, n_pair, two_grid, conn)
+    order, chain_offsets, chain_closed = _chains(succ)
+    start, end = cr.corners(order)
+    junctions, junction_border = _junctions(start, end, chain_offsets, chain_closed, H, W)
+    return BoundaryGraph(
+        shape=(H, W),
+        connectivity=conn,
+        values=lo.values,
+        start=start,
+        end=end,
+        direction=cr.dirs[order],
+        left=cr.left[order] - 1,
+        right=cr.right[order] - 1,
+        left_rank=lr[order],
+        right_rank=rr[order],
+        saddle_end=saddle_grid.ravel()[cr.end_id][order],
+        chain_offsets=chain_offsets,
+        chain_closed=chain_closed,
+        junctions=junctions,
+        junction_border=junction_border,
+        ranks=R,
+    )
+
+
+def _no_chains(R, values, conn: int) -> BoundaryGraph:
+    """The graph of an image of one label."""
+    z2, zi = np.zeros((0, 2)), np.zeros((0, 2), np.int64)
+    return BoundaryGraph(
+        shape=R.shape, connectivity=conn, values=values, start=z2, end=z2.copy(),
+        direction=np.zeros(0, np.int8), left=zi, right=zi.copy(),
+        left_rank=np.zeros(0, np.int32), right_rank=np.zeros(0, np.int32),
+        saddle_end=np.zeros(0, bool), chain_offsets=np.zeros(1, np.int64),
+        chain_closed=np.zeros(0, bool), junctions=z2.copy(), junction_border=np.zeros(0, bool),
+        ranks=R,
+    )  # fmt: skip
+
+
+def _pair_keys(lr, rr, L: int, H: int, W: int):
+    """Each edge's pair of labels as one key, and the number of keys (renumbered when the
+    corner-and-pair keys of `_successors` would overflow)."""
     pair = lr.astype(np.int64) * L + rr
     n_pair = L * L
     if (H + 3) * (W + 3) * n_pair >= 2**62:  # too many labels for a direct key: renumber
         _, pair = np.unique(pair, return_inverse=True)
         pair = pair.ravel().astype(np.int64)
         n_pair = int(pair.max()) + 1
+    return pair, n_pair
 
-    # --- saddles the chains pass (two- and three-label saddles) -------------------------------
-    # a saddle has a crack edge on all four sides of its corner: test only those corners
+
+def _saddles(R, cr: CrackEdges):
+    """(M + 3, N + 3) bool grids over the padded corner lattice: the saddles the chains pass
+    (two- and three-label saddles), and the two-label ones. A saddle has a crack edge on all
+    four sides of its corner: only those corners are tested."""
+    H, W = R.shape
+    hx, vx = cr.horizontal, cr.vertical
     saddle_grid = np.zeros((H + 3, W + 3), bool)
     two_grid = np.zeros((H + 3, W + 3), bool)
     ci, cj = np.nonzero(hx[:, :-1] & hx[:, 1:] & vx[:-1, :] & vx[1:, :])
@@ -246,9 +259,14 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
         d_anti = tr == bl
         saddle_grid[ci + 2, cj + 2] = d_main | d_anti  # corner (i + 1/2, j + 1/2) of the image
         two_grid[ci + 2, cj + 2] = d_main & d_anti
-    saddle_end = saddle_grid.ravel()[end_id]
+    return saddle_grid, two_grid
 
-    # --- successor: the edge of the same pair leaving the end corner --------------------------
+
+def _successors(cr: CrackEdges, pair, n_pair: int, two_grid, conn: int) -> np.ndarray:
+    """(E,) the edge of the same pair of labels leaving each edge's end corner (-1: none, the
+    chain ends there); at a two-label saddle, the turn the connectivity rule picks."""
+    E = len(cr.sr)
+    start_id, end_id, dirs = cr.start_id, cr.end_id, cr.dirs
     key_out = start_id * n_pair + pair
     order = np.argsort(key_out, kind="stable")
     ks = key_out[order]
@@ -270,11 +288,18 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
         p2 = np.minimum(np.searchsorted(kds, w2), E - 1)
         ok = kds[p2] == w2
         succ[e_in[ok]] = od[p2[ok]]
+    return succ
 
-    # --- chains: open lists from an edge with no predecessor, closed cycles ---------------------
-    # Each open list's tail is linked to some head, so that `succ` is a permutation; the lists
-    # are then the runs between consecutive heads, ranked by pointer jumping. Cycles with no
-    # head start at their smallest edge.
+
+def _chains(succ: np.ndarray):
+    """The edges in chain order, the chains' offsets and which are closed: open lists from an
+    edge with no predecessor, and closed cycles.
+
+    Each open list's tail is linked to some head, so that `succ` is a permutation; the lists
+    are then the runs between consecutive heads, ranked by pointer jumping. Cycles with no
+    head start at their smallest edge.
+    """
+    E = len(succ)
     pred = np.full(E, -1, np.int64)
     has = succ >= 0
     pred[succ[has]] = np.flatnonzero(has)
@@ -303,9 +328,11 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
     starts_pos = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
     chain_offsets = np.r_[starts_pos, E].astype(np.int64)
     chain_closed = ~on_path[order[starts_pos]]
+    return order, chain_offsets, chain_closed
 
-    start = np.stack([sr[order] - 1.5, sc[order] - 1.5], 1)
-    end = np.stack([er[order] - 1.5, ec[order] - 1.5], 1)
+
+def _junctions(start, end, chain_offsets, chain_closed, H: int, W: int):
+    """The corners where open chains end, and which of them lie on the image border."""
     first_open = chain_offsets[:-1][~chain_closed]
     last_open = chain_offsets[1:][~chain_closed] - 1
     ends = np.concatenate([start[first_open], end[last_open]])
@@ -319,21 +346,4 @@ def boundary_graph(labels, *, connectivity: int = 2, order: LabelOrder | None = 
         | (junctions[:, 1] == -0.5)
         | (junctions[:, 1] == W - 0.5)
     )
-    return BoundaryGraph(
-        shape=(H, W),
-        connectivity=conn,
-        values=lo.values,
-        start=start,
-        end=end,
-        direction=dirs[order],
-        left=left[order] - 1,
-        right=right[order] - 1,
-        left_rank=lr[order],
-        right_rank=rr[order],
-        saddle_end=saddle_end[order],
-        chain_offsets=chain_offsets,
-        chain_closed=chain_closed,
-        junctions=junctions,
-        junction_border=jb,
-        ranks=R,
-    )
+    return junctions, jb

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._graph import DIRECTIONS, BoundaryGraph
+from .._contour import DIRECTIONS
+from .._graph import BoundaryGraph
 from .._skeleton import RemarkablePoints
 
 
