@@ -19,6 +19,7 @@ import numpy as np
 from ._geometry import cell_lists
 from ._geometry import sample_segments as _sample
 from ._kernels import kernels
+from ._labels import label_contour
 from ._light import cKDTree
 from ._morphology import diamond_erosion
 from ._validate import as_mask, check_positive
@@ -138,124 +139,52 @@ def hit_and_run(
     f = check_positive(thin_factor, "thin_factor")
     if f < 1:
         raise ValueError(f"thin_factor must be >= 1, got {f}")
+    T = as_mask(thin, name="thin") & X if thin is not None else None
+    return _hit_and_run(
+        X, theta, seed, T, f, avoid, avoid_factor, walkers, stop_fraction, max_batches,
+        max_tries, margin, labels, thin_avoid,
+    )  # fmt: skip
+
+
+def _hit_and_run(X, theta, seed, T, f, avoid, avoid_factor, walkers, stop_fraction, max_batches,
+                 max_tries, margin, labels, thin_avoid):  # fmt: skip
+    """`hit_and_run` of checked arguments (`X` and `T` boolean, `T` within `X`; `theta` and
+    `f` floats): the walkers' starts, then batches of one step of every walk and the repulsion
+    of the points it lands on (by a `_NumpyWalk` or a `_CompiledWalk`: the same steps), until
+    two batches in a row keep almost nothing."""
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     H, W = X.shape
-    T = as_mask(thin, name="thin") & X if thin is not None else None
-    if thin_avoid is None:
-        thin_avoid = avoid_factor * theta / f
-    elif isinstance(thin_avoid, tuple):  # (sorted flat indices of thin pixels, their values)
-        idx, val = thin_avoid
-        thin_avoid = (np.asarray(idx, np.int64), np.minimum(val, avoid_factor * theta / f))
-    elif np.ndim(thin_avoid) == 2:
-        thin_avoid = np.minimum(np.asarray(thin_avoid, np.float64), avoid_factor * theta / f)
-    else:
-        thin_avoid = min(float(thin_avoid), avoid_factor * theta / f)
+    thin_avoid = _thin_keep_away(thin_avoid, avoid_factor * theta / f)
     stats = {"candidates": 0, "batches": 0}
     if margin > 0:
-        # taxicab depth (the image border outside) >= margin: ceil(margin) - 1 erosions by the
-        # cross; a distance transform for a wide margin
-        k = math.ceil(margin) - 1
-        if k <= MAX_MARGIN_EROSIONS:
-            deep = diamond_erosion(X, k, border=False)
-        else:
-            from scipy import ndimage as ndi
-
-            deep = ndi.distance_transform_cdt(np.pad(X, 1), metric="taxicab")[1:-1, 1:-1] >= margin
-        X = X & (deep | T) if T is not None else X & deep
+        X = _walked_part(X, T, margin)
     flat = np.flatnonzero(X)
     if len(flat) == 0:
         return np.zeros((0, 2)), np.zeros(0, bool), stats
     if walkers is None:
         walkers = int(np.clip(len(flat) // 8, 256, 8192))
-    r_min = theta / f if T is not None and T.any() else theta
-    cell = r_min / math.sqrt(2.0)
-    gh, gw = int(math.ceil(H / cell)) + 1, int(math.ceil(W / cell)) + 1
-    grid = np.full((gh, gw), -1, np.int64)
-    kk = int(math.ceil(theta / cell))
-    off = np.arange(-kk, kk + 1)
-    dr, dc = np.meshgrid(off, off, indexing="ij")
-    dr, dc = dr.ravel(), dc.ravel()
-    # the numpy code looks only at the cells that may hold a point nearer than θ (the rest of
-    # the square of side 2·kk + 1 is farther: a third fewer lookups, the same points)
-    gap = np.maximum(np.abs(dr) - 1, 0) ** 2 + np.maximum(np.abs(dc) - 1, 0) ** 2
-    near_cells = gap * cell * cell < (theta * (1.0 + 1e-6)) ** 2
-    dr_near, dc_near = dr[near_cells], dc[near_cells]
     K = kernels(len(flat) // 4)
-    tree = bound = None
-    if K is not None:
-        # the avoided points bucketed in cells of the largest avoidance distance (CSR layout)
-        a_cell = avoid_factor * theta
-        a_csr = _buckets(avoid if avoid is not None else np.zeros((0, 2)), a_cell, H, W)
-        b_cell = theta
-        b_head = np.full((int(math.ceil(H / b_cell)) + 2, int(math.ceil(W / b_cell)) + 2), -1)
-        b_next = np.full(walkers, -1, np.int64)
-        buf_pts = np.zeros((1024, 2))
-        buf_r = np.zeros(1024)
-    elif avoid is not None and len(avoid):
-        tree = cKDTree(avoid)
-        if H * W <= _MAX_BOUND_PIXELS:
-            bound = _distance_bound(avoid, H, W)
-
-    kept_pts = np.zeros((0, 2))
-    kept_r = np.zeros(0)
-    kept_thin = np.zeros(0, bool)
-
-    def inside(p):
-        i = np.clip(np.rint(p[:, 0]).astype(np.int64), 0, H - 1)
-        j = np.clip(np.rint(p[:, 1]).astype(np.int64), 0, W - 1)
-        return X[i, j], i, j
-
     start = flat[rng.integers(0, len(flat), size=walkers)]
-    lab = None if labels is None else np.asarray(labels)
-    w_lab = None if lab is None else lab.ravel()[start][:, None]
     x = np.stack([start // W, start % W], 1).astype(np.float64)
     x += rng.uniform(-0.5, 0.5, size=x.shape)
-    lo = np.array([-0.5, -0.5])
-    hi = np.array([H - 0.5, W - 0.5])
-    if K is not None:  # the compiled steps' buffers (x is moved in place)
-        x = np.ascontiguousarray(x)
-        X = np.ascontiguousarray(X)
-        lab_k = np.zeros((1, 1), np.int64) if lab is None else np.ascontiguousarray(lab)
-        w_lab_k = np.zeros(1, np.int64) if lab is None else np.ascontiguousarray(w_lab[:, 0])
-        moved_k = np.empty(walkers, bool)
-        cand_k = np.empty((walkers, 2))
+    lab = None if labels is None else np.asarray(labels)
+    w_lab = None if lab is None else lab.ravel()[start]
+    r_min = theta / f if T is not None and T.any() else theta
+    walk = (_CompiledWalk if K is not None else _NumpyWalk)(
+        K, X, x, lab, w_lab, max_tries, theta, r_min, avoid, avoid_factor
+    )
     quiet = 0
     for _ in range(max_batches):
         stats["batches"] += 1
         # --- one hit-and-run step of every walk: a uniform point of L ∩ X -------------------
         ang = rng.uniform(0.0, np.pi, size=walkers)
         u = np.stack([np.sin(ang), np.cos(ang)], 1)
-        if K is not None:  # the same steps compiled, around the same draws
-            tmin, tmax = np.empty(walkers), np.empty(walkers)
-            K["walk_bounds"](x, u, lo[0], lo[1], hi[0], hi[1], tmin, tmax)
-            t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
-            n_moved = K["walk_step"](x, u, t, X, lab_k, w_lab_k, lab is not None, moved_k, cand_k)
-            cand = cand_k[:n_moved].copy()
-        else:
-            flat_u = np.abs(u) < 1e-12
-            safe_u = np.where(flat_u, 1.0, u)
-            ta = (lo - x) / safe_u
-            tb = (hi - x) / safe_u
-            t_lo = np.where(flat_u, -np.inf, np.minimum(ta, tb))
-            t_hi = np.where(flat_u, np.inf, np.maximum(ta, tb))
-            tmin = t_lo.max(axis=1)
-            tmax = t_hi.min(axis=1)
-            # rejection on the line, all tries at once: the first try that lands in X wins
-            t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, max_tries))
-            y = x[:, None, :] + t[..., None] * u[:, None, :]
-            yi = np.clip(np.rint(y[..., 0]).astype(np.int64), 0, H - 1)
-            yj = np.clip(np.rint(y[..., 1]).astype(np.int64), 0, W - 1)
-            hit = X[yi, yj]
-            if lab is not None:
-                hit &= lab[yi, yj] == w_lab
-            moved = hit.any(axis=1)
-            first = np.argmax(hit, axis=1)
-            x = np.where(moved[:, None], y[np.arange(walkers), first], x)
-            cand = x[moved]
+        cand = walk.step(u, rng)
         stats["candidates"] += len(cand)
         if len(cand) == 0:
             continue
-        _, ci, cj = inside(cand)
+        ci = np.clip(np.rint(cand[:, 0]).astype(np.int64), 0, H - 1)
+        cj = np.clip(np.rint(cand[:, 1]).astype(np.int64), 0, W - 1)
         is_thin = T[ci, cj] if T is not None else np.zeros(len(cand), bool)
         r = np.where(is_thin, theta / f, theta)
         if isinstance(thin_avoid, tuple):
@@ -265,41 +194,182 @@ def hit_and_run(
         else:
             local = thin_avoid[ci, cj] if np.ndim(thin_avoid) == 2 else thin_avoid
         ad = np.where(is_thin, local, avoid_factor * theta)
-        if K is not None:
-            if len(kept_pts) + len(cand) > len(buf_pts):
-                grow = max(2 * len(buf_pts), len(kept_pts) + len(cand))
-                buf_pts = np.concatenate([buf_pts, np.zeros((grow - len(buf_pts), 2))])
-                buf_r = np.concatenate([buf_r, np.zeros(grow - len(buf_r))])
-            acc = np.zeros(len(cand), np.int64)
-            n_acc = K["repulse"](
-                cand, r, ad, a_csr[0], a_csr[1], a_csr[2], a_cell,
-                grid, cell, kk, buf_pts, buf_r, len(kept_pts),
-                b_head, b_next, theta, acc,
-            )  # fmt: skip
-            idx = acc[:n_acc]
-            kept_pts = buf_pts[: len(kept_pts) + n_acc]
-            kept_r = buf_r[: len(kept_pts)]
-            kept_thin = np.concatenate([kept_thin, is_thin[idx]])
-        else:
-            idx = _repulse(
-                cand, r, ad, tree, theta, grid, cell, dr_near, dc_near, kept_pts, kept_r, bound
-            )
-            if len(idx):
-                base = len(kept_pts)
-                kept_pts = np.concatenate([kept_pts, cand[idx]])
-                kept_r = np.concatenate([kept_r, r[idx]])
-                kept_thin = np.concatenate([kept_thin, is_thin[idx]])
-                gi = np.floor((cand[idx, 0] + 0.5) / cell).astype(np.int64)
-                gj = np.floor((cand[idx, 1] + 0.5) / cell).astype(np.int64)
-                grid[gi, gj] = base + np.arange(len(idx))
-        if len(idx) < stop_fraction * walkers:
+        if walk.keep(cand, r, ad, is_thin) < stop_fraction * walkers:
             quiet += 1
             if quiet >= 2:
                 break
         else:
             quiet = 0
-    stats["points"] = len(kept_pts)
-    return np.array(kept_pts), kept_thin, stats
+    stats["points"] = len(walk.kept_pts)
+    return np.array(walk.kept_pts), walk.kept_thin, stats
+
+
+def _thin_keep_away(thin_avoid, most: float):
+    """`hit_and_run`'s `thin_avoid` as one value, a map or (indices, values), at most `most`."""
+    if thin_avoid is None:
+        return most
+    if isinstance(thin_avoid, tuple):  # (sorted flat indices of thin pixels, their values)
+        idx, val = thin_avoid
+        return np.asarray(idx, np.int64), np.minimum(val, most)
+    if np.ndim(thin_avoid) == 2:
+        return np.minimum(np.asarray(thin_avoid, np.float64), most)
+    return min(float(thin_avoid), most)
+
+
+def _walked_part(X: np.ndarray, T, margin: float) -> np.ndarray:
+    """The part of X walked: taxicab depth (the image border outside) >= margin, by
+    ceil(margin) - 1 erosions by the cross (a distance transform for a wide margin), and the
+    thin zones `T` whatever their depth."""
+    k = math.ceil(margin) - 1
+    if k <= MAX_MARGIN_EROSIONS:
+        deep = diamond_erosion(X, k, border=False)
+    else:
+        from scipy import ndimage as ndi
+
+        deep = ndi.distance_transform_cdt(np.pad(X, 1), metric="taxicab")[1:-1, 1:-1] >= margin
+    return X & (deep | T) if T is not None else X & deep
+
+
+class _Walk:
+    """The walkers and the kept points of one `hit_and_run`, with the two steps of a batch:
+    ``step(u, rng)`` moves every walker along its direction u to its first try on the line
+    that lands in the region (the tries drawn from `rng`) and returns the new places of those
+    that moved; ``keep(cand, r, ad, is_thin)`` keeps the candidates far enough from the
+    avoided points (`ad`), from the kept points and from each other (`r`), and returns how
+    many. `_NumpyWalk` takes them in numpy, `_CompiledWalk` with the kernels, around the same
+    draws and with the same results. The kept points sit in a background grid of cell r/√2
+    (at most one per cell).
+    """
+
+    def __init__(self, K, X, x, lab, w_lab, max_tries, theta, r_min, avoid, avoid_factor):
+        H, W = X.shape
+        self.K, self.X, self.x, self.lab, self.max_tries = K, X, x, lab, max_tries
+        self.theta, self.avoid_factor = theta, avoid_factor
+        self.w_lab = None if w_lab is None else w_lab[:, None]
+        self.lo = np.array([-0.5, -0.5])
+        self.hi = np.array([H - 0.5, W - 0.5])
+        self.cell = r_min / math.sqrt(2.0)
+        gh, gw = int(math.ceil(H / self.cell)) + 1, int(math.ceil(W / self.cell)) + 1
+        self.grid = np.full((gh, gw), -1, np.int64)
+        self.kk = int(math.ceil(theta / self.cell))
+        self.kept_pts = np.zeros((0, 2))
+        self.kept_r = np.zeros(0)
+        self.kept_thin = np.zeros(0, bool)
+        self._repulsion_setup(avoid, H, W)
+
+
+class _NumpyWalk(_Walk):
+    """`_Walk`'s steps in numpy: every walker at once, the avoided points in a KD-tree
+    bounded by a distance map."""
+
+    def _repulsion_setup(self, avoid, H, W):
+        kk, cell = self.kk, self.cell
+        off = np.arange(-kk, kk + 1)
+        dr, dc = np.meshgrid(off, off, indexing="ij")
+        dr, dc = dr.ravel(), dc.ravel()
+        # only the cells that may hold a point nearer than θ (the rest of the square of side
+        # 2·kk + 1 is farther: a third fewer lookups, the same points)
+        gap = np.maximum(np.abs(dr) - 1, 0) ** 2 + np.maximum(np.abs(dc) - 1, 0) ** 2
+        near_cells = gap * cell * cell < (self.theta * (1.0 + 1e-6)) ** 2
+        self.dr_near, self.dc_near = dr[near_cells], dc[near_cells]
+        self.tree = self.bound = None
+        if avoid is not None and len(avoid):
+            self.tree = cKDTree(avoid)
+            if H * W <= _MAX_BOUND_PIXELS:
+                self.bound = _distance_bound(avoid, H, W)
+
+    def step(self, u, rng):
+        H, W = self.X.shape
+        x, walkers = self.x, len(self.x)
+        flat_u = np.abs(u) < 1e-12
+        safe_u = np.where(flat_u, 1.0, u)
+        ta = (self.lo - x) / safe_u
+        tb = (self.hi - x) / safe_u
+        t_lo = np.where(flat_u, -np.inf, np.minimum(ta, tb))
+        t_hi = np.where(flat_u, np.inf, np.maximum(ta, tb))
+        tmin = t_lo.max(axis=1)
+        tmax = t_hi.min(axis=1)
+        # rejection on the line, all tries at once: the first try that lands in X wins
+        t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, self.max_tries))
+        y = x[:, None, :] + t[..., None] * u[:, None, :]
+        yi = np.clip(np.rint(y[..., 0]).astype(np.int64), 0, H - 1)
+        yj = np.clip(np.rint(y[..., 1]).astype(np.int64), 0, W - 1)
+        hit = self.X[yi, yj]
+        if self.lab is not None:
+            hit &= self.lab[yi, yj] == self.w_lab
+        moved = hit.any(axis=1)
+        first = np.argmax(hit, axis=1)
+        self.x = np.where(moved[:, None], y[np.arange(walkers), first], x)
+        return self.x[moved]
+
+    def keep(self, cand, r, ad, is_thin) -> int:
+        idx = _repulse(
+            cand, r, ad, self.tree, self.theta, self.grid, self.cell, self.dr_near,
+            self.dc_near, self.kept_pts, self.kept_r, self.bound,
+        )  # fmt: skip
+        if len(idx):
+            base = len(self.kept_pts)
+            self.kept_pts = np.concatenate([self.kept_pts, cand[idx]])
+            self.kept_r = np.concatenate([self.kept_r, r[idx]])
+            self.kept_thin = np.concatenate([self.kept_thin, is_thin[idx]])
+            gi = np.floor((cand[idx, 0] + 0.5) / self.cell).astype(np.int64)
+            gj = np.floor((cand[idx, 1] + 0.5) / self.cell).astype(np.int64)
+            self.grid[gi, gj] = base + np.arange(len(idx))
+        return len(idx)
+
+
+class _CompiledWalk(_Walk):
+    """`_Walk`'s steps by the kernels ``walk_bounds``, ``walk_step`` and ``repulse``
+    (`_points_kernels`), around the same draws: the walkers moved in place, the kept points in
+    a buffer that grows, the avoided points bucketed in cells of the largest avoidance
+    distance (CSR layout)."""
+
+    def _repulsion_setup(self, avoid, H, W):
+        walkers = len(self.x)
+        self.a_cell = self.avoid_factor * self.theta
+        avoid = avoid if avoid is not None else np.zeros((0, 2))
+        self.a_csr = _buckets(avoid, self.a_cell, H, W)
+        b_cell = self.theta
+        self.b_head = np.full((int(math.ceil(H / b_cell)) + 2, int(math.ceil(W / b_cell)) + 2), -1)
+        self.b_next = np.full(walkers, -1, np.int64)
+        self.buf_pts = np.zeros((1024, 2))
+        self.buf_r = np.zeros(1024)
+        self.x = np.ascontiguousarray(self.x)
+        self.X = np.ascontiguousarray(self.X)
+        lab = self.lab
+        self.lab_k = np.zeros((1, 1), np.int64) if lab is None else np.ascontiguousarray(lab)
+        self.w_lab_k = (
+            np.zeros(1, np.int64) if lab is None else np.ascontiguousarray(self.w_lab[:, 0])
+        )
+        self.moved_k = np.empty(walkers, bool)
+        self.cand_k = np.empty((walkers, 2))
+
+    def step(self, u, rng):
+        K, x, walkers = self.K, self.x, len(self.x)
+        tmin, tmax = np.empty(walkers), np.empty(walkers)
+        K["walk_bounds"](x, u, self.lo[0], self.lo[1], self.hi[0], self.hi[1], tmin, tmax)
+        t = rng.uniform(tmin[:, None], tmax[:, None], size=(walkers, self.max_tries))
+        n_moved = K["walk_step"](x, u, t, self.X, self.lab_k, self.w_lab_k,
+                                 self.lab is not None, self.moved_k, self.cand_k)  # fmt: skip
+        return self.cand_k[:n_moved].copy()
+
+    def keep(self, cand, r, ad, is_thin) -> int:
+        n_kept = len(self.kept_pts)
+        if n_kept + len(cand) > len(self.buf_pts):
+            grow = max(2 * len(self.buf_pts), n_kept + len(cand))
+            self.buf_pts = np.concatenate([self.buf_pts, np.zeros((grow - len(self.buf_pts), 2))])
+            self.buf_r = np.concatenate([self.buf_r, np.zeros(grow - len(self.buf_r))])
+        acc = np.zeros(len(cand), np.int64)
+        starts, a_pts, a_gw = self.a_csr
+        n_acc = self.K["repulse"](
+            cand, r, ad, starts, a_pts, a_gw, self.a_cell,
+            self.grid, self.cell, self.kk, self.buf_pts, self.buf_r, n_kept,
+            self.b_head, self.b_next, self.theta, acc,
+        )  # fmt: skip
+        self.kept_pts = self.buf_pts[: n_kept + n_acc]
+        self.kept_r = self.buf_r[: len(self.kept_pts)]
+        self.kept_thin = np.concatenate([self.kept_thin, is_thin[acc[:n_acc]]])
+        return n_acc
 
 
 def _buckets(pts: np.ndarray, cell: float, H: int, W: int):
@@ -524,70 +594,75 @@ def label_interior_points(
     -------
     InteriorPoints
     """
-    from scipy import ndimage as ndi
-
-    from ._kernels import ContextPool
-    from ._morphology import label_contour
-
     R = np.asarray(ranks)
     theta = check_positive(spacing, "spacing")
     beta = check_positive(avoid_factor, "avoid_factor")
     f = check_positive(thin_factor, "thin_factor")
+    if f < 1:
+        raise ValueError(f"thin_factor must be >= 1, got {f}")
+    thin = None if thin is None else as_mask(thin, name="thin")
+    return _label_interior_points(R, vertices, segments, values, theta, thin, f, beta,
+                                  thin_radius, seed)  # fmt: skip
+
+
+def _label_interior_points(R, vertices, segments, values, theta: float, thin, f: float,
+                           beta: float, thin_radius, seed) -> InteriorPoints:  # fmt: skip
+    """`label_interior_points` of checked arguments (`thin` boolean or None; the pipeline
+    checks them once, in `MeshParams`): the PSLG sampled for the repulsion, the two groups of
+    labels walked side by side (`_hit_and_run`), their points gathered."""
+    from ._kernels import ContextPool
+
     vals = np.arange(int(R.max()) + 1) if values is None else np.asarray(values, np.int64)
     rng = np.random.default_rng(seed)
     seeds = rng.integers(0, 2**63 - 1, size=2)
     thin_avoid = beta * theta / f
     avoid = sample_segments(vertices, segments, 0.5 * beta * theta / f) if len(segments) else None
-    if (
-        thin_radius is not None
-        and f > 1
-        and thin is not None
-        and avoid is not None
-        and np.any(thin)
-    ):
-        thin_avoid, avoid = _thin_clearance(R, np.asarray(thin, bool), vertices, segments,
-                                            thin_radius, beta, theta / f)  # fmt: skip
+    if thin_radius is not None and f > 1 and thin is not None and avoid is not None and thin.any():
+        thin_avoid, avoid = _thin_clearance(R, thin, vertices, segments, thin_radius, beta,
+                                            theta / f)  # fmt: skip
     margin = beta * theta / f - 1.5
-    n_labels = len(vals)
+    # one label in a group (a binary image): its region, the margin as in Part 1; more: the
+    # walks keep to their labels, away from the others
+    allowed = _far_from_other_labels(R, margin, thin) if len(vals) > 2 else None
 
     def run(k):
         group = (R % 2) == (1 - k)
-        if n_labels <= 2:  # one label in the group: its region, the margin as in Part 1
-            return hit_and_run(
-                group, spacing=theta, seed=np.random.default_rng(seeds[k]), thin=thin,
-                thin_factor=f, avoid=avoid, avoid_factor=beta, margin=margin,
-                thin_avoid=thin_avoid,
-            )  # fmt: skip
-        return hit_and_run(
-            group & allowed,
-            spacing=theta,
-            seed=np.random.default_rng(seeds[k]),
-            thin=thin,
-            thin_factor=f,
-            avoid=avoid,
-            avoid_factor=beta,
-            labels=R,
-            thin_avoid=thin_avoid,
-        )
+        region = group if allowed is None else group & allowed
+        return _hit_and_run(
+            region, theta, np.random.default_rng(seeds[k]), None if thin is None else thin & region,
+            f, avoid, beta, None, 0.01, 400, 4, margin if allowed is None else 0.0,
+            None if allowed is None else R, thin_avoid,
+        )  # fmt: skip
 
-    if n_labels > 2:
-        # taxicab distance to the nearest pixel of another label or outside the image: a pixel
-        # of ℓ is as far from the others as 1 + its distance to ℓ's contour (or the border)
-        edge = label_contour(R)
-        edge[[0, -1], :] = True
-        edge[:, [0, -1]] = True
-        # taxicab distance to the edge + 1 >= margin: ceil(margin - 1) - 1 cross erosions
-        k = math.ceil(margin - 1) - 1
-        if k < 0:
-            allowed = np.ones(R.shape, bool)
-        elif k <= MAX_MARGIN_EROSIONS:
-            allowed = diamond_erosion(~edge, k, border=True)
-        else:
-            allowed = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1 >= margin
-        if thin is not None:
-            allowed |= np.asarray(thin, bool)
     with ContextPool(max_workers=2) as pool:
         outs = list(pool.map(run, (0, 1)))
+    return _gathered(outs, R, vals)
+
+
+def _far_from_other_labels(R: np.ndarray, margin: float, thin) -> np.ndarray:
+    """The pixels whose taxicab distance to the nearest pixel of another label or outside the
+    image, plus one, is at least `margin` (a pixel of ℓ is as far from the others as 1 + its
+    distance to ℓ's contour or the border), and the thin zones."""
+    edge = label_contour(R)
+    edge[[0, -1], :] = True
+    edge[:, [0, -1]] = True
+    # taxicab distance to the edge + 1 >= margin: ceil(margin - 1) - 1 cross erosions
+    k = math.ceil(margin - 1) - 1
+    if k < 0:
+        allowed = np.ones(R.shape, bool)
+    elif k <= MAX_MARGIN_EROSIONS:
+        allowed = diamond_erosion(~edge, k, border=True)
+    else:
+        from scipy import ndimage as ndi
+
+        allowed = ndi.distance_transform_cdt(~edge, metric="taxicab") + 1 >= margin
+    if thin is not None:
+        allowed |= thin
+    return allowed
+
+
+def _gathered(outs, R: np.ndarray, vals: np.ndarray) -> InteriorPoints:
+    """The points of the two groups' walks, with the label under each."""
     pts, phases, thins, stats = [], [], [], {}
     for k, (p, tf, st) in enumerate(outs):
         pts.append(p)
@@ -635,11 +710,7 @@ def interior_points(
     thin_factor : float
         f >= 1.
     avoid_factor : float
-        β: points stay β × the local spacing away from the PSLG.
-    thin_radius : float, optional
-        r: with f > 1, points in thin zones keep β × min(θ/f, the zone's local half-width,
-        measured across r) from the PSLG, so that they get the denser points (default, and
-        with f = 1: β·θ/f, which leaves thin zones empty).
+        β: points stay β × the local spacing away from the PSLG (β·θ/f in thin zones).
     seed : int
         The same seed gives the same points, bit for bit.
 
