@@ -107,36 +107,34 @@ def triangulate_pslg(
     ma = float(min_angle)
     if not np.isfinite(ma) or ma < 0 or ma > 33:
         raise ValueError(f"min_angle must be between 0 and 33 degrees, got {min_angle}")
-    opts = "pnQ"
-    if ma > 0:
-        opts += f"q{ma:g}"
     if max_area is not None:
-        opts += f"a{check_positive(max_area, 'max_area'):g}"
-    if not boundary_steiner:
-        opts += "Y"
-    V = pslg.vertices
-    if interior is not None and len(interior):
-        V = np.concatenate([V, interior.points])
-    S = pslg.segments
-    if triangulator == "cdt":
-        if max_area is not None or not boundary_steiner:
-            raise ValueError("max_area and boundary_steiner=False need triangulator='triangle'")
-        pts, tri, osegs, omark = _cdt(V, S, ma)
-        nbr = _neighbours(tri, len(pts))
-        opts = f"pythoncdt smallest angle {ma:g}" if ma > 0 else "pythoncdt"
-    else:
-        markers = (np.arange(len(S)) + 2).astype(np.int32)
-        out = tr.triangulate(
-            {"vertices": V, "segments": S, "segment_markers": markers[:, None]}, opts
-        )
-        pts = np.asarray(out["vertices"], dtype=np.float64)
-        tri = np.asarray(out["triangles"], dtype=np.int64)
-        nbr = np.asarray(out["neighbors"], dtype=np.int64)
-        osegs = np.asarray(out.get("segments", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
-        omark = np.asarray(out.get("segment_markers", np.zeros(0)), dtype=np.int64).ravel() - 2
+        max_area = check_positive(max_area, "max_area")
+    if triangulator == "cdt" and (max_area is not None or not boundary_steiner):
+        raise ValueError("max_area and boundary_steiner=False need triangulator='triangle'")
     n_smooth = int(smoothing)
     if n_smooth < 0:
         raise ValueError(f"smoothing must be >= 0, got {smoothing}")
+    if coarsen_edge is not None:
+        coarsen_edge = check_positive(coarsen_edge, "coarsen_edge")
+    return _triangulate(
+        pslg, interior, ma, max_area, boundary_steiner, default_phase, n_smooth, triangulator,
+        coarsen_edge, thin_factor, keep_interior, coarsen_border,
+    )  # fmt: skip
+
+
+def _triangulate(
+    pslg: PSLG, interior, ma: float, max_area, boundary_steiner: bool, default_phase: int,
+    n_smooth: int, triangulator: str, coarsen_edge, thin_factor: float, keep_interior: bool,
+    coarsen_border: bool,
+) -> Mesh:  # fmt: skip
+    """`triangulate_pslg` of checked arguments: the refined triangulation, coarsened and
+    smoothed as asked, then each triangle's phase from the faces of the PSLG and the
+    constrained edges with the phases on each side."""
+    V = pslg.vertices
+    if interior is not None and len(interior):
+        V = np.concatenate([V, interior.points])
+    pts, tri, nbr, osegs, omark, opts = _refined(V, pslg.segments, ma, max_area,
+                                                 boundary_steiner, triangulator)  # fmt: skip
     n_removed = 0
     if coarsen_edge is not None:  # passes of coarsening, smoothed between them
         # pieces of one interface segment (or border segment) may merge where a vertex
@@ -154,27 +152,101 @@ def triangulate_pslg(
         nbr = _neighbours(tri, len(pts))
     if n_smooth:  # even with no quality bound, smoothing never flattens a triangle
         pts = _smooth(pts, tri, osegs, n_smooth, max(ma, SMOOTHING_FLOOR))
+    edges = _ConstrainedEdges(tri, osegs, omark, len(pts))
+    phase, n_faces = _phases(pslg, pts, tri, nbr, edges, default_phase)
+    kind, side, edge_phase = edges.sets(pslg, phase)
+    info = {
+        "triangle_switches": opts,
+        "input_vertices": int(len(V)),
+        "steiner_points": int(len(pts) - len(V) + n_removed),
+        "coarsened_vertices": n_removed,
+        "faces": int(n_faces),
+        "smoothing_rounds": n_smooth,
+    }
+    return Mesh(
+        points=pts,
+        triangles=tri,
+        phase=phase,
+        edges=osegs,
+        edge_kind=kind,
+        edge_side=side,
+        edge_phase=edge_phase,
+        shape=tuple(pslg.shape),
+        info=info,
+    )
+
+
+def _refined(V, S, ma: float, max_area, boundary_steiner: bool, triangulator: str):
+    """The quality triangulation of the vertices `V` with the segments `S` as constraints, by
+    Triangle or CDT: points, counter-clockwise triangles, their neighbours, the constrained
+    edges with the PSLG segment of each (-1: none), and the switches used."""
+    opts = "pnQ"
+    if ma > 0:
+        opts += f"q{ma:g}"
+    if max_area is not None:
+        opts += f"a{max_area:g}"
+    if not boundary_steiner:
+        opts += "Y"
+    if triangulator == "cdt":
+        pts, tri, osegs, omark = _cdt(V, S, ma)
+        nbr = _neighbours(tri, len(pts))
+        opts = f"pythoncdt smallest angle {ma:g}" if ma > 0 else "pythoncdt"
+        return pts, tri, nbr, osegs, omark, opts
+    markers = (np.arange(len(S)) + 2).astype(np.int32)
+    out = tr.triangulate({"vertices": V, "segments": S, "segment_markers": markers[:, None]}, opts)
+    pts = np.asarray(out["vertices"], dtype=np.float64)
+    tri = np.asarray(out["triangles"], dtype=np.int64)
+    nbr = np.asarray(out["neighbors"], dtype=np.int64)
+    osegs = np.asarray(out.get("segments", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
+    omark = np.asarray(out.get("segment_markers", np.zeros(0)), dtype=np.int64).ravel() - 2
+    return pts, tri, nbr, osegs, omark, opts
+
+
+class _ConstrainedEdges:
+    """Which edge of each triangle is constrained, and the PSLG segment it lies on.
+
+    Local edge k of a triangle is opposite vertex k: (t[k+1], t[k+2]); it is constrained when
+    it is one of the triangulation's constrained edges `osegs` (their PSLG segments: `omark`).
+    """
+
+    def __init__(self, tri, osegs, omark, N: int):
+        self.tri, self.osegs, self.omark = tri, osegs, omark
+        self.ea = tri[:, [1, 2, 0]]
+        eb = tri[:, [2, 0, 1]]
+        key_t = np.minimum(self.ea, eb) * N + np.maximum(self.ea, eb)  # (T, 3)
+        key_s = np.minimum(osegs[:, 0], osegs[:, 1]) * N + np.maximum(osegs[:, 0], osegs[:, 1])
+        self.order = np.argsort(key_s)
+        ks = key_s[self.order]
+        self.pos = np.clip(np.searchsorted(ks, key_t), 0, max(len(ks) - 1, 0))
+        self.constrained = (ks[self.pos] == key_t) if len(ks) else np.zeros_like(key_t, bool)
+        # the PSLG segment of each triangle's edge
+        self.seg_of = np.where(self.constrained, omark[self.order[self.pos]] if len(ks) else -1, -1)
+
+    def sets(self, pslg: PSLG, phase):
+        """The constrained edges' kind and image side (from their PSLG segments; an edge of
+        no segment is border), and the phase on each side of each."""
+        omark, osegs = self.omark, self.osegs
+        kind = np.where(omark >= 0, pslg.kind[np.clip(omark, 0, None)], BORDER).astype(np.int8)
+        side = np.where(omark >= 0, pslg.side[np.clip(omark, 0, None)], -1).astype(np.int8)
+        edge_phase = np.full((len(osegs), 2), -1, np.int64)
+        tk, lk = np.nonzero(self.constrained)
+        sidx = self.order[self.pos[tk, lk]]
+        forward = self.ea[tk, lk] == osegs[sidx, 0]
+        edge_phase[sidx[forward], 0] = phase[tk[forward]]
+        edge_phase[sidx[~forward], 1] = phase[tk[~forward]]
+        return kind, side, edge_phase
+
+
+def _phases(pslg: PSLG, pts, tri, nbr, edges: _ConstrainedEdges, default_phase: int):
+    """Each triangle's phase, and the number of faces: triangles are grouped by crossing only
+    unconstrained edges, and each group takes the label on the side of its interface segments
+    (their left label lies on the left of a -> b, on screen); every segment of a face must
+    agree."""
     T = len(tri)
-    N = len(pts)
-
-    # local edge k of a triangle is opposite vertex k: (t[k+1], t[k+2])
-    ea = tri[:, [1, 2, 0]]
-    eb = tri[:, [2, 0, 1]]
-    key_t = np.minimum(ea, eb) * N + np.maximum(ea, eb)  # (T, 3)
-    key_s = np.minimum(osegs[:, 0], osegs[:, 1]) * N + np.maximum(osegs[:, 0], osegs[:, 1])
-    order = np.argsort(key_s)
-    ks = key_s[order]
-    pos = np.clip(np.searchsorted(ks, key_t), 0, max(len(ks) - 1, 0))
-    constrained = (ks[pos] == key_t) if len(ks) else np.zeros_like(key_t, bool)
-    seg_of = np.where(constrained, omark[order[pos]] if len(ks) else -1, -1)  # PSLG segment
-
-    # faces: connect triangles across unconstrained edges
+    constrained, seg_of = edges.constrained, edges.seg_of
     tk, lk = np.nonzero((nbr >= 0) & ~constrained)
     graph = coo_matrix((np.ones(len(tk)), (tk, nbr[tk, lk])), shape=(T, T))
     n_faces, face = connected_components(graph, directed=False)
-
-    # label of each face: the label on the side of its interface segments (their left label
-    # lies on the left of a -> b, on screen); every segment of a face must agree
     is_if = constrained & (seg_of >= 0)
     is_if[is_if] = pslg.kind[seg_of[is_if]] == INTERFACE
     ti, li = np.nonzero(is_if)
@@ -203,36 +275,7 @@ def triangulate_pslg(
         face_rank[seen] = hi[seen]
     values = np.asarray(pslg.values, np.int64)
     face_phase = np.where(face_rank >= 0, values[np.maximum(face_rank, 0)], int(default_phase))
-    phase = face_phase[face]
-
-    # constrained edges of the mesh with the phase on each side
-    kind = np.where(omark >= 0, pslg.kind[np.clip(omark, 0, None)], BORDER).astype(np.int8)
-    side = np.where(omark >= 0, pslg.side[np.clip(omark, 0, None)], -1).astype(np.int8)
-    edge_phase = np.full((len(osegs), 2), -1, np.int64)
-    tk, lk = np.nonzero(constrained)
-    sidx = order[pos[tk, lk]]
-    forward = ea[tk, lk] == osegs[sidx, 0]
-    edge_phase[sidx[forward], 0] = phase[tk[forward]]
-    edge_phase[sidx[~forward], 1] = phase[tk[~forward]]
-    info = {
-        "triangle_switches": opts,
-        "input_vertices": int(len(V)),
-        "steiner_points": int(N - len(V) + n_removed),
-        "coarsened_vertices": n_removed,
-        "faces": int(n_faces),
-        "smoothing_rounds": n_smooth,
-    }
-    return Mesh(
-        points=pts,
-        triangles=tri,
-        phase=phase,
-        edges=osegs,
-        edge_kind=kind,
-        edge_side=side,
-        edge_phase=edge_phase,
-        shape=tuple(pslg.shape),
-        info=info,
-    )
+    return face_phase[face], n_faces
 
 
 #: Passes of coarsening, smoothed between them (each removes fewer than the one before:
@@ -256,7 +299,6 @@ def _coarsen_mesh(pts, tri, segs, marks, interior, n_locked, edge, thin_factor, 
     row of `segs` each comes from, and how many vertices went."""
     from ._coarsen import coarsen
 
-    edge = check_positive(edge, "coarsen_edge")
     n = len(pts)
     locked = np.zeros(n, bool)
     locked[:n_locked] = True
