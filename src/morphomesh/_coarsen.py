@@ -124,19 +124,7 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb):
     triangulated within the bounds."""
     n = len(pts)
     T = len(tri)
-    v = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
-    a = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
-    b = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
-    deg = np.bincount(v, minlength=n)
-    cand = free & (deg <= MAX_RING)
-    # an independent set: higher priority than every neighbouring candidate (both the next and
-    # the previous vertex of each corner: on the border a star's last neighbour is no a)
-    pri = np.where(cand, h, -1.0)
-    lose = ~cand
-    lose[v[(pri[a] >= pri[v]) | (pri[b] >= pri[v])]] = True
-    sel = np.flatnonzero(~lose[v])
-    o = sel[np.argsort(v[sel], kind="stable")]
-    v, a, b, t_of = v[o], a[o], b[o], o % T
+    v, a, b, t_of = _picked_corners(tri, free, h, n)
     verts, start, cnt = np.unique(v, return_index=True, return_counts=True)
     tried = np.zeros(n, bool)
     tried[verts] = True
@@ -145,10 +133,49 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb):
     tt = tri[t_of]
     c_old = _max_cos3(*(pts[tt[:, q], s] for q in range(3) for s in (0, 1)))
     worst = np.maximum.reduceat(c_old, start)
-    # the ring of each picked vertex, counter-clockwise: the corner (v, a, b) of a
-    # counter-clockwise triangle is followed by the one whose a is this b. A closed ring starts
-    # at its smallest neighbour id; an open one (a vertex on the image border) at the corner
-    # whose a is no corner's b, and the last corner's b ends it (k + 1 vertices for k corners)
+    ring, rstart, rlen, is_open = _rings(a, b, verts, start, cnt, n)
+    polys = _StarPolygons(ring, rstart, rlen, is_open, seg_nb[verts], cnt)
+    best, new_tris, keys = polys.triangulated(pts, ring, max_edge[verts], area_cap)
+    # a vertex goes when every polygon of its star is triangulated within the bounds
+    ok = polys.worst(best, len(verts)) <= np.maximum(cos_q, worst)
+    gone = np.zeros(n, bool)
+    gone[verts[ok]] = True
+    dead = gone[tri].any(1)
+    if not ok.any():
+        return gone, dead, np.zeros((0, 3), np.int64), tried
+    new_tris, keys = np.concatenate(new_tris), np.concatenate(keys)
+    keep = ok[keys[:, 0]]
+    new_tris, keys = new_tris[keep], keys[keep]
+    order = np.lexsort((keys[:, 2], keys[:, 1], verts[keys[:, 0]]))
+    return gone, dead, new_tris[order], tried
+
+
+def _picked_corners(tri, free, h, n: int):
+    """The corners (v, a, b) of the triangles around the vertices picked this round, grouped by
+    vertex, in triangle order, with their triangles: an independent set of the free vertices
+    of small degree, each of higher priority `h` than every neighbouring candidate (both the
+    next and the previous vertex of each corner: on the border a star's last neighbour is no
+    a)."""
+    T = len(tri)
+    v = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
+    a = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
+    b = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
+    deg = np.bincount(v, minlength=n)
+    cand = free & (deg <= MAX_RING)
+    pri = np.where(cand, h, -1.0)
+    lose = ~cand
+    lose[v[(pri[a] >= pri[v]) | (pri[b] >= pri[v])]] = True
+    sel = np.flatnonzero(~lose[v])
+    o = sel[np.argsort(v[sel], kind="stable")]
+    return v[o], a[o], b[o], o % T
+
+
+def _rings(a, b, verts, start, cnt, n: int):
+    """The ring of each picked vertex, counter-clockwise, one after the other: the corner
+    (v, a, b) of a counter-clockwise triangle is followed by the one whose a is this b. A closed
+    ring starts at its smallest neighbour id; an open one (a vertex on the image border) at the
+    corner whose a is no corner's b, and the last corner's b ends it (k + 1 vertices for k
+    corners). Returns the rings, their starts and lengths, and which are open."""
     grp = np.repeat(np.arange(len(verts)), cnt)
     opening = ~np.isin(grp * n + a, grp * n + b)
     is_open = np.zeros(len(verts), bool)
@@ -161,65 +188,77 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb):
     ring = np.empty(int(rlen.sum()), np.int64)
     ring[rstart[grp] + np.arange(len(a)) - start[grp]] = a[at]
     ring[(rstart + cnt)[is_open]] = b[at[start + cnt - 1]][is_open]
-    # the polygons to triangulate: a closed ring whole; for a vertex inside a segment, the
-    # ring from one neighbour along the segment to the other, each way round (closed), or the
-    # open ring whole if its ends are those two neighbours (on the border)
-    nb = seg_nb[verts]
-    split = nb[:, 0] >= 0
-    rgrp = np.repeat(np.arange(len(verts)), rlen)
-    local = np.arange(len(ring)) - rstart[rgrp]
-    pos = np.full((len(verts), 2), -1, np.int64)
-    for q in range(2):
-        hit = split[rgrp] & (ring == nb[rgrp, q])
-        pos[rgrp[hit], q] = local[hit]
-    whole = np.flatnonzero(~is_open & ~split)
-    halves = np.flatnonzero(~is_open & split & (pos >= 0).all(1))
-    ends = np.sort(pos, axis=1)
-    opened = np.flatnonzero(is_open & split & (ends[:, 0] == 0) & (ends[:, 1] == cnt))
-    n_w, n_o, n_h = len(whole), len(opened), len(halves)
-    owner = np.r_[whole, opened, halves, halves]
-    part = np.r_[np.zeros(n_w + n_o + n_h, np.int64), np.ones(n_h, np.int64)]
-    first = np.r_[np.zeros(n_w + n_o, np.int64), pos[halves, 0], pos[halves, 1]]
-    k_h = cnt[halves]
-    length = np.r_[
-        cnt[whole],
-        cnt[opened] + 1,
-        (pos[halves, 1] - pos[halves, 0]) % k_h + 1,
-        (pos[halves, 0] - pos[halves, 1]) % k_h + 1,
-    ]
-    modulus = rlen[owner]
-    best = np.full(len(owner), 3.0)
-    new_tris, keys = [], []
-    for k in np.unique(length[length >= 3]):
-        idx = np.flatnonzero(length == k)
-        ring_pos = (first[idx, None] + np.arange(k)) % modulus[idx, None]
-        poly = ring[rstart[owner[idx], None] + ring_pos]
-        cbest, tris = _best_triangulations(pts, poly, max_edge[verts[owner[idx]]], area_cap)
-        best[idx] = cbest
-        new_tris.append(tris.reshape(-1, 3))
-        keys.append(
-            np.c_[
-                np.repeat(owner[idx], k - 2),
-                np.repeat(part[idx], k - 2),
-                np.tile(np.arange(k - 2), len(idx)),
-            ]
+    return ring, rstart, rlen, is_open
+
+
+class _StarPolygons:
+    """The polygons to triangulate again for each picked vertex: a closed ring whole; for a
+    vertex inside a segment (its neighbours along it `nb`, -1 elsewhere), the ring from one
+    neighbour along the segment to the other, each way round (closed), or the open ring whole
+    if its ends are those two neighbours (on the border). Polygon p belongs to vertex
+    ``owner[p]`` (``part`` 0 or 1), runs ``length[p]`` ring places from ``first[p]``."""
+
+    def __init__(self, ring, rstart, rlen, is_open, nb, cnt):
+        self.rstart, self.rlen = rstart, rlen
+        split = nb[:, 0] >= 0
+        rgrp = np.repeat(np.arange(len(nb)), rlen)
+        local = np.arange(len(ring)) - rstart[rgrp]
+        pos = np.full((len(nb), 2), -1, np.int64)
+        for q in range(2):
+            hit = split[rgrp] & (ring == nb[rgrp, q])
+            pos[rgrp[hit], q] = local[hit]
+        self.whole = whole = np.flatnonzero(~is_open & ~split)
+        self.halves = halves = np.flatnonzero(~is_open & split & (pos >= 0).all(1))
+        ends = np.sort(pos, axis=1)
+        self.opened = opened = np.flatnonzero(
+            is_open & split & (ends[:, 0] == 0) & (ends[:, 1] == cnt)
         )
-    # a vertex goes when every polygon of its star is triangulated within the bounds
-    worst_new = np.full(len(verts), 3.0)
-    worst_new[whole] = best[:n_w]
-    worst_new[opened] = best[n_w : n_w + n_o]
-    worst_new[halves] = np.maximum(best[n_w + n_o : n_w + n_o + n_h], best[n_w + n_o + n_h :])
-    ok = worst_new <= np.maximum(cos_q, worst)
-    gone = np.zeros(n, bool)
-    gone[verts[ok]] = True
-    dead = gone[tri].any(1)
-    if not ok.any():
-        return gone, dead, np.zeros((0, 3), np.int64), tried
-    new_tris, keys = np.concatenate(new_tris), np.concatenate(keys)
-    keep = ok[keys[:, 0]]
-    new_tris, keys = new_tris[keep], keys[keep]
-    order = np.lexsort((keys[:, 2], keys[:, 1], verts[keys[:, 0]]))
-    return gone, dead, new_tris[order], tried
+        n_w, n_o, n_h = len(whole), len(opened), len(halves)
+        self.owner = np.r_[whole, opened, halves, halves]
+        self.part = np.r_[np.zeros(n_w + n_o + n_h, np.int64), np.ones(n_h, np.int64)]
+        self.first = np.r_[np.zeros(n_w + n_o, np.int64), pos[halves, 0], pos[halves, 1]]
+        k_h = cnt[halves]
+        self.length = np.r_[
+            cnt[whole],
+            cnt[opened] + 1,
+            (pos[halves, 1] - pos[halves, 0]) % k_h + 1,
+            (pos[halves, 0] - pos[halves, 1]) % k_h + 1,
+        ]
+
+    def triangulated(self, pts, ring, max_edge, area_cap):
+        """Each polygon's best triangulation (`_best_triangulations`, polygons of one size at
+        a time): its largest smallest-angle cosine (3 for a polygon under 3 vertices), and the
+        triangles with their (vertex, part, place) keys, size by size."""
+        owner, length = self.owner, self.length
+        modulus = self.rlen[owner]
+        best = np.full(len(owner), 3.0)
+        new_tris, keys = [], []
+        for k in np.unique(length[length >= 3]):
+            idx = np.flatnonzero(length == k)
+            ring_pos = (self.first[idx, None] + np.arange(k)) % modulus[idx, None]
+            poly = ring[self.rstart[owner[idx], None] + ring_pos]
+            cbest, tris = _best_triangulations(pts, poly, max_edge[owner[idx]], area_cap)
+            best[idx] = cbest
+            new_tris.append(tris.reshape(-1, 3))
+            keys.append(
+                np.c_[
+                    np.repeat(owner[idx], k - 2),
+                    np.repeat(self.part[idx], k - 2),
+                    np.tile(np.arange(k - 2), len(idx)),
+                ]
+            )
+        return best, new_tris, keys
+
+    def worst(self, best, n_verts: int) -> np.ndarray:
+        """Per picked vertex, the worst of its polygons' best cosines (3: nothing to try)."""
+        n_w, n_o, n_h = len(self.whole), len(self.opened), len(self.halves)
+        worst_new = np.full(n_verts, 3.0)
+        worst_new[self.whole] = best[:n_w]
+        worst_new[self.opened] = best[n_w : n_w + n_o]
+        worst_new[self.halves] = np.maximum(
+            best[n_w + n_o : n_w + n_o + n_h], best[n_w + n_o + n_h :]
+        )
+        return worst_new
 
 
 def _segment_neighbours(segs: np.ndarray, marks: np.ndarray, stay: np.ndarray, n: int):
