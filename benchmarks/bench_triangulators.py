@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
     import morphomesh
-    from morphomesh._pipeline import triangulation_stage
+    from morphomesh._stages import triangulation_stage
     from morphomesh._triangulate import triangulate_pslg
 
     morphomesh._kernels.kernels()

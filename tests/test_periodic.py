@@ -161,7 +161,7 @@ def test_periodic_coarsening_keeps_the_sides_and_runs_once():
     and the last triangulation alone is coarsened: the same mesh as coarsening every round,
     fewer triangles than without, sides still matching."""
     from morphomesh import _periodic
-    from morphomesh._pipeline import _coarsening
+    from morphomesh._stages import coarsening as _coarsening
     from morphomesh._triangulate import triangulate_pslg
 
     mask = _disc(0, 0, 15)  # a disc at a corner: cut by two sides

@@ -344,6 +344,27 @@ def test_parameters_are_spelled_out_with_the_defaults_of_meshparams():
     assert morphomesh.mesh_image(mask, spacing=7.0, report=False).params.spacing == 7.0
 
 
+def test_the_parameters_have_one_source():
+    """MeshParams is the one source of the parameters: mesh_image and mesh_labels spell every
+    field out (written there for help(), IDEs and the documentation, which read them without
+    running code) in its order, with its default (above) and with its type and description,
+    word for word."""
+    import dataclasses
+    import inspect
+
+    from morphomesh._params import field_docs
+
+    names = [f.name for f in dataclasses.fields(MeshParams)]
+    want = field_docs(MeshParams)
+    assert list(want) == names and all(text for _, text in want.values())
+    for fn in (morphomesh.mesh_image, morphomesh.mesh_labels):
+        given = [n for n in inspect.signature(fn).parameters if n in want]
+        assert given == names, fn.__name__
+        got = field_docs(fn, "Parameters")
+        for name in names:
+            assert got.get(name) == want[name], (fn.__name__, name, got.get(name), want[name])
+
+
 def test_cdt_never_hands_over_a_bad_mesh():
     """Found by the limit fuzz: CDT without refinement crashed when no edge was split, and its
     refinement near small input angles ran away into slivers. Now: min_angle=0 works, and a

@@ -71,7 +71,11 @@ def outer_gradient(mask, *, footprint: str = "cross") -> np.ndarray:
 
 def disk(radius: float) -> np.ndarray:
     """The digital disc B(r) = {(i, j) : i² + j² <= r²} as a boolean footprint."""
-    r = check_positive(radius, "radius")
+    return _disk(check_positive(radius, "radius"))
+
+
+def _disk(r: float) -> np.ndarray:
+    """`disk` of a checked radius."""
     k = math.floor(r)
     i, j = np.mgrid[-k : k + 1, -k : k + 1]
     return i * i + j * j <= r * r
@@ -104,7 +108,7 @@ def opening_disk(mask, radius: float) -> np.ndarray:
     if not xp.any() or xp.all():
         return x.copy()
     if r < 8:
-        fp = disk(r)
+        fp = _disk(r)
         opened = ndi.binary_dilation(ndi.binary_erosion(xp, fp, border_value=1), fp)
     else:
         eroded = ndi.distance_transform_edt(xp) > r
@@ -265,10 +269,13 @@ def label_erosion(ranks, radius: float) -> np.ndarray:
     Euclidean distance transform per label, on the label's bounding box padded by r, makes the
     cost proportional to the labels' sizes, not to r².
     """
-    R = np.asarray(ranks)
-    r = check_positive(radius, "radius")
+    return _label_erosion(np.asarray(ranks), check_positive(radius, "radius"))
+
+
+def _label_erosion(R: np.ndarray, r: float) -> np.ndarray:
+    """`label_erosion` of a checked radius."""
     if r < 8:
-        fp = disk(r)
+        fp = _disk(r)
         if R.size and R.max() - R.min() <= 1:  # two labels: two binary erosions, side by side
             from ._kernels import ContextPool
 
@@ -347,15 +354,18 @@ def label_thin_zones(ranks, radius: float = 2.0, *, contour=None) -> ThinZones:
     -------
     ThinZones
     """
-    R = np.asarray(ranks)
-    r = check_positive(radius, "radius")
+    return _label_thin_zones(np.asarray(ranks), check_positive(radius, "radius"), contour)
+
+
+def _label_thin_zones(R: np.ndarray, r: float, contour=None) -> ThinZones:
+    """`label_thin_zones` of a checked radius (the pipeline checks it once, in `MeshParams`)."""
     pad = 2 * math.ceil(r) + 2
     Rp = np.pad(R, pad, mode="edge")  # the image border is not a cut (as in `opening_disk`)
-    eroded = label_erosion(Rp, r)
+    eroded = _label_erosion(Rp, r)
     if not eroded.any():
         opened = np.zeros(R.shape, bool)
     elif r < 8:
-        opened = binary_dilation(eroded, disk(r))[pad:-pad, pad:-pad]
+        opened = binary_dilation(eroded, _disk(r))[pad:-pad, pad:-pad]
     else:
         opened = (ndi.distance_transform_edt(~eroded) <= r)[pad:-pad, pad:-pad]
     region = ~opened

@@ -1,28 +1,50 @@
-"""The stages chained: `mesh_image` and its parameters."""
+"""The stages chained: `mesh_image`, `mesh_labels` and their generator forms.
+
+The input is checked once, at the entry: the parameters by `MeshParams` (the one source of the
+parameters, `_params`), the work they ask for by `check_work`, the image by `as_mask` or
+`as_labels`. The stages (`_stages`) then run in order on checked arrays, on the label order
+computed once (`_Run`); the boundary graph is built in a background thread beside the
+skeletons, and the fidelity report runs beside the stages (`_ReportBeside`: its checks of the
+image alone in a background thread while the mesh is built, then its checks of the mesh).
+"""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Generator
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._graph import BoundaryGraph, boundary_graph, label_order
+from ._graph import BoundaryGraph
+from ._kernels import ContextPool, image_hint
+from ._labels import label_order
 from ._mesh import Mesh
 from ._metrics import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
-from ._morphology import ThinZones, label_contour, label_thin_zones
-from ._points import InteriorPoints, label_interior_points
-from ._pslg import PSLG, build_pslg
-from ._skeleton import RemarkablePoints, label_remarkable_points, label_skeletons
-from ._triangulate import triangulate_pslg
-from ._validate import as_labels, as_mask, check_connectivity, check_positive
+from ._morphology import ThinZones
+from ._params import MAX_MIN_ANGLE, MAX_SMOOTHING, MeshParams, explicit_params, resolve_params
+from ._points import InteriorPoints
+from ._pslg import PSLG
+from ._skeleton import RemarkablePoints
+from ._stages import (
+    contour_stage,
+    domain,
+    graph_stage,
+    interior_stage,
+    remarkable_stage,
+    skeletons_stage,
+    thin_stage,
+)
+from ._validate import as_labels, as_mask
 
 __all__ = [
+    "MAX_MIN_ANGLE",
+    "MAX_SMOOTHING",
     "STAGES",
     "MeshParams",
     "MeshResult",
     "StageError",
+    "check_work",
     "mesh_image",
     "mesh_image_steps",
     "mesh_labels",
@@ -41,151 +63,6 @@ STAGES = (
     "triangulation",
     "report",
 )
-
-
-#: The largest quality bound accepted (degrees).
-MAX_MIN_ANGLE = 33.0
-#: The most rounds of smoothing accepted.
-MAX_SMOOTHING = 100
-
-
-@dataclass(frozen=True)
-class MeshParams:
-    """Parameters of `mesh_image` (all lengths in pixels).
-
-    Attributes
-    ----------
-    spacing : float
-        λ, the largest geodesic length of a contour segment.
-    interior_spacing : float
-        θ, the repulsion distance of the interior points.
-    thin_radius : float
-        r, radius of the opening that finds thin zones (parts narrower than about 2r).
-    thin_factor : float
-        f: contour and interior are f times denser in thin zones (the article uses 2).
-    tolerance : float
-        Largest distance from a boundary segment to the inter-pixel boundary and to the contour
-        pixel centres it passes (0.75 to 1; below 1 keeps the Hausdorff distances under 1 px).
-    k_max : float
-        Largest ratio of geodesic to Euclidean length of a contour segment.
-    min_angle : float
-        Quality bound passed to the triangulator (degrees, at most 33; 0 for none).
-    connectivity : int
-        2: X 8-connected and Xᶜ 4-connected; 1: the opposite.
-    avoid_factor : float
-        β: interior points stay β × their spacing away from the PSLG.
-    max_depth : float
-        Skeleton end points farther than this from the boundary are not remarkable.
-    smoothing : int
-        Rounds of guarded smoothing of the free vertices after triangulation (see
-        `triangulate_pslg`). The default 3 raises the median smallest angle by about 4°, past
-        45°; 0 keeps the article's point process alone.
-    seed : int
-        Seed of the hit-and-run walks.
-    triangulator : str
-        'triangle' (Shewchuk's Triangle, free for non-commercial use only) or 'cdt' (the CDT
-        library through pythoncdt, MPL-2.0: free for commercial use). CDT refines by
-        circumcentres, which adds more Steiner points than Triangle's off-centres; those the
-        quality bound does not need are then removed (as `coarsen` does, but every interior
-        point stays), for 0.99–1.08× Triangle's count.
-    periodic : bool
-        The image is one tile of a periodic medium: objects cut by a side continue on the
-        opposite side, and the mesh's opposite sides match vertex for vertex
-        (``mesh.periodic_pairs``).
-    coarsen : bool
-        After refinement, remove the vertices that the quality bound does not need (interior
-        points, Steiner points, and those on interface segments or the border, whose two
-        pieces then merge), while every angle stays above `min_angle` and no new edge is
-        longer than 2θ (2θ/f in thin zones): 8–14 % fewer triangles with Triangle, 1–6 % with
-        CDT (whose extra Steiner points go anyway), the boundary the same set of points (see
-        `triangulate_pslg`). It costs about 0.6 s at 2048², so it is off by default; off,
-        every interior point is a mesh vertex.
-    """
-
-    spacing: float = 10.0
-    interior_spacing: float = 12.0
-    thin_radius: float = 2.0
-    thin_factor: float = 2.0
-    tolerance: float = 0.9
-    k_max: float = 3.0
-    min_angle: float = 28.0
-    connectivity: int = 2
-    avoid_factor: float = 0.8
-    max_depth: float = 4.0
-    smoothing: int = 3
-    seed: int = 0
-    triangulator: str = "triangle"
-    periodic: bool = False
-    coarsen: bool = False
-
-    def __post_init__(self):
-        for name in (
-            "spacing",
-            "interior_spacing",
-            "thin_radius",
-            "thin_factor",
-            "tolerance",
-            "k_max",
-            "avoid_factor",
-            "max_depth",
-        ):
-            check_positive(getattr(self, name), name)
-        check_positive(self.min_angle, "min_angle", allow_zero=True)
-        if self.thin_factor < 1:
-            raise ValueError(f"thin_factor must be >= 1, got {self.thin_factor}")
-        for name, least in (("spacing", 1.0), ("interior_spacing", 1.0)):
-            v = getattr(self, name)
-            if v < least:
-                raise ValueError(
-                    f"{name} must be at least {least:g} px (a pixel image has nothing finer; "
-                    f"smaller values only cost time and memory), got {v:g}"
-                )
-            if v / self.thin_factor < 0.5:
-                raise ValueError(
-                    f"thin_factor={self.thin_factor:g} makes the thin-zone {name} "
-                    f"{v / self.thin_factor:.3g} px: keep {name} / thin_factor >= 0.5 px "
-                    f"(thin_factor at most {2 * v:g} here)"
-                )
-        if self.avoid_factor * self.interior_spacing / self.thin_factor < 0.1 * (1 - 1e-9):
-            raise ValueError(
-                f"avoid_factor={self.avoid_factor:g} keeps interior points only "
-                f"{self.avoid_factor * self.interior_spacing / self.thin_factor:.3g} px from the "
-                "boundary segments: keep avoid_factor × interior_spacing / thin_factor >= 0.1 px"
-            )
-        if not 0.75 <= self.tolerance <= 1.5:
-            raise ValueError(f"tolerance must be between 0.75 and 1.5 px, got {self.tolerance}")
-        if self.k_max < 1:
-            raise ValueError(f"k_max must be >= 1, got {self.k_max}")
-        if self.min_angle > MAX_MIN_ANGLE:
-            raise ValueError(
-                f"min_angle must be at most {MAX_MIN_ANGLE:g} degrees, got {self.min_angle}: "
-                "closer to Triangle's theoretical limit (about 34 degrees) quality refinement "
-                "does not end well (millions of slivers)"
-            )
-        check_connectivity(self.connectivity)
-        if isinstance(self.smoothing, bool) or not isinstance(self.smoothing, int | np.integer):
-            raise TypeError(f"smoothing must be an integer, got {type(self.smoothing).__name__}")
-        if not 0 <= self.smoothing <= MAX_SMOOTHING:
-            raise ValueError(
-                f"smoothing must be between 0 and {MAX_SMOOTHING} rounds (more changes nothing "
-                f"measurable), got {self.smoothing}"
-            )
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
-            raise TypeError(f"seed must be an integer, got {type(self.seed).__name__}")
-        if self.seed < 0:
-            raise ValueError(f"seed must be >= 0, got {self.seed}")
-        for name in ("periodic", "coarsen"):
-            if not isinstance(getattr(self, name), bool | np.bool_):
-                raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
-        from ._triangulate import TRIANGULATORS
-
-        if self.triangulator not in TRIANGULATORS:
-            raise ValueError(
-                f"triangulator must be one of {TRIANGULATORS}, got {self.triangulator!r}"
-            )
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -268,29 +145,6 @@ class StageError(Exception):
     """
 
 
-def _resolve_params(params: MeshParams | None, kwargs: dict) -> MeshParams:
-    p = params if params is not None else MeshParams()
-    if not isinstance(p, MeshParams):
-        raise TypeError(f"params must be a MeshParams, got {type(p).__name__}")
-    if kwargs:
-        unknown = sorted(set(kwargs) - set(MeshParams.__dataclass_fields__))
-        if unknown:
-            raise TypeError(f"unknown parameter(s) {unknown}; see MeshParams")
-        p = replace(p, **kwargs)
-    return p
-
-
-def _explicit_params(params: MeshParams | None, given: dict) -> MeshParams:
-    """MeshParams from the keyword parameters of `mesh_image` / `mesh_labels`: on `params`
-    (if given) those that differ from the defaults."""
-    defaults = MeshParams()
-    fields = MeshParams.__dataclass_fields__
-    if params is None:
-        return MeshParams(**{f: given[f] for f in fields})
-    changed = {f: given[f] for f in fields if given[f] != getattr(defaults, f)}
-    return _resolve_params(params, changed)
-
-
 def mesh_image_steps(
     mask,
     *,
@@ -330,70 +184,6 @@ def mesh_labels_steps(
     return (yield from _steps(lab, None, p, report, until))
 
 
-def thin_stage(order, contour, p: MeshParams) -> ThinZones:
-    """Stage 'thin zones': P(ℓ) and P_g of every label (article §2.5)."""
-    return label_thin_zones(order.ranks, p.thin_radius, contour=contour)
-
-
-def pslg_stage(graph, remarkable, thin: ThinZones, p: MeshParams) -> PSLG:
-    """Stage 'pslg': the chains simplified, remarkable points fixed (article §2.6)."""
-    return build_pslg(
-        graph,
-        remarkable=remarkable,
-        thin_contour=thin.contour,
-        spacing=p.spacing,
-        thin_factor=p.thin_factor,
-        tolerance=p.tolerance,
-        k_max=p.k_max,
-    )
-
-
-def interior_stage(order, pslg: PSLG, thin: ThinZones, p: MeshParams) -> InteriorPoints:
-    """Stage 'interior points': hit-and-run with repulsion in every region (article §2.7)."""
-    return label_interior_points(
-        order.ranks,
-        pslg.vertices,
-        pslg.segments,
-        values=order.values,
-        spacing=p.interior_spacing,
-        thin=thin.region,
-        thin_factor=p.thin_factor,
-        avoid_factor=p.avoid_factor,
-        thin_radius=p.thin_radius,
-        seed=p.seed,
-    )
-
-
-def triangulation_stage(pslg: PSLG, interior, p: MeshParams, default_phase: int) -> Mesh:
-    """Stage 'triangulation': one constrained Delaunay triangulation (article §2.8–2.9)."""
-    return triangulate_pslg(
-        pslg,
-        interior,
-        min_angle=p.min_angle,
-        default_phase=default_phase,
-        smoothing=p.smoothing,
-        triangulator=p.triangulator,
-        **_coarsening(p),
-    )
-
-
-def _coarsening(p: MeshParams) -> dict:
-    """`triangulate_pslg`'s coarsening keywords for `p`: with ``coarsen=True`` every vertex
-    the bound does not need may go; with CDT and ``coarsen=False``, the refiner's Steiner
-    points only (CDT refines by circumcentres and adds a third more than Triangle: this takes
-    those the bound does not need back, and every interior point stays a vertex)."""
-    kw = {
-        "coarsen_edge": 2.0 * p.interior_spacing,
-        "thin_factor": p.thin_factor,
-        "coarsen_border": not p.periodic,  # a periodic mesh's sides must match
-    }
-    if p.coarsen:
-        return kw
-    if p.triangulator == "cdt":
-        return {**kw, "keep_interior": True}
-    return {}
-
-
 #: Peak memory per pixel of the whole pipeline with its report (measured: 1.9 GB at 4096²,
 #: about 110 bytes per pixel), and per expected interior point (its share of Triangle's mesh).
 BYTES_PER_PIXEL = 120
@@ -420,11 +210,8 @@ def check_work(shape, p: MeshParams, max_memory: float | None = None) -> int:
             f"thin_radius={p.thin_radius:g} px is larger than the image ({H}x{W}): every part "
             "would be thin; use a radius of a few pixels (default 2)"
         )
-    if p.periodic:  # the morphology runs on the image wrapped by a margin on every side
-        from ._periodic import periodic_margin
-
-        m = periodic_margin(p)
-        H, W = H + 2 * m, W + 2 * m
+    m = domain(p, (H, W)).margin  # periodic: the morphology runs on the image wrapped by m
+    H, W = H + 2 * m, W + 2 * m
     limit = default_max_memory() if max_memory is None else float(max_memory)
     if not limit > 0:
         raise ValueError(f"max_memory must be a positive number of bytes, got {max_memory}")
@@ -457,7 +244,7 @@ def check_work(shape, p: MeshParams, max_memory: float | None = None) -> int:
 
 def _checked(image, params, kwargs, max_memory) -> MeshParams:
     """The parameters, and the work they ask for checked before the image is even copied."""
-    p = _resolve_params(params, kwargs)
+    p = resolve_params(params, kwargs)
     if np.ndim(image) == 2:  # other shapes get their own error from the input checks
         check_work(np.shape(image), p, max_memory)
     return p
@@ -473,212 +260,164 @@ IMAGE_SIDE_FROM = "boundary graph"
 REPORT_IMAGE_SIDE = "report: image side"
 
 
-def _steps(lab, x, p, report, until):
-    """The stages of the one code path: a binary mask is the label image 0/1."""
+def _steps(lab, x, p: MeshParams, report: bool, until: str | None):
+    """The stages of the one code path on a checked image (a binary mask is the label image
+    0/1) and parameters: yields ``(stage, fraction)`` before each, returns the `MeshResult`."""
+    names = _stage_names(report, until)
+    run = _Run(lab, x, p, names)
+    timings: dict = {}
+    clock = time.perf_counter()
+    for k, name in enumerate(names):
+        yield name, k / len(names)
+        # small images: the numpy code, no numba to load (in the work started here too)
+        with image_hint(lab.size):
+            run.starting(name)
+            out = _named(name, getattr(run, name.replace(" ", "_")))
+        now = time.perf_counter()
+        timings[name], clock = now - clock, now
+        run.done.update(out)
+    return run.result(timings)
+
+
+def _stage_names(report: bool, until: str | None) -> tuple:
+    """The stages to run: up to `until` (the report included if it is the last), else every
+    stage, the report if asked."""
     if until is not None and until not in STAGES:
         raise ValueError(f"until must be one of {STAGES}, got {until!r}")
-    names = (
-        STAGES[: STAGES.index(until) + 1]
-        if until is not None
-        else tuple(s for s in STAGES if report or s != "report")
-    )
-    n_stages = len(names)
-    conn = p.connectivity
-    order = label_order(lab)
-    timings: dict = {}
-    done: dict = {}
-    clock = [time.perf_counter()]
+    if until is not None:
+        return STAGES[: STAGES.index(until) + 1]
+    return tuple(s for s in STAGES if report or s != "report")
 
-    def run(name, fn):
-        try:
-            out = fn()
-        except (ValueError, TypeError):
-            raise
-        except Exception as exc:  # name the stage that failed
-            raise StageError(f"stage '{name}' failed: {exc}") from exc
-        now = time.perf_counter()
-        timings[name] = now - clock[0]
-        clock[0] = now
-        return out
 
-    # work that runs in background threads while the main thread goes on with other stages
-    # (each started where the second core is mostly idle): `background` holds its seconds
-    background: dict = {}
-    futures: dict = {}
+def _named(name: str, stage: Callable[[], dict]) -> dict:
+    """Run a stage; an error other than a bad argument names the stage."""
+    try:
+        return stage()
+    except (ValueError, TypeError):
+        raise
+    except Exception as exc:
+        raise StageError(f"stage '{name}' failed: {exc}") from exc
 
-    def start(name, fn):
-        from ._kernels import ContextPool
 
+class _Background:
+    """Work run in background threads while the main thread goes on with the stages (each
+    started where the second core is mostly idle), and its seconds (`MeshResult.background`)."""
+
+    def __init__(self):
+        self.seconds: dict = {}
+        self._futures: dict = {}
+
+    def start(self, name: str, fn: Callable):
         def work():
             t0 = time.perf_counter()
             try:
                 return fn()
             finally:
-                background[name] = time.perf_counter() - t0
+                self.seconds[name] = time.perf_counter() - t0
 
         pool = ContextPool(max_workers=1, thread_name_prefix="morphomesh")
-        futures[name] = pool.submit(work)
+        self._futures[name] = pool.submit(work)
         pool.shutdown(wait=False)
 
-    def fidelity():
-        target = x if x is not None else lab
+    def result(self, name: str):
+        """The work's result (waiting for it), or None if it was not started."""
+        future = self._futures.get(name)
+        return None if future is None else future.result()
+
+
+class _ReportBeside:
+    """The fidelity report, run beside the stages: from `IMAGE_SIDE_FROM` on its checks of the
+    image alone (`ImageSide`, up to `SIDE_BY_SIDE_PIXELS`) in a background thread, while the
+    mesh is built; then, as the last stage, its checks of the mesh against the image."""
+
+    def __init__(self, target, order, p: MeshParams, background: _Background):
+        self.target, self.order, self.p, self.background = target, order, p, background
+        self.overlap = order.ranks.size <= SIDE_BY_SIDE_PIXELS
+
+    def starting(self, name: str):
+        if self.overlap and name == IMAGE_SIDE_FROM:
+            order, conn, periodic = self.order, self.p.connectivity, self.p.periodic
+            self.background.start(
+                REPORT_IMAGE_SIDE, lambda: ImageSide(order, conn, periodic=periodic)
+            )
+
+    def __call__(self, mesh: Mesh) -> dict:
         spent: dict = {}
-        f = futures.get(REPORT_IMAGE_SIDE)
         rep = fidelity_report(
-            done["mesh"], target, connectivity=conn, min_angle_bound=p.min_angle, order=order,
-            image=f.result() if f is not None else None, timings=spent,
+            mesh, self.target, connectivity=self.p.connectivity, min_angle_bound=self.p.min_angle,
+            order=self.order, image=self.background.result(REPORT_IMAGE_SIDE), timings=spent,
         )  # fmt: skip
         return dict(report=rep, report_timings=spent)
 
-    def graph():
-        f = futures.get("boundary graph")
-        g = f.result() if f is not None else boundary_graph(lab, connectivity=conn, order=order)
-        return dict(graph=g)
 
-    def skeletons():
-        found = label_skeletons(order, max_depth=p.max_depth)
-        done["_found"] = found
-        return dict(skeleton=found[0], skeleton_complement=found[1])
+class _Run:
+    """One run of the stages on a checked image: the label order (computed once), the domain
+    the morphology runs on (`_stages.domain`: the image or, periodic, the image wrapped), what
+    each stage made (`done`: the `MeshResult`'s fields) and what the later stages need of the
+    earlier ones. A method per stage (its name with underscores) returns its fields."""
 
-    d = done
-    if p.periodic:
-        table = _periodic_table(lab, order, p, done, fidelity)
-    else:
-        table = {
-            "contour": lambda: dict(contour=label_contour(order.ranks)),
-            "thin zones": lambda: dict(thin=thin_stage(order, d["contour"], p)),
-            "skeletons": skeletons,
-            "boundary graph": graph,
-            "remarkable points": lambda: dict(
-                remarkable=label_remarkable_points(
-                    d["graph"], max_depth=p.max_depth, skeletons_found=d.get("_found")
-                )
-            ),
-            "pslg": lambda: dict(pslg=pslg_stage(d["graph"], d["remarkable"], d["thin"], p)),
-            "interior points": lambda: dict(
-                interior=interior_stage(order, d["pslg"], d["thin"], p)
-            ),
-            "triangulation": lambda: dict(
-                mesh=triangulation_stage(d["pslg"], d["interior"], p, int(order.values[0]))
-            ),
-            "report": fidelity,
-        }
-    from ._kernels import image_hint
+    def __init__(self, lab, x, p: MeshParams, names: tuple):
+        self.lab, self.x, self.p, self.names = lab, x, p, names
+        self.order = label_order(lab)
+        self.dom = domain(p, lab.shape)
+        self.order_w = self.dom.wrapped(self.order)  # the labels the morphology sees
+        self.done: dict = {}
+        self.background = _Background()
+        target = x if x is not None else lab
+        self.reporter = _ReportBeside(target, self.order, p, self.background)
 
-    overlap = "report" in names and lab.size <= SIDE_BY_SIDE_PIXELS
-    for k, name in enumerate(names):
-        yield name, k / n_stages
-        # small images: the numpy code, no numba to load (in the work started here too)
-        with image_hint(lab.size):
-            if name == GRAPH_BESIDE and "boundary graph" in names and not p.periodic:
-                # the boundary graph depends on the image alone: beside the skeletons
-                start("boundary graph", lambda: boundary_graph(lab, connectivity=conn, order=order))
-            if overlap and name == IMAGE_SIDE_FROM:
-                start(REPORT_IMAGE_SIDE, lambda: ImageSide(order, conn, periodic=p.periodic))
-            done.update(run(name, table[name]))
-    for k in [k for k in done if k.startswith("_")]:
-        done.pop(k)
-    timings["total"] = sum(timings.values())
-    fields = {f: None for f in MeshResult.__dataclass_fields__}
-    fields.update(done, labels=lab, mask=x, params=p, timings=timings)
-    fields["report_timings"] = fields["report_timings"] or {}
-    fields["background"] = dict(background)
-    return MeshResult(**fields)
+    def starting(self, name: str):
+        """Start the work that runs beside the stage `name` and those after it."""
+        if name == GRAPH_BESIDE and "boundary graph" in self.names:
+            # the boundary graph depends on the image alone: beside the skeletons
+            order_w, p = self.order_w, self.p
+            self.background.start("boundary graph", lambda: graph_stage(order_w, p))
+        if "report" in self.names:
+            self.reporter.starting(name)
 
+    def contour(self):
+        self.contour_w = contour_stage(self.order_w)
+        return dict(contour=self.dom.tile(self.contour_w))
 
-def periodic_pslg_stage(graph_w, remarkable_w, thin_w: ThinZones, p: MeshParams, shape):
-    """Stage 'pslg' of a periodic tile: the chains of the wrapped image (`graph_w`, with its
-    remarkable points and thin zones) simplified with the tile's sides as seams, then cut to
-    the tile. Returns the tile's PSLG and its `TileCut`."""
-    from . import _periodic as per
+    def thin_zones(self):
+        self.thin_w = thin_stage(self.order_w, self.contour_w, self.p)
+        return dict(thin=self.dom.tile_thin(self.thin_w))
 
-    m = per.periodic_margin(p)
-    lam = min(p.spacing, float(graph_w.n_edges + 2 * (shape[0] + shape[1]) + 2))
-    wrapped = build_pslg(
-        graph_w,
-        remarkable=remarkable_w,
-        thin_contour=thin_w.contour,
-        spacing=p.spacing,
-        thin_factor=p.thin_factor,
-        tolerance=p.tolerance,
-        k_max=p.k_max,
-        seams=per.seams(m, shape),
-    )
-    return per.periodic_pslg(wrapped, m, shape, border_spacing=2.0 * lam)
+    def skeletons(self):
+        self.found = skeletons_stage(self.order_w, self.p)
+        tile = self.dom.tile
+        return dict(skeleton=tile(self.found[0]), skeleton_complement=tile(self.found[1]))
 
+    def boundary_graph(self):
+        graph = self.background.result("boundary graph")
+        return dict(graph=graph if graph is not None else graph_stage(self.order_w, self.p))
 
-def periodic_triangulation_stage(cut, interior, p: MeshParams, default_phase: int) -> Mesh:
-    """Stage 'triangulation' of a periodic tile: `triangulation_stage`, with the sides matched
-    vertex for vertex (`cut`: the `TileCut` or the tile's PSLG; see `triangulate_periodic`)."""
-    from ._periodic import triangulate_periodic
+    def remarkable_points(self):
+        return dict(remarkable=remarkable_stage(self.done["graph"], self.p, self.found))
 
-    return triangulate_periodic(
-        cut,
-        interior,
-        triangulate_pslg,
-        min_angle=p.min_angle,
-        default_phase=default_phase,
-        smoothing=p.smoothing,
-        triangulator=p.triangulator,
-        **_coarsening(p),
-    )
-
-
-def _periodic_table(lab, order, p: MeshParams, d: dict, fidelity):
-    """The stages on a periodic tile: the morphology on the image wrapped around its sides,
-    the PSLG cut to the tile with matching sides, the interior points and the triangulation on
-    the tile (see `_periodic`). The result's contour, thin zones and skeletons are the tile's;
-    its graph and remarkable points are those of the wrapped image (coordinates shifted by
-    ``result.pslg.stats['periodic_margin']``)."""
-    from . import _periodic as per
-
-    m = per.periodic_margin(p)
-    shape = lab.shape
-    lab_w = per.wrap(lab, m)
-    order_w = per.wrapped_order(order, m)
-
-    def contour():
-        d["_contour_w"] = label_contour(order_w.ranks)
-        return dict(contour=per.crop(d["_contour_w"], m, shape))
-
-    def thin():
-        d["_thin_w"] = thin_stage(order_w, d["_contour_w"], p)
-        return dict(thin=per.crop_thin(d["_thin_w"], m, shape))
-
-    def skeletons():
-        found = label_skeletons(order_w, max_depth=p.max_depth)
-        d["_found"] = found
-        return dict(
-            skeleton=per.crop(found[0], m, shape), skeleton_complement=per.crop(found[1], m, shape)
-        )
-
-    def pslg():
-        tile, cut = periodic_pslg_stage(d["graph"], d["remarkable"], d["_thin_w"], p, shape)
-        d["_cut"] = cut
+    def pslg(self):
+        d = self.done
+        tile, self.cut = self.dom.pslg(d["graph"], d["remarkable"], self.thin_w, self.p)
         return dict(pslg=tile)
 
-    def triangulation():
-        return dict(
-            mesh=periodic_triangulation_stage(d["_cut"], d["interior"], p, int(order.values[0]))
-        )
+    def interior_points(self):
+        d = self.done
+        return dict(interior=interior_stage(self.order, d["pslg"], d["thin"], self.p))
 
-    return {
-        "contour": contour,
-        "thin zones": thin,
-        "skeletons": skeletons,
-        "boundary graph": lambda: dict(
-            graph=boundary_graph(lab_w, connectivity=p.connectivity, order=order_w)
-        ),
-        "remarkable points": lambda: dict(
-            remarkable=label_remarkable_points(
-                d["graph"], max_depth=p.max_depth, skeletons_found=d.get("_found")
-            )
-        ),
-        "pslg": pslg,
-        "interior points": lambda: dict(interior=interior_stage(order, d["pslg"], d["thin"], p)),
-        "triangulation": triangulation,
-        "report": fidelity,
-    }
+    def triangulation(self):
+        phase = int(self.order.values[0])  # the label of an image of one label
+        return dict(mesh=self.dom.triangulation(self.cut, self.done["interior"], self.p, phase))
+
+    def report(self):
+        return self.reporter(self.done["mesh"])
+
+    def result(self, timings: dict) -> MeshResult:
+        timings["total"] = sum(timings.values())
+        fields = {f: None for f in MeshResult.__dataclass_fields__}
+        fields.update(self.done, labels=self.lab, mask=self.x, params=self.p, timings=timings)
+        fields["report_timings"] = fields["report_timings"] or {}
+        fields["background"] = dict(self.background.seconds)
+        return MeshResult(**fields)
 
 
 def _drive(steps, progress) -> MeshResult:
@@ -739,38 +478,47 @@ def mesh_labels(
     thin_radius : float
         r, radius of the opening that finds thin zones (parts narrower than about 2r).
     thin_factor : float
-        f: contour and interior points are f times denser in thin zones.
+        f: the contour and the interior points are f times denser in thin zones (the article
+        uses 2).
     tolerance : float
-        Largest distance from a boundary segment to the inter-pixel boundary (0.75 to 1.5 px).
+        Largest distance from a boundary segment to the inter-pixel boundary and to the contour
+        pixel centres it passes (0.75 to 1.5 px; below 1 keeps the Hausdorff distances under 1
+        px).
     k_max : float
         Largest ratio of geodesic to Euclidean length of a contour segment.
     min_angle : float
         Quality bound of the triangulation (degrees, at most 33; 0 for none).
     connectivity : {1, 2}
-        The rule at two-label saddles (2: X 8-connected and Xᶜ 4-connected).
+        The rule at two-label saddles: 2, X 8-connected and Xᶜ 4-connected; 1, the opposite.
     avoid_factor : float
         β: interior points stay β × their spacing away from the boundary segments.
     max_depth : float
         Skeleton end points deeper than this (px) are not remarkable.
     smoothing : int
-        Rounds of guarded smoothing of the free vertices after triangulation.
+        Rounds of guarded smoothing of the free vertices after triangulation (see
+        `triangulate_pslg`). The default 3 raises the median smallest angle by about 4°, past
+        45°; 0 keeps the article's point process alone.
     seed : int
         Seed of the hit-and-run walks (same seed, same mesh).
     triangulator : {'triangle', 'cdt'}
-        Shewchuk's Triangle (free for non-commercial use) or CDT (MPL-2.0, free for
-        commercial use; its Steiner points that the quality bound does not need are removed
-        after refinement: 0.99–1.08× Triangle's count, in 4–9× its time).
+        'triangle' (Shewchuk's Triangle, free for non-commercial use only) or 'cdt' (the CDT
+        library through pythoncdt, MPL-2.0: free for commercial use). CDT refines by
+        circumcentres, which adds more Steiner points than Triangle's off-centres; those the
+        quality bound does not need are then removed (as `coarsen` does, but every interior
+        point stays), for 0.99–1.08× Triangle's count, in 4–9× its time.
     periodic : bool
         Take the image as one tile of a periodic medium (a representative volume element): the
-        morphology wraps around the sides, and the mesh is periodic: every vertex on a side
-        has a partner at the same place on the opposite side (``mesh.periodic_pairs``), and
-        each label's components are those of the image on the torus.
+        morphology wraps around the sides, and the mesh is periodic: every vertex on a side has
+        a partner at the same place on the opposite side (``mesh.periodic_pairs``), and each
+        label's components are those of the image on the torus.
     coarsen : bool
-        Remove the vertices the quality bound does not need after refinement (no angle under
-        `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
-        interface segment merged): 8–14 % fewer triangles with Triangle, 1–6 % with CDT
-        (whose extra Steiner points go anyway), for about 0.6 s at 2048². Off by default:
-        every interior point is then a vertex.
+        After refinement, remove the vertices that the quality bound does not need (interior
+        points, Steiner points, and those on interface segments or the border, whose two pieces
+        then merge), while every angle stays above `min_angle` and no new edge is longer than 2θ
+        (2θ/f in thin zones): 8–14 % fewer triangles with Triangle, 1–6 % with CDT (whose extra
+        Steiner points go anyway), the boundary the same set of points (see `triangulate_pslg`).
+        It costs about 0.6 s at 2048², so it is off by default; off, every interior point is a
+        mesh vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.
@@ -799,7 +547,7 @@ def mesh_labels(
     >>> sorted(np.unique(result.mesh.phase).tolist()), result.report.ok
     ([0, 3, 7], True)
     """
-    p = _explicit_params(params, locals())
+    p = explicit_params(params, locals())
     steps = mesh_labels_steps(labels, params=p, report=report, until=until, max_memory=max_memory)
     return _drive(steps, progress)
 
@@ -847,38 +595,47 @@ def mesh_image(
     thin_radius : float
         r, radius of the opening that finds thin zones (parts narrower than about 2r).
     thin_factor : float
-        f: contour and interior points are f times denser in thin zones.
+        f: the contour and the interior points are f times denser in thin zones (the article
+        uses 2).
     tolerance : float
-        Largest distance from a boundary segment to the inter-pixel boundary (0.75 to 1.5 px).
+        Largest distance from a boundary segment to the inter-pixel boundary and to the contour
+        pixel centres it passes (0.75 to 1.5 px; below 1 keeps the Hausdorff distances under 1
+        px).
     k_max : float
         Largest ratio of geodesic to Euclidean length of a contour segment.
     min_angle : float
         Quality bound of the triangulation (degrees, at most 33; 0 for none).
     connectivity : {1, 2}
-        The rule at two-label saddles (2: X 8-connected and Xᶜ 4-connected).
+        The rule at two-label saddles: 2, X 8-connected and Xᶜ 4-connected; 1, the opposite.
     avoid_factor : float
         β: interior points stay β × their spacing away from the boundary segments.
     max_depth : float
         Skeleton end points deeper than this (px) are not remarkable.
     smoothing : int
-        Rounds of guarded smoothing of the free vertices after triangulation.
+        Rounds of guarded smoothing of the free vertices after triangulation (see
+        `triangulate_pslg`). The default 3 raises the median smallest angle by about 4°, past
+        45°; 0 keeps the article's point process alone.
     seed : int
         Seed of the hit-and-run walks (same seed, same mesh).
     triangulator : {'triangle', 'cdt'}
-        Shewchuk's Triangle (free for non-commercial use) or CDT (MPL-2.0, free for
-        commercial use; its Steiner points that the quality bound does not need are removed
-        after refinement: 0.99–1.08× Triangle's count, in 4–9× its time).
+        'triangle' (Shewchuk's Triangle, free for non-commercial use only) or 'cdt' (the CDT
+        library through pythoncdt, MPL-2.0: free for commercial use). CDT refines by
+        circumcentres, which adds more Steiner points than Triangle's off-centres; those the
+        quality bound does not need are then removed (as `coarsen` does, but every interior
+        point stays), for 0.99–1.08× Triangle's count, in 4–9× its time.
     periodic : bool
         Take the image as one tile of a periodic medium (a representative volume element): the
-        morphology wraps around the sides, and the mesh is periodic: every vertex on a side
-        has a partner at the same place on the opposite side (``mesh.periodic_pairs``), and
-        each label's components are those of the image on the torus.
+        morphology wraps around the sides, and the mesh is periodic: every vertex on a side has
+        a partner at the same place on the opposite side (``mesh.periodic_pairs``), and each
+        label's components are those of the image on the torus.
     coarsen : bool
-        Remove the vertices the quality bound does not need after refinement (no angle under
-        `min_angle`, no new edge over 2θ; the boundary the same set of points, pieces of an
-        interface segment merged): 8–14 % fewer triangles with Triangle, 1–6 % with CDT
-        (whose extra Steiner points go anyway), for about 0.6 s at 2048². Off by default:
-        every interior point is then a vertex.
+        After refinement, remove the vertices that the quality bound does not need (interior
+        points, Steiner points, and those on interface segments or the border, whose two pieces
+        then merge), while every angle stays above `min_angle` and no new edge is longer than 2θ
+        (2θ/f in thin zones): 8–14 % fewer triangles with Triangle, 1–6 % with CDT (whose extra
+        Steiner points go anyway), the boundary the same set of points (see `triangulate_pslg`).
+        It costs about 0.6 s at 2048², so it is off by default; off, every interior point is a
+        mesh vertex.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.
@@ -908,7 +665,7 @@ def mesh_image(
     >>> result.report.topology["match"], result.report.hausdorff_interpixel <= 1
     (True, True)
     """
-    p = _explicit_params(params, locals())
+    p = explicit_params(params, locals())
     steps = mesh_image_steps(
         mask, params=p, report=report, threshold=threshold, until=until, max_memory=max_memory
     )

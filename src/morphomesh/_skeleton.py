@@ -340,7 +340,12 @@ def _band_skeleton(region: np.ndarray, width: float) -> np.ndarray:
 
 def _depth(max_depth, shape) -> float:
     """`max_depth`, checked, and at most the image diagonal (no end point lies deeper)."""
-    return min(check_positive(max_depth, "max_depth"), math.hypot(shape[0], shape[1]) + 1.0)
+    return clamped_depth(check_positive(max_depth, "max_depth"), shape)
+
+
+def clamped_depth(depth: float, shape) -> float:
+    """A checked `max_depth`, at most the diagonal of an image of `shape`."""
+    return min(depth, math.hypot(shape[0], shape[1]) + 1.0)
 
 
 def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
@@ -365,38 +370,55 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
         Per label: the end points (K, 2) int64, where their branches leave the set (K, 2),
         and whether each comes from the complement's skeleton.
     """
-    from ._kernels import ContextPool
+    return _label_skeletons(order, _depth(max_depth, order.ranks.shape))
 
+
+def _label_skeletons(order: LabelOrder, depth: float):
+    """`label_skeletons` of a checked depth (`clamped_depth`)."""
     R = order.ranks
     H, W = R.shape
     L = order.n_labels
-    depth = _depth(max_depth, (H, W))
     band = 2 * depth + 4
-    skel = np.zeros((H, W), bool)
-    skel_c = np.zeros((H, W), bool)
-    found = []
     if L < 2:
-        return skel, skel_c, found
+        return np.zeros((H, W), bool), np.zeros((H, W), bool), []
     if L == 2:
-        x = R == 1
+        return _two_label_skeletons(R, depth, band)
+    return _each_label_skeletons(R, L, depth, band)
 
-        def phase(region):
-            """The phase's band skeleton, its end points and their branch tips."""
-            sk = _band_skeleton(region, band)
-            e = np.argwhere(end_points(sk))
-            return sk, e, _branch_tip(sk, region, e, depth)
 
-        with ContextPool(max_workers=2) as pool:
-            (sx, ex, tx), (sc, ec, tc) = pool.map(phase, (x, ~x))
-        skel |= sx | sc
-        skel_c |= sx | sc
-        tips = np.concatenate([tx, tc])
-        ends = np.concatenate([ex, ec]).astype(np.int64)
-        is_exo = np.r_[np.zeros(len(ex), bool), np.ones(len(ec), bool)]
-        found.append((1, ends, tips, is_exo))
-        return skel, skel_c, found
-    # S(ℓ) lies inside ℓ: each label is thinned on its bounding box, restricted to the band
-    # (the chessboard distance to another label, one transform for all labels)
+def _two_label_skeletons(R: np.ndarray, depth: float, band: float):
+    """Two labels: the band skeletons of X and Xᶜ side by side, their end points and branch
+    tips."""
+    from ._kernels import ContextPool
+
+    x = R == 1
+
+    def phase(region):
+        """The phase's band skeleton, its end points and their branch tips."""
+        sk = _band_skeleton(region, band)
+        e = np.argwhere(end_points(sk))
+        return sk, e, _branch_tip(sk, region, e, depth)
+
+    with ContextPool(max_workers=2) as pool:
+        (sx, ex, tx), (sc, ec, tc) = pool.map(phase, (x, ~x))
+    skel = np.zeros(R.shape, bool)
+    skel_c = np.zeros(R.shape, bool)
+    skel |= sx | sc
+    skel_c |= sx | sc
+    tips = np.concatenate([tx, tc])
+    ends = np.concatenate([ex, ec]).astype(np.int64)
+    is_exo = np.r_[np.zeros(len(ex), bool), np.ones(len(ec), bool)]
+    return skel, skel_c, [(1, ends, tips, is_exo)]
+
+
+def _each_label_skeletons(R: np.ndarray, L: int, depth: float, band: float):
+    """More labels: S(ℓ) lies inside ℓ, so each label is thinned on its bounding box,
+    restricted to the band (the chessboard distance to another label, one transform for all
+    labels); then the end points and branch tips of all labels at once (a neighbour counts if
+    of the same label)."""
+    from ._kernels import ContextPool
+
+    skel = np.zeros(R.shape, bool)
     contour8 = _differs_within(R, np.ones((3, 3), bool))
     # chessboard distance < band: within ceil(band) - 1 of the contour (a square dilation)
     near = np.ones(R.shape, bool)
@@ -418,12 +440,12 @@ def label_skeletons(order: LabelOrder, *, max_depth: float = 4.0):
         for out in pool.map(one, range(L)):
             if out is not None:
                 skel[out[0]] |= out[1]
-    # end points and branch tips of all labels at once (a neighbour counts if of the same label)
     ends = np.argwhere(end_points(skel, labels=R))
     rank = R[ends[:, 0], ends[:, 1]].astype(np.int64)
     tips = _branch_tip(skel, None, ends, depth, ranks=R)
     order_k = np.argsort(rank, kind="stable")
     bounds = np.searchsorted(rank[order_k], np.arange(L + 1))
+    found = []
     for k in range(L):
         sel = order_k[bounds[k] : bounds[k + 1]]
         if len(sel):
@@ -460,9 +482,15 @@ def label_remarkable_points(
     """
     depth = _depth(max_depth, graph.shape)
     cusp = check_positive(cusp_angle, "cusp_angle")
+    return _label_remarkable_points(graph, depth, cusp, skeletons_found)
+
+
+def _label_remarkable_points(graph: BoundaryGraph, depth: float, cusp: float,
+                             skeletons_found=None) -> RemarkablePoints:  # fmt: skip
+    """`label_remarkable_points` of a checked depth (`clamped_depth`) and cusp angle."""
     if skeletons_found is None:
-        skeletons_found = label_skeletons(
-            LabelOrder(values=graph.values, ranks=graph.ranks), max_depth=depth
+        skeletons_found = _label_skeletons(
+            LabelOrder(values=graph.values, ranks=graph.ranks), depth
         )
     found = skeletons_found[2]
     E = graph.n_edges

@@ -22,10 +22,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import _pipeline as pl
-from .._graph import boundary_graph, label_order
-from .._morphology import inner_gradient, label_contour, outer_gradient
-from .._pipeline import MeshParams, mesh_image_steps, mesh_labels_steps
+from .. import _stages as st
+from .._labels import label_contour, label_order
+from .._morphology import inner_gradient, outer_gradient
+from .._params import MeshParams
+from .._pipeline import mesh_image_steps, mesh_labels_steps
 from .._skeleton import skeleton
 from . import _convert as cv
 
@@ -57,21 +58,14 @@ def stage_params(upstream: MeshParams, stage: str, values: dict) -> MeshParams:
     return replace(upstream, **values)
 
 
-def _ranks_and_thin(lab, p: MeshParams):
+def _morphology(lab, p: MeshParams):
+    """The domain of the segmentation `lab` (the image, or a periodic tile's wrapped image),
+    its label order, the order the morphology sees and the thin zones there, as
+    `mesh_labels` computes them."""
+    dom = st.domain(p, np.shape(lab))
     order = label_order(lab)
-    contour = label_contour(order.ranks)
-    return order, pl.thin_stage(order, contour, p)
-
-
-def _wrapped(lab, p: MeshParams):
-    """For a periodic tile: the margin, the tile's label order, and the order and thin zones of
-    the wrapped image (as `mesh_labels(..., periodic=True)` computes them)."""
-    from .. import _periodic as per
-
-    m = per.periodic_margin(p)
-    order = label_order(lab)
-    order_w = per.wrapped_order(order, m)
-    return m, order, order_w, pl.thin_stage(order_w, label_contour(order_w.ranks), p)
+    order_w = dom.wrapped(order)
+    return dom, order, order_w, st.thin_stage(order_w, st.contour_stage(order_w), p)
 
 
 def _labels(data, is_labels):
@@ -131,13 +125,9 @@ def skeletons_stage(data, is_labels, *, base, meta):
 def remarkable_stage(data, is_labels, *, params: MeshParams, base, meta, segmentation):
     """Segmentation → remarkable points (the core pipeline up to that stage)."""
     res = yield from _core_until(data, is_labels, "remarkable points", params)
-    if params.periodic:  # found on the wrapped image: the tile's, in its coordinates
-        from .._periodic import periodic_margin
-
-        res = replace(
-            res,
-            remarkable=cv.tile_remarkable(res.remarkable, periodic_margin(params), np.shape(data)),
-        )
+    # found on the image the morphology saw (a periodic tile's wrapped image): the tile's
+    margin = st.domain(params, np.shape(data)).margin
+    res = replace(res, remarkable=cv.tile_remarkable(res.remarkable, margin, np.shape(data)))
     chain = cv.chain_metadata(
         "remarkable points", params.to_dict(), segmentation, {"segmentation": segmentation["layer"]}
     )
@@ -165,25 +155,14 @@ def pslg_stage(
     """
     lab = _labels(data, is_labels)
     yield "contour"
-    if params.periodic:  # the chains of the wrapped image, cut to the tile (see `_periodic`)
-        from .._periodic import wrap
-
-        m, _, order_w, thin_w = _wrapped(lab, params)
-        yield "boundary graph"
-        graph = boundary_graph(wrap(lab, m), connectivity=params.connectivity, order=order_w)
-        points = np.asarray(points, dtype=np.float64).reshape(-1, 2) + m
-        features = cv.shifted_origins(features, m)
-    else:
-        order, thin = _ranks_and_thin(lab, params)
-        yield "boundary graph"
-        graph = boundary_graph(lab, connectivity=params.connectivity, order=order)
+    dom, _, order_w, thin_w = _morphology(lab, params)
+    yield "boundary graph"
+    graph = st.graph_stage(order_w, params)  # periodic: the chains of the wrapped image
+    points, features = cv.shifted_points(points, features, dom.margin)
     yield "remarkable points"
     rem, info = cv.remarkable_from_points(points, features, graph)
     yield "pslg"
-    if params.periodic:
-        pslg, _ = pl.periodic_pslg_stage(graph, rem, thin_w, params, np.shape(lab))
-    else:
-        pslg = pl.pslg_stage(graph, rem, thin, params)
+    pslg, _ = dom.pslg(graph, rem, thin_w, params)
     chain = cv.chain_metadata("pslg", params.to_dict(), segmentation, sources, edited)
     chain["remarkable"] = info
     msg = f"PSLG: {len(pslg.vertices)} vertices, {len(pslg.segments)} segments"
@@ -207,16 +186,11 @@ def interior_stage(
         )
     lab = _labels(data, is_labels)
     yield "contour"
-    if params.periodic:  # the thin zones of the wrapped image, on the tile
-        from .._periodic import crop_thin
-
-        m, order, _, thin_w = _wrapped(lab, params)
-        thin = crop_thin(thin_w, m, np.shape(lab))
-    else:
-        order, thin = _ranks_and_thin(lab, params)
+    dom, order, _, thin_w = _morphology(lab, params)
+    thin = dom.tile_thin(thin_w)  # periodic: the thin zones of the wrapped image, on the tile
     yield "thin zones"
     yield "interior points"
-    interior = pl.interior_stage(order, pslg, thin, params)
+    interior = st.interior_stage(order, pslg, thin, params)
     chain = cv.chain_metadata("interior points", params.to_dict(), segmentation, sources, edited)
     chain["pslg_key"] = cv.fingerprint(pslg.vertices)
     return [cv.interior_tuple(interior, base, meta, chain=chain)], (
@@ -238,10 +212,8 @@ def triangulation_stage(
 ):
     """PSLG (as edited) + interior points (as edited) → the mesh."""
     yield "triangulation"
-    if params.periodic:  # the sides matched vertex for vertex (see `_periodic`)
-        mesh = pl.periodic_triangulation_stage(pslg, interior, params, int(pslg.values[0]))
-    else:
-        mesh = pl.triangulation_stage(pslg, interior, params, int(pslg.values[0]))
+    dom = st.domain(params, pslg.shape)  # periodic: the sides matched vertex for vertex
+    mesh = dom.triangulation(pslg, interior, params, int(pslg.values[0]))
     chain = cv.chain_metadata("triangulation", params.to_dict(), segmentation, sources, edited)
     chain["pslg_key"] = cv.fingerprint(pslg.vertices)
     msg = f"mesh: {mesh.n_triangles} triangles, {mesh.n_points} points"

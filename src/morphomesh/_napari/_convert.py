@@ -413,7 +413,9 @@ def _tile_remarkable(result):
 
 def tile_remarkable(rem, m: int, shape):
     """Remarkable points of the image wrapped by `m` pixels, shifted back onto the tile of
-    `shape`: those on the tile."""
+    `shape`: those on the tile (all of them, as they are, for m = 0)."""
+    if not m:
+        return rem
     H, W = shape
     pos = rem.position - m
     keep = np.all((pos >= -0.5) & (pos <= np.array([H, W]) - 0.5), axis=1)
@@ -498,6 +500,14 @@ def _column(features, name, n):
         return None
     col = np.asarray(features[name])
     return col if len(col) == n else None
+
+
+def shifted_points(points, features, m: int):
+    """A remarkable-points layer's data and features moved by `m` pixels into the wrapped
+    image of a periodic tile (`shifted_origins`); as they are for m = 0."""
+    if not m:
+        return points, features
+    return np.asarray(points, dtype=np.float64).reshape(-1, 2) + m, shifted_origins(features, m)
 
 
 def shifted_origins(features, m: int):
