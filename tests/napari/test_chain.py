@@ -9,7 +9,8 @@ import pytest
 
 import morphomesh
 from morphomesh._napari import _convert as cv
-from morphomesh._napari import _widgets as w
+from morphomesh._napari import _forms, _mesh_widget
+from morphomesh._napari import _stage_widgets as w
 from morphomesh._skeleton import RemarkablePoints
 
 SCALE, TRANSLATE = (0.5, 0.5), (3.0, -2.0)
@@ -20,6 +21,7 @@ def no_stage_error(monkeypatch):
     """A stage that fails in its worker shows an error: here it fails the test."""
     shown = []
     monkeypatch.setattr(w, "show_error", shown.append)
+    monkeypatch.setattr(_mesh_widget, "show_error", shown.append)
     yield
     assert not shown, shown
 
@@ -204,7 +206,7 @@ def test_connectivity_set_once_reaches_the_pslg(make_napari_viewer, qtbot):
     mask[15:25, 15:25] = True
     seg = viewer.add_labels(mask.astype(np.uint8), name="sq")
     assert "connectivity" not in [wd.name for wd in w.pslg_widget()]
-    for choice, conn in w._CONNECTIVITY.items():
+    for choice, conn in _forms.CONNECTIVITY.items():
         chain(qtbot, viewer, seg, rem={"connectivity": choice}, upto="pslg")
         ref = morphomesh.mesh_image(mask, report=False, connectivity=conn, until="pslg")
         assert np.array_equal(pslg_of(viewer, "sq").vertices, ref.pslg.vertices)
@@ -347,7 +349,7 @@ def test_one_click_layers_chain_too(make_napari_viewer, qtbot):
     viewer = make_napari_viewer()
     mask = morphomesh.article_shape()
     seg = viewer.add_labels(mask.astype(np.uint8), name="seg")
-    widget = w.MeshWidget(viewer)
+    widget = _mesh_widget.MeshWidget(viewer)
     widget._layer.value = seg
     widget._params["tolerance"].value = 0.8
     widget.run()
@@ -368,7 +370,7 @@ def test_periodic_layers_chain_to_the_same_periodic_mesh(make_napari_viewer, qtb
         (yy - 30) ** 2 + (xx - 40) ** 2 < 8**2
     )
     seg = viewer.add_labels(mask.astype(np.uint8), name="seg")
-    widget = w.MeshWidget(viewer)
+    widget = _mesh_widget.MeshWidget(viewer)
     widget._layer.value = seg
     widget._periodic.value = True
     widget.run()

@@ -3,6 +3,7 @@ import pytest
 
 import morphomesh
 from morphomesh._napari import _convert as cv
+from morphomesh._napari import _forms, _mesh_widget, _properties_widget
 from morphomesh._napari import _widgets as w
 
 WIDGETS = [
@@ -189,7 +190,7 @@ def test_mesh_widget_runs_off_the_gui_thread(viewer_with_sample, qtbot):
 def test_errors_reach_the_user(viewer_with_sample, qtbot, monkeypatch):
     viewer, layer, mask = viewer_with_sample
     shown = []
-    monkeypatch.setattr(w, "show_error", lambda msg: shown.append(msg))
+    monkeypatch.setattr(_mesh_widget, "show_error", lambda msg: shown.append(msg))
     widget = w.MeshWidget(viewer)
     pts = viewer.add_points(np.zeros((2, 2)), name="pts")
     widget._layer.value = pts
@@ -200,8 +201,8 @@ def test_errors_reach_the_user(viewer_with_sample, qtbot, monkeypatch):
         yield "contour", 0.0
         raise morphomesh.StageError("stage 'pslg' failed: boom")
 
-    monkeypatch.setattr(w, "mesh_image_steps", broken)
-    monkeypatch.setattr(w, "mesh_labels_steps", broken)
+    monkeypatch.setattr(_mesh_widget, "mesh_image_steps", broken)
+    monkeypatch.setattr(_mesh_widget, "mesh_labels_steps", broken)
     widget._layer.value = layer
     assert widget.run() is not None
     qtbot.waitUntil(lambda: not widget.running, timeout=60_000)
@@ -214,7 +215,7 @@ def test_screenshot_shows_the_mesh_over_the_image(make_napari_viewer):
     mask = morphomesh.article_shape()
     viewer.add_labels(mask.astype(np.uint8), name="seg")
     res = morphomesh.mesh_image(mask, report=False)
-    w.replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {})])
+    _forms.replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {})])
     viewer.reset_view()
     shot = viewer.screenshot(canvas_only=True, flash=False)
     assert shot.ndim == 3 and shot.shape[2] == 4
@@ -230,7 +231,7 @@ def test_mesh_layer_writer_and_reader(make_napari_viewer, tmp_path):
     viewer = make_napari_viewer()
     mask = morphomesh.article_shape()
     res = morphomesh.mesh_image(mask, report=False)
-    w.replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {"scale": (0.5, 0.5)})])
+    _forms.replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {"scale": (0.5, 0.5)})])
     layer = viewer.layers["seg mesh"]
     out = tmp_path / "m.msh"
     written = layer.save(str(out), plugin="morphomesh")
@@ -343,7 +344,7 @@ def test_periodic_mesh_then_effective_properties_give_the_laminate_means(
 
     # a mesh that is not periodic: periodic off by default, and refused if asked for
     shown = []
-    monkeypatch.setattr(w, "show_error", lambda msg: shown.append(msg))
+    monkeypatch.setattr(_properties_widget, "show_error", lambda msg: shown.append(msg))
     plain = morphomesh.mesh_image(m.astype(bool), report=False).mesh
     data, meta, _ = cv.mesh_surface_tuple(plain, "window", {})
     viewer.add_surface(data, **meta)

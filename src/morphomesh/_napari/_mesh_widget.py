@@ -1,0 +1,202 @@
+"""The whole pipeline in one widget (`MeshWidget`), its fields made from `MeshParams`.
+
+Annotations are real types (no ``from __future__ import annotations``): magicgui reads them at
+run time.
+"""
+
+import napari
+from magicgui.widgets import (
+    CheckBox,
+    ComboBox,
+    Container,
+    FloatSpinBox,
+    Label,
+    ProgressBar,
+    PushButton,
+    TextEdit,
+    create_widget,
+)
+from napari.layers import Layer
+from napari.utils.notifications import show_error, show_info
+
+from .. import MeshParams, mesh_image_steps, mesh_labels_steps
+from . import _convert as cv
+from ._forms import (
+    CONNECTIVITY,
+    MODES,
+    field_arg,
+    layer_colours,
+    read_layer,
+    replace_layers,
+    segmentation_info,
+)
+
+
+class MeshWidget(Container):
+    """The whole pipeline in one widget, run off the GUI thread with a progress bar per stage.
+
+    Adds every stage's layer over the input and shows the fidelity report (Hausdorff
+    distances, topology, element count, angle quality). A failure is shown as a napari
+    notification naming the stage. The remarkable points, PSLG and interior points layers carry
+    the chain metadata, so the stage widgets can take over from them (edit the interior points,
+    triangulate again).
+    """
+
+    def __init__(self, napari_viewer: napari.viewer.Viewer):
+        super().__init__(labels=True)
+        viewer = napari_viewer
+        self._viewer = viewer
+        self.worker = None
+        self.result = None
+        self.running = False
+        self._layer = create_widget(annotation=Layer, label="segmentation")
+        self._params = {
+            name: _form(name)
+            for name in (
+                "spacing",
+                "interior_spacing",
+                "thin_radius",
+                "thin_factor",
+                "tolerance",
+                "min_angle",
+                "smoothing",
+                "seed",
+            )
+        }
+        self._connectivity = _form("connectivity")
+        self._triangulator = _form("triangulator")
+        self._periodic = _form("periodic")
+        self._coarsen = _form("coarsen")
+        self._mode = ComboBox(
+            choices=MODES,
+            value=cv.EACH_LABEL,
+            label="labels",
+            tooltip="a Labels layer: mesh each label as its own region, or foreground "
+            "(label > 0) vs background",
+        )
+        self._otsu = CheckBox(value=True, label="otsu (grey images)")
+        self._threshold = FloatSpinBox(value=0.5, min=-1e9, max=1e9, label="threshold")
+        self._shapes = CheckBox(value=False, label="triangles as shapes")
+        self._button = PushButton(text="Mesh segmentation")
+        self._progress = ProgressBar(value=0, min=0, max=100, label="progress")
+        self._stage = Label(value="", label="stage")
+        self._report = TextEdit(value="", label="report")
+        self._report.native.setReadOnly(True)
+        self.extend(
+            [
+                self._layer,
+                *self._params.values(),
+                self._connectivity,
+                self._triangulator,
+                self._periodic,
+                self._coarsen,
+                self._mode,
+                self._otsu,
+                self._threshold,
+                self._shapes,
+                self._button,
+                self._progress,
+                self._stage,
+                self._report,
+            ]
+        )
+        self._button.changed.connect(self.run)
+        self._layer.changed.connect(self._on_layer)
+        self._on_layer()
+        viewer.layers.events.inserted.connect(self._layer.reset_choices)
+        viewer.layers.events.removed.connect(self._layer.reset_choices)
+
+    def _on_layer(self, *_):
+        """Otsu is for grey Image layers: off for a Labels layer."""
+        layer = self._layer.value
+        self._otsu.value = type(layer).__name__ != "Labels"
+
+    def params(self) -> MeshParams:
+        """The parameters as set in the widget."""
+        values = {k: w.value for k, w in self._params.items()}
+        values["connectivity"] = CONNECTIVITY[self._connectivity.value]
+        values["triangulator"] = self._triangulator.value
+        values["periodic"] = bool(self._periodic.value)
+        values["coarsen"] = bool(self._coarsen.value)
+        return MeshParams(**values)
+
+    def run(self, *_):
+        """Start the pipeline in a worker thread; returns the worker (None on bad input)."""
+        from napari.qt.threading import create_worker
+
+        layer = self._layer.value
+        try:
+            data, is_labels = read_layer(
+                layer, self._otsu.value, self._threshold.value, self._mode.value
+            )
+            params = self.params()
+        except (ValueError, TypeError) as exc:
+            self._fail(exc)
+            return None
+        self._base = layer.name
+        self._meta = cv.layer_meta(layer)
+        self._seg_info = segmentation_info(
+            layer, data, self._mode.value, self._otsu.value, self._threshold.value
+        )
+        self._button.enabled = False
+        self._progress.value = 0
+        self._report.value = ""
+        self.running = True
+        self._layer_obj = layer
+        self.worker = create_worker(
+            mesh_labels_steps if is_labels else mesh_image_steps,
+            data,
+            params=params,
+            _connect={
+                "yielded": self._on_progress,
+                "returned": self._on_done,
+                "errored": self._fail,  # handled here: not re-raised in the event loop
+                "finished": self._on_finished,
+            },
+        )
+        return self.worker
+
+    def _on_progress(self, step):
+        stage, fraction = step
+        self._stage.value = stage
+        self._progress.value = int(round(100 * fraction))
+
+    def _on_done(self, result):
+        self.result = result
+        replace_layers(
+            self._viewer,
+            cv.result_tuples(
+                result,
+                self._base,
+                self._meta,
+                with_shapes=self._shapes.value,
+                colours=layer_colours(self._layer_obj, result.mesh.phase),
+                segmentation=self._seg_info,
+            ),
+        )
+        self._progress.value = 100
+        self._stage.value = "done"
+        self._report.value = result.report.summary()
+        show_info(
+            f"morphomesh: {result.mesh.n_triangles} triangles; "
+            f"{'all checks pass' if result.report.ok else 'some checks FAILED'}"
+        )
+
+    def _fail(self, exc):
+        self._stage.value = "failed"
+        self._report.value = f"{type(exc).__name__}: {exc}"
+        show_error(f"morphomesh: {exc}")
+
+    def _on_finished(self):
+        self._button.enabled = True
+        self.running = False
+
+
+def _form(name: str):
+    """The magicgui widget of the `MeshParams` field `name`: its default, range or choices,
+    and its description as the tooltip."""
+    a = field_arg(name)
+    gui = dict(a.gui)
+    label = gui.pop("label", name.replace("_", " "))
+    return create_widget(value=a.default, annotation=a.kind, label=label,
+                         options=dict(gui, tooltip=a.doc))  # fmt: skip

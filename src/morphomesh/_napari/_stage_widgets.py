@@ -1,0 +1,456 @@
+"""The stage widgets, one per stage of the method, all made by one factory (`_stage_widget`).
+
+Each stage widget is a thin magicgui function of the previous stage's layers:
+
+* contour, thin zones, skeletons, remarkable points: the segmentation (a Labels layer label by
+  label, or as foreground vs background; an Image layer thresholded) → Labels / Points layers;
+* PSLG: the segmentation + a Points layer of remarkable points → a Shapes layer of the PSLG;
+* interior points: the segmentation + the PSLG (Shapes) → a Points layer;
+* triangulation: the PSLG (Shapes) + a Points layer of interior points → a Surface layer.
+
+Any of those layers can be edited by hand before the next stage. Each widget sets its own
+parameters (their defaults, ranges and descriptions are `MeshParams`'); the others come from
+its input layer's ``metadata["morphomesh"]`` (see `_chain`). The widget reads the layers on
+the GUI thread, then the core runs in a napari worker thread with a progress bar (`_chain`
+holds the stage generators); the layers it returns have names derived from the segmentation
+and replace those of the same name, so a re-run updates them. Every layer inherits the
+input's scale and translate. No algorithm lives here.
+
+Annotations are real types (no ``from __future__ import annotations``): magicgui reads them at
+run time.
+"""
+
+import inspect
+import textwrap
+from dataclasses import replace
+from typing import NamedTuple
+
+import napari
+import numpy as np
+from magicgui import magic_factory
+from magicgui.widgets import Label
+from napari.layers import Layer, Points, Shapes
+from napari.qt.threading import GeneratorWorker, WorkerBase, create_worker
+from napari.utils.notifications import show_error, show_info, show_warning
+
+from .._params import MeshParams
+from . import _chain
+from . import _convert as cv
+from ._forms import (
+    MODES,
+    field_arg,
+    form_value,
+    input_arg,
+    layer_colours,
+    option_arg,
+    read_layer,
+    read_segmentation,
+    replace_layers,
+    segmentation_info,
+)
+
+__all__ = [
+    "contour_widget",
+    "interior_points_widget",
+    "pslg_widget",
+    "remarkable_points_widget",
+    "skeletons_widget",
+    "thin_zones_widget",
+    "triangulation_widget",
+]
+
+
+def _drive(gen):
+    return (yield from gen)
+
+
+def _worker(viewer, gen, stage: str) -> GeneratorWorker:
+    """A worker (not started: the widget starts it, see `_init_stage`) running a stage
+    generator of `_chain`, with a progress bar; its layers replace those of the same name."""
+
+    def returned(out):
+        tuples, message = out
+        replace_layers(viewer, tuples)
+        if message:
+            show_info(f"morphomesh: {message}")
+
+    def errored(exc):
+        show_error(f"morphomesh, stage '{stage}': {exc}")
+
+    return create_worker(
+        _drive,
+        gen,
+        _start_thread=False,
+        _progress={"total": _chain.N_STEPS[stage], "desc": f"morphomesh: {stage}"},
+        _connect={"returned": returned, "errored": errored},
+    )
+
+
+def _init_stage(widget) -> None:
+    """Start the worker a call returns, with the call button off until it ends."""
+
+    def launch(worker):
+        if not isinstance(worker, WorkerBase):
+            return
+        widget.call_button.enabled = False
+        worker.finished.connect(lambda: setattr(widget.call_button, "enabled", True))
+        worker.start()
+
+    widget.called.connect(launch)
+
+
+def _init_segmentation_stage(widget) -> None:
+    """`_init_stage`, and the Otsu box off (and the threshold unused) on a Labels layer."""
+    _init_stage(widget)
+
+    def sync(*_):
+        labels = type(widget.layer.value).__name__ == "Labels"
+        widget.otsu.value = not labels
+        widget.otsu.enabled = not labels
+        widget.threshold.enabled = not labels
+
+    widget.layer.changed.connect(sync)
+    sync()
+
+
+def _upstream_summary(layers, stage: str) -> str:
+    """What the input layers carry: the parameters of the stages before `stage`, and the
+    segmentation they were made from."""
+    shown, parts, seg = set(), [], None
+    for layer in layers:
+        if layer is None:
+            continue
+        info = cv.chain_info(getattr(layer, "metadata", None))
+        if info is None:
+            parts.append(f"'{layer.name}': no morphomesh metadata (defaults)")
+            continue
+        seg = seg or info.get("segmentation", {})
+        p = info.get("params", {})
+        order = list(cv.STAGE_FIELDS)
+        made = info.get("stage")
+        upto = order[: order.index(made) + 1] if made in order else []
+        fields = [f for s in upto if s != stage for f in cv.STAGE_FIELDS[s] if f not in shown]
+        shown.update(fields)
+        parts += [f"{f.replace('_', ' ')} {p[f]}" for f in fields if f in p]
+    if seg:
+        parts.insert(0, f"segmentation '{seg.get('layer', '?')}' ({seg.get('mode', '')})")
+    return ", ".join(parts)
+
+
+def _init_chained_stage(widget, inputs: tuple, stage: str) -> None:
+    """`_init_stage`, a line showing the parameters the input layers carry, and the
+    segmentation they were made from chosen when that layer is in the viewer."""
+    _init_stage(widget)
+    summary = Label(value="", name="upstream", label="upstream", gui_only=True)
+    sources = [getattr(widget, name) for name in inputs]
+    widget.insert(max(widget.index(s) for s in sources) + 1, summary)
+
+    def sync(*_):
+        layers = [s.value for s in sources]
+        summary.value = _upstream_summary(layers, stage)
+        info = cv.chain_info(getattr(layers[0], "metadata", None))
+        seg = getattr(widget, "segmentation", None)
+        name = (info or {}).get("segmentation", {}).get("layer")
+        if seg is not None and name is not None:
+            match = [c for c in seg.choices if getattr(c, "name", None) == name]
+            if match:
+                seg.value = match[0]
+
+    for name, s in zip(inputs, sources, strict=True):  # start with a layer of the right stage
+        made = [c for c in s.choices if _stage_of(c) == _INPUT_STAGES[name]]
+        if made and _stage_of(s.value) != _INPUT_STAGES[name]:
+            s.value = made[-1]
+        s.changed.connect(sync)
+    sync()
+
+
+#: The stage that makes each chained widget's input.
+_INPUT_STAGES = {"remarkable": "remarkable points", "pslg": "pslg", "interior": "interior points"}
+
+
+def _stage_of(layer):
+    return (cv.chain_info(getattr(layer, "metadata", None)) or {}).get("stage")
+
+
+# --- the stage widgets -----------------------------------------------------------------------
+
+
+#: The segmentation stages' input and their reading options (see `read_layer`).
+_LAYER = input_arg(
+    "layer",
+    Layer,
+    "The segmentation (Labels: each label, or X = label > 0) or an Image layer to threshold.",
+)
+_READING = (
+    option_arg("mode", str, cv.EACH_LABEL,
+            "A Labels layer: each label its own region, or foreground vs background.",
+            choices=MODES),  # fmt: skip
+    option_arg("otsu", bool, False,
+            "For a grey Image layer: threshold it with Otsu's method (off for Labels layers)."),
+    option_arg("threshold", float, 0.5,
+            "For a grey Image layer when Otsu is off: X = image > threshold."),
+)  # fmt: skip
+
+
+class _Segmentation(NamedTuple):
+    """The segmentation a segmentation stage read: its data, as labels or a mask, the layer's
+    name and metadata for the output layers, and how it was read (for the chain)."""
+
+    data: np.ndarray
+    is_labels: bool
+    base: str
+    meta: dict
+    info: dict
+
+
+def _stage_widget(name: str, stage: str, button: str, summary: str, args, run, chained=None):
+    """A stage widget: the magicgui factory of a function named `name` of `args` (`Arg`s) and
+    the viewer. Called, it reads its layers on the GUI thread through ``run(**values)``, which
+    returns a `_chain` stage generator, and starts a worker that runs it with a progress bar
+    (`_worker`).
+
+    With `chained` (the names of the inputs made by earlier stages) the arguments are as given;
+    without, the widget is a segmentation stage: its first argument is the segmentation layer,
+    its last the reading options (`_READING`), and `run` gets them read, as a `_Segmentation`
+    named ``seg``.
+    """
+    if chained is None:
+        args = (_LAYER, *args, *_READING)
+    params = [
+        inspect.Parameter(a.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=a.default,
+                          annotation=a.kind)
+        for a in args
+    ]  # fmt: skip
+    params.append(
+        inspect.Parameter("viewer", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None,
+                          annotation=napari.Viewer)
+    )  # fmt: skip
+    signature = inspect.Signature(params, return_annotation=GeneratorWorker)
+
+    def widget(*a, **kw):
+        bound = signature.bind(*a, **kw)
+        bound.apply_defaults()
+        values = dict(bound.arguments)
+        viewer = values.pop("viewer")
+        if chained is None:
+            layer, mode, otsu, threshold = (values.pop(k) for k in ("layer", "mode", "otsu",
+                                                                    "threshold"))  # fmt: skip
+            data, is_labels = read_layer(layer, otsu, threshold, mode)
+            info = segmentation_info(layer, data, mode, otsu, threshold)
+            values["seg"] = _Segmentation(data, is_labels, layer.name, cv.layer_meta(layer), info)
+        else:
+            values["viewer"] = viewer
+        return _worker(viewer, run(**values), stage)
+
+    widget.__signature__ = signature
+    widget.__name__ = widget.__qualname__ = name
+    widget.__doc__ = _docstring(summary, args)
+    if chained is None:
+        init = _init_segmentation_stage
+    else:
+
+        def init(w):
+            _init_chained_stage(w, chained, stage)
+
+    gui = {a.name: a.gui for a in args if a.gui}
+    return magic_factory(widget, call_button=button, widget_init=init, **gui)
+
+
+def _docstring(summary: str, args) -> str:
+    """A numpydoc docstring: `summary`, then each argument's type and description."""
+    lines = [summary, "", "Parameters", "----------"]
+    for a in args:
+        lines.append(f"{a.name} : {a.kind.__name__}")
+        lines += textwrap.wrap(a.doc, 92, initial_indent="    ", subsequent_indent="    ")
+    return "\n".join(lines)
+
+
+def _params_of(base: MeshParams, stage: str, values: dict, names) -> MeshParams:
+    """`base` with the stage's fields `names` set from the form's `values` (checked)."""
+    return _chain.stage_params(base, stage, {f: form_value(f, values[f]) for f in names})
+
+
+contour_widget = _stage_widget(
+    "contour_widget", "contour", "Contour",
+    "Inner gradient ∂⁻ℓ of every label (binary: ∂⁻(Xᶜ) = 1, ∂⁻X = 2), as a Labels layer.",
+    [option_arg("footprint", str, "cross",
+             "The unit element B: the cross (pixels sharing an edge with the other phase) or "
+             "the 3×3 square (pixels touching it at a corner too).",
+             choices=["cross", "square"])],
+    lambda seg, footprint: _chain.contour_stage(
+        seg.data, seg.is_labels, footprint=footprint, base=seg.base, meta=seg.meta
+    ),
+)  # fmt: skip
+
+thin_zones_widget = _stage_widget(
+    "thin_zones_widget", "thin zones", "Thin zones",
+    "Thin zones P(ℓ) of every label (1) and their contour part P_g (2), as a Labels layer.",
+    [field_arg("radius", "thin_radius")],
+    lambda seg, radius: _chain.thin_zones_stage(
+        seg.data, seg.is_labels, radius=radius, base=seg.base, meta=seg.meta
+    ),
+)  # fmt: skip
+
+skeletons_widget = _stage_widget(
+    "skeletons_widget", "skeletons", "Skeletons",
+    "Skeletons S(X) (1) and S(Xᶜ) (2), as a Labels layer.",
+    [],
+    lambda seg: _chain.skeletons_stage(seg.data, seg.is_labels, base=seg.base, meta=seg.meta),
+)  # fmt: skip
+
+remarkable_points_widget = _stage_widget(
+    "remarkable_points_widget", "remarkable points", "Remarkable points",
+    "The first stage of the chain: skeleton end points carried to the contour, as a Points "
+    "layer (convexities red, concavities green, cusps blue). Its kind, label and graph edge "
+    "are the layer's features; how the segmentation was read and the parameters are in its "
+    "metadata, for the PSLG stage. Add, delete or move points by hand, then run the PSLG stage "
+    "on the edited layer.",
+    [field_arg(f) for f in cv.STAGE_FIELDS["remarkable points"]],
+    lambda seg, **values: _chain.remarkable_stage(
+        seg.data, seg.is_labels,
+        params=_params_of(MeshParams(), "remarkable points", values, values),
+        base=seg.base, meta=seg.meta, segmentation=seg.info,
+    ),
+)  # fmt: skip
+
+
+def _pslg_run(viewer, segmentation, remarkable, **values):
+    """The PSLG stage's layers read: the segmentation as the remarkable points stage read it
+    (with its connectivity, from the Points layer's metadata), the points as edited."""
+    if remarkable is None:
+        raise ValueError("choose a Points layer of remarkable points")
+    info = cv.chain_info(remarkable.metadata)
+    data, is_labels, seg = read_segmentation(segmentation, _seg(info), remarkable.name)
+    params = _params_of(_chain.params_from(info), "pslg", values, cv.STAGE_FIELDS["pslg"])
+    return _chain.pslg_stage(
+        data,
+        is_labels,
+        np.array(remarkable.data, dtype=np.float64),
+        remarkable.features.copy(),
+        params=params,
+        base=segmentation.name,
+        meta=cv.layer_meta(segmentation),
+        segmentation=seg,
+        sources={"segmentation": segmentation.name, "remarkable points": remarkable.name},
+        edited=["remarkable points"] if cv.edited(remarkable.data, remarkable.metadata) else [],
+    )
+
+
+pslg_widget = _stage_widget(
+    "pslg_widget", "pslg", "PSLG",
+    "The PSLG from the segmentation and a layer of remarkable points (as edited): one path per "
+    "interface chain and per border segment (Shapes), its vertices and junctions (Points). The "
+    "segmentation is read as the remarkable points stage read it, with its connectivity (both "
+    "from the Points layer's metadata). Points added by hand go to the nearest contour corner. "
+    "The Shapes layer carries the PSLG and every parameter so far, for the next stages.",
+    [input_arg("segmentation", Layer, "The segmentation the remarkable points were found on."),
+     input_arg("remarkable", Points,
+            "The remarkable points (the output of the remarkable points stage, edited or not; "
+            "a new Points layer works too: default connectivity)."),
+     *(field_arg(f) for f in cv.STAGE_FIELDS["pslg"])],
+    _pslg_run, chained=("remarkable",),
+)  # fmt: skip
+
+
+def _interior_run(viewer, segmentation, pslg, **values):
+    """The interior points stage's layers read: the PSLG as edited, the segmentation as the
+    chain read it; the thin radius and factor from the PSLG layer's metadata."""
+    if pslg is None:
+        raise ValueError("choose the PSLG layer (Shapes) of the PSLG stage")
+    info = cv.chain_info(pslg.metadata)
+    graph, moved = cv.pslg_from_shapes(pslg.data, pslg.metadata, name=pslg.name)
+    data, is_labels, seg = read_segmentation(segmentation, _seg(info), pslg.name)
+    stage = "interior points"
+    params = _params_of(_chain.params_from(info), stage, values, cv.STAGE_FIELDS[stage])
+    return _chain.interior_stage(
+        data,
+        is_labels,
+        graph,
+        params=params,
+        base=segmentation.name,
+        meta=cv.layer_meta(segmentation),
+        segmentation=seg,
+        sources={"segmentation": segmentation.name, "pslg": pslg.name},
+        edited=_edited(info, moved),
+    )
+
+
+interior_points_widget = _stage_widget(
+    "interior_points_widget", "interior points", "Interior points",
+    "Interior points of every region, kept away from the PSLG (as edited), by the seeded "
+    "hit-and-run walk with repulsion, as a Points layer. The thin radius and factor come from "
+    "the PSLG layer's metadata. Move, add or delete points by hand, then triangulate the "
+    "edited layer.",
+    [input_arg("segmentation", Layer, "The segmentation the PSLG was built on."),
+     input_arg("pslg", Shapes,
+            "The PSLG layer of the PSLG stage (vertices may have been moved by hand)."),
+     *(field_arg(f) for f in cv.STAGE_FIELDS["interior points"])],
+    _interior_run, chained=("pslg",),
+)  # fmt: skip
+
+
+def _triangulation_run(viewer, pslg, interior, **values):
+    """The triangulation stage's layers read: the PSLG and the interior points as edited, the
+    parameters of the stages before from their layers' metadata."""
+    if pslg is None or interior is None:
+        raise ValueError("choose the PSLG layer (Shapes) and a Points layer of interior points")
+    info = cv.chain_info(pslg.metadata)
+    graph, moved = cv.pslg_from_shapes(pslg.data, pslg.metadata, name=pslg.name)
+    points = cv.interior_from_points(
+        interior.data, interior.features, graph.shape, name=interior.name
+    )
+    inner = cv.chain_info(interior.metadata)
+    params = _chain.params_from(info)
+    edited = _edited(info, moved)
+    if inner is not None:
+        carried = _chain.params_from(inner)
+        params = replace(
+            params, **{f: getattr(carried, f) for f in cv.STAGE_FIELDS["interior points"]}
+        )
+        if inner.get("pslg_key") != cv.fingerprint(graph.vertices):
+            show_warning(
+                f"morphomesh: the points of '{interior.name}' were placed for another PSLG "
+                f"than '{pslg.name}' (built or edited since): run the interior points stage "
+                "again to keep them away from its segments"
+            )
+    if cv.edited(interior.data, interior.metadata):
+        edited.append("interior points")
+    params = _params_of(params, "triangulation", values, cv.STAGE_FIELDS["triangulation"])
+    seg = _seg(info)
+    base = seg.get("layer") or pslg.name
+    source = viewer.layers[base] if viewer is not None and base in viewer.layers else None
+    return _chain.triangulation_stage(
+        graph,
+        points,
+        params=params,
+        base=base,
+        meta=cv.layer_meta(pslg),
+        segmentation=seg,
+        sources={"pslg": pslg.name, "interior points": interior.name},
+        edited=edited,
+        colours=layer_colours(source, graph.values),
+    )
+
+
+triangulation_widget = _stage_widget(
+    "triangulation_widget", "triangulation", "Triangulate",
+    "The constrained Delaunay triangulation of the PSLG (as edited) and the interior points "
+    "(as edited), drawn over the image as a Surface layer (values: the phase). Every other "
+    "parameter comes from the input layers' metadata; fed the unedited layers of the stages "
+    "before, the mesh is `mesh_image`'s (or `mesh_labels`') with those parameters.",
+    [input_arg("pslg", Shapes, "The PSLG layer of the PSLG stage."),
+     input_arg("interior", Points,
+            "The interior points (the interior points stage's layer, edited or not)."),
+     *(field_arg(f) for f in cv.STAGE_FIELDS["triangulation"])],
+    _triangulation_run, chained=("pslg", "interior"),
+)  # fmt: skip
+
+
+def _edited(pslg_info, moved: int) -> list:
+    """The layers edited by hand up to the PSLG layer (its own vertices moved or not)."""
+    out = list((pslg_info or {}).get("edited", []))
+    return out + ["PSLG"] if moved else out
+
+
+def _seg(info) -> dict:
+    return dict((info or {}).get("segmentation") or {})
