@@ -289,7 +289,7 @@ def test_a_vertex_on_the_border_goes_and_its_pieces_merge():
     """The middle of a straight border piece, its star a regular half-hexagon (an open ring):
     the trapezoid left without it has 30° as its best smallest angle, so it goes under 28°
     (the border's two pieces merging) and stays under 31°."""
-    _load_the_kernels()  # so that the runs outside numpy_only() run the kernel
+    _load_the_kernels()  # so that the runs outside use_kernels(False) run the kernel
     ang = np.radians([0, 60, 120, 180])
     pts = np.r_[[[10.0, 10.0]], np.c_[10 + 5 * np.sin(ang), 10 + 5 * np.cos(ang)]]
     from morphomesh._coarsen import _max_cos3

@@ -18,8 +18,10 @@ import numpy as np
 
 from ._validate import check_connectivity, check_positive
 
-__all__ = ["MAX_MIN_ANGLE", "MAX_SMOOTHING", "MeshParams", "field_docs"]
+__all__ = ["MAX_MIN_ANGLE", "MAX_SMOOTHING", "TRIANGULATORS", "MeshParams", "field_docs"]
 
+#: The constrained Delaunay triangulators: Triangle (non-commercial licence) and CDT (MPL-2.0).
+TRIANGULATORS = ("triangle", "cdt")
 #: The largest quality bound accepted (degrees).
 MAX_MIN_ANGLE = 33.0
 #: The most rounds of smoothing accepted.
@@ -162,8 +164,6 @@ class MeshParams:
         for name in ("periodic", "coarsen"):
             if not isinstance(getattr(self, name), bool | np.bool_):
                 raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
-        from ._triangulate import TRIANGULATORS
-
         if self.triangulator not in TRIANGULATORS:
             raise ValueError(
                 f"triangulator must be one of {TRIANGULATORS}, got {self.triangulator!r}"

@@ -19,6 +19,7 @@ from ._geometry import cross
 from ._kernels import kernels
 from ._light import connected_components
 from ._mesh import BORDER, INTERFACE, Mesh
+from ._params import TRIANGULATORS
 from ._points import InteriorPoints
 from ._pslg import PSLG
 from ._validate import check_positive
@@ -27,9 +28,6 @@ __all__ = ["TRIANGULATORS", "triangulate_pslg"]
 
 #: Smoothing keeps every triangle at least min(its angle before, max(min_angle, this)) degrees.
 SMOOTHING_FLOOR = 10.0
-
-#: The constrained Delaunay triangulators: Triangle (non-commercial licence) and CDT (MPL-2.0).
-TRIANGULATORS = ("triangle", "cdt")
 
 
 def triangulate_pslg(

@@ -14,8 +14,7 @@ import napari
 import numpy as np
 from napari.layers import Labels, Layer
 
-from .._params import MeshParams, field_docs
-from .._triangulate import TRIANGULATORS
+from .._params import TRIANGULATORS, MeshParams, field_docs
 from . import _convert as cv
 
 DEFAULTS = MeshParams()
