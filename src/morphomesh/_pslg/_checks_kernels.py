@@ -6,6 +6,10 @@ import math
 
 import numpy as np
 
+from .._centres_kernels import _touches
+
+_touches_jit = _touches  # replaced by its compiled version in `build`
+
 
 def far(a, b, ranks, la, lb, steps, bound, out):
     """Fill ``out`` like `pslg._far_from_centres`, chord by chord."""
@@ -36,13 +40,7 @@ def far(a, b, ranks, la, lb, steps, bound, out):
                             continue
                         if ranks[r, c] != own:
                             continue
-                        hit = (
-                            (r > 0 and ranks[r - 1, c] == other)
-                            or (r < H - 1 and ranks[r + 1, c] == other)
-                            or (c > 0 and ranks[r, c - 1] == other)
-                            or (c < W - 1 and ranks[r, c + 1] == other)
-                        )
-                        if hit:
+                        if _touches_jit(ranks, r, c, other):
                             er = p0 - r
                             ec = p1 - c
                             best = min(best, math.sqrt(er * er + ec * ec))
@@ -54,7 +52,9 @@ def far(a, b, ranks, la, lb, steps, bound, out):
 
 
 def build(jit) -> dict:
-    """This module's kernels, compiled by `jit`."""
+    """This module's kernels, compiled by `jit` (the helper they call first)."""
+    global _touches_jit
+    _touches_jit = jit(_touches)
     return {"far": jit(far)}
 
 
