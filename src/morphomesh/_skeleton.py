@@ -91,7 +91,11 @@ def skeleton(mask) -> np.ndarray:
     -------
     skel : (M, N) ndarray of bool
     """
-    x = as_mask(mask)
+    return _thinned(as_mask(mask))
+
+
+def _thinned(x: np.ndarray) -> np.ndarray:
+    """`skeleton` of a boolean array (the stages' own, checked already)."""
     if not x.any():
         return x
     return skeletonize(x)
@@ -116,7 +120,11 @@ def end_points(skel, *, labels=None) -> np.ndarray:
     -------
     ends : (M, N) ndarray of bool
     """
-    s = as_mask(skel, name="skel")
+    return _end_points(as_mask(skel, name="skel"), labels)
+
+
+def _end_points(s: np.ndarray, labels=None) -> np.ndarray:
+    """`end_points` of a boolean skeleton (the stages' own, checked already)."""
     # neighbours counted at the skeleton's own pixels only (a skeleton is sparse)
     r, c = np.nonzero(s)
     p = np.pad(s, 1)
@@ -335,7 +343,7 @@ def _within_band(region: np.ndarray, width: float) -> np.ndarray:
 def _band_skeleton(region: np.ndarray, width: float) -> np.ndarray:
     """Skeleton of the part of `region` at most `width` (chessboard) from its outside; beyond
     the array counts as `region` (the image border is no boundary)."""
-    return skeleton(_within_band(region, width))
+    return _thinned(_within_band(region, width))
 
 
 def _depth(max_depth, shape) -> float:
@@ -396,7 +404,7 @@ def _two_label_skeletons(R: np.ndarray, depth: float, band: float):
     def phase(region):
         """The phase's band skeleton, its end points and their branch tips."""
         sk = _band_skeleton(region, band)
-        e = np.argwhere(end_points(sk))
+        e = np.argwhere(_end_points(sk))
         return sk, e, _branch_tip(sk, region, e, depth)
 
     with ContextPool(max_workers=2) as pool:
@@ -434,13 +442,13 @@ def _each_label_skeletons(R: np.ndarray, L: int, depth: float, band: float):
         region = own & near[sl]
         if not region.any():
             return None
-        return sl, skeleton(np.pad(region, 1))[1:-1, 1:-1] & own
+        return sl, _thinned(np.pad(region, 1))[1:-1, 1:-1] & own
 
     with ContextPool(max_workers=2) as pool:
         for out in pool.map(one, range(L)):
             if out is not None:
                 skel[out[0]] |= out[1]
-    ends = np.argwhere(end_points(skel, labels=R))
+    ends = np.argwhere(_end_points(skel, labels=R))
     rank = R[ends[:, 0], ends[:, 1]].astype(np.int64)
     tips = _branch_tip(skel, None, ends, depth, ranks=R)
     order_k = np.argsort(rank, kind="stable")
