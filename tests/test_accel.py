@@ -161,7 +161,9 @@ def test_a_numba_that_fails_falls_back_to_numpy(monkeypatch):
 
 
 def test_report_distance_kernels_match_numpy():
-    from morphomesh._metrics import _NearCrack, _NearSegments, phase_boundary
+    from morphomesh.report import phase_boundary
+    from morphomesh.report._nearest import NearCrack as _NearCrack
+    from morphomesh.report._nearest import NearSegments as _NearSegments
 
     mask = morphomesh.synthetic_micrograph((160, 160), n_particles=30, seed=6)
     res = morphomesh.mesh_image(mask, report=False)
@@ -177,7 +179,9 @@ def test_report_distance_kernels_match_numpy():
             slow = near(q)
         np.testing.assert_array_equal(fast, slow)
     # both labels' contour centres in one pass, against each label's own distance
-    from morphomesh._metrics import _BinaryImageSide, _NearCentres, _two_centres
+    from morphomesh.report._distances import BinaryImageSide as _BinaryImageSide
+    from morphomesh.report._nearest import NearCentres as _NearCentres
+    from morphomesh.report._nearest import two_centres as _two_centres
 
     R = mask.astype(np.int32)
     img = _BinaryImageSide(R)
@@ -198,7 +202,8 @@ def test_report_distance_kernels_match_numpy():
 def test_pair_distance_kernels_match_numpy():
     """The labelled report's distances per pair of labels: kernels and numpy, bit for bit."""
     from morphomesh._centres import near_centre_distance
-    from morphomesh._metrics import _crack_pairs, _PairSegments
+    from morphomesh.report._distances import crack_pairs as _crack_pairs
+    from morphomesh.report._nearest import PairSegments as _PairSegments
 
     labels = morphomesh.load_sample("nuclei")[:160, :160]
     res = mesh_labels(labels, report=False)
@@ -264,7 +269,8 @@ def test_small_images_do_not_load_numba():
 
 def test_segment_lists_kernel_matches_numpy():
     """`_NearSegments`' per-pixel lists: kernel and numpy, the same pairs in the same order."""
-    from morphomesh._metrics import _NearSegments, phase_boundary
+    from morphomesh.report import phase_boundary
+    from morphomesh.report._nearest import NearSegments as _NearSegments
 
     mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=3)
     res = morphomesh.mesh_image(mask, report=False)
@@ -291,12 +297,10 @@ def test_segment_lists_kernel_matches_numpy():
 def test_pixel_sweep_kernel_matches_numpy(sample):
     """The report's sweep of the pixel rows across the interfaces: kernel and numpy."""
     from morphomesh._graph import label_order
-    from morphomesh._metrics import (
-        _ranks_of_triangles,
-        _sweep_pixel_ranks,
-        _triangle_components,
-        edge_table,
-    )
+    from morphomesh._mesh import edge_table
+    from morphomesh.report._labels import ranks_of_triangles as _ranks_of_triangles
+    from morphomesh.report._pixels import sweep_pixel_ranks as _sweep_pixel_ranks
+    from morphomesh.report._topology import triangle_components as _triangle_components
 
     img = morphomesh.load_sample(sample)[:180, :200]
     mesh = (mesh_labels if img.dtype != bool else morphomesh.mesh_image)(img, report=False).mesh
@@ -318,7 +322,8 @@ def test_quality_and_edge_table_kernels_match_numpy():
     on a mesh and on a broken one (a triangle twice, one flipped: edges used three times)."""
     import dataclasses
 
-    from morphomesh._metrics import _quality, edge_table
+    from morphomesh._mesh import edge_table
+    from morphomesh.report._quality import measure_quality as _quality
 
     mask = morphomesh.synthetic_micrograph((200, 200), n_particles=40, seed=4)
     mesh = morphomesh.mesh_image(mask, report=False).mesh
@@ -347,7 +352,7 @@ def test_components_kernel_numbers_as_scipy():
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    from morphomesh._metrics import _triangle_components
+    from morphomesh.report._topology import triangle_components as _triangle_components
 
     rng = np.random.default_rng(7)
     K = _accel.kernels()
@@ -389,7 +394,7 @@ def test_walk_kernels_match_numpy(labelled):
 def test_image_components_kernel_matches_numpy(connectivity):
     """The image's components under the saddle rule: the union-find kernel numbers them as
     the numpy code's labellings and merge do (binary masks and label images)."""
-    from morphomesh._metrics import _image_components
+    from morphomesh.report._topology import image_components as _image_components
 
     rng = np.random.default_rng(connectivity)
     _accel.kernels()

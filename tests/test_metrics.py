@@ -7,7 +7,7 @@ import sys
 import numpy as np
 
 from morphomesh import fidelity_report, mesh_image, phase_boundary, topology
-from morphomesh._metrics import edge_table
+from morphomesh._mesh import edge_table
 
 from .conftest import disc, ring
 
@@ -98,7 +98,9 @@ def _brute(q, a, b):
 
 def test_near_distances_are_exact_below_a_pixel():
     from morphomesh import _accel
-    from morphomesh._metrics import _crack_segments, _NearCrack, _NearSegments
+    from morphomesh.report._nearest import NearCrack as _NearCrack
+    from morphomesh.report._nearest import NearSegments as _NearSegments
+    from morphomesh.report._nearest import crack_segments as _crack_segments
 
     mask = disc((60, 70), (29.3, 35.1), 17.0) & ~disc((60, 70), (29.0, 33.0), 6.0)
     result = mesh_image(mask, report=False)
@@ -121,23 +123,24 @@ def test_near_distances_are_exact_below_a_pixel():
 
 
 def _pixels_by_sweep(mesh, lab):
-    from morphomesh import _metrics as M
     from morphomesh._graph import label_order
+    from morphomesh.report._pixels import pixel_phase, sweep_pixel_ranks
+    from morphomesh.report._topology import triangle_components
 
     order = label_order(lab)
     values = order.values
     pos = np.clip(np.searchsorted(np.sort(values), mesh.phase), 0, order.n_labels - 1)
     rank_of_tri = np.argsort(values)[pos]
-    table = M.edge_table(mesh.triangles, mesh.n_points)
-    comp, n = M._triangle_components(mesh, table)
-    swept = M._sweep_pixel_ranks(mesh, rank_of_tri, comp, table, order.ranks)
+    table = edge_table(mesh.triangles, mesh.n_points)
+    comp, n = triangle_components(mesh, table)
+    swept = sweep_pixel_ranks(mesh, rank_of_tri, comp, table, order.ranks)
     assert swept is not None
     own, component, alt = swept
     if len(alt):
         rr, cc, ar, _ = alt.T
         hit = ar == order.ranks[rr, cc]
         own[rr[hit], cc[hit]] = True
-    return own, M.pixel_phase(mesh, lab, components=(comp, n))[0]
+    return own, pixel_phase(mesh, lab, components=(comp, n))[0]
 
 
 def test_interface_sweep_equals_scan_conversion_of_every_triangle():
@@ -226,7 +229,7 @@ def test_report_with_the_image_side_given_is_the_same_and_still_catches_broken_m
     the image alone); the mesh is still measured itself: the same report as without them, and
     a broken mesh fails the same way."""
     from morphomesh._graph import label_order
-    from morphomesh._metrics import ImageSide
+    from morphomesh.report import ImageSide
 
     from .conftest import ring
 

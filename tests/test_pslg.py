@@ -5,9 +5,10 @@ import morphomesh
 from morphomesh import build_pslg, segment_intersections
 from morphomesh._geometry import sample_segments
 from morphomesh._graph import boundary_graph, label_order
-from morphomesh._metrics import _crack_segments, hausdorff
 from morphomesh._morphology import label_thin_zones
 from morphomesh._skeleton import label_remarkable_points, label_skeletons
+from morphomesh.report import hausdorff
+from morphomesh.report._nearest import crack_segments as _crack_segments
 
 from .conftest import disc, ring
 

@@ -240,7 +240,8 @@ def _marching_squares(x):
 def benchmark():
     """Against marching squares + Triangle pq30: elements, Hausdorff, angle, time (best of 3)."""
     from morphomesh._mesh import Mesh
-    from morphomesh._metrics import _crack_segments, _hausdorff_curves
+    from morphomesh.report._nearest import crack_segments as _crack_segments
+    from morphomesh.report._nearest import hausdorff_curves as _hausdorff_curves
 
     sizes = [256, 512, 1024]
     rows = []

@@ -32,10 +32,10 @@ _EXPORTS = {
     "to_meshio": "io",
     "write_mesh": "io",
     "Mesh": "_mesh",
-    "FidelityReport": "_metrics",
-    "fidelity_report": "_metrics",
-    "phase_boundary": "_metrics",
-    "topology": "_metrics",
+    "FidelityReport": "report",
+    "fidelity_report": "report",
+    "phase_boundary": "report",
+    "topology": "report",
     "ThinZones": "_morphology",
     "inner_gradient": "_morphology",
     "label_contour": "_morphology",
@@ -72,16 +72,15 @@ _EXPORTS = {
     "triangulate_pslg": "_triangulate",
     "EffectiveProperties": "_homogenize",
     "homogenize": "_homogenize",
-    "periodic_pairs_of": "_homogenize",
+    "periodic_pairs_of": "_mesh",
 }
 _SUBMODULES = {"io", "samples", "batch", "cli"}  # fmt: skip
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
     from ._contour import ContourLoops, geodesic_loops
     from ._graph import BoundaryGraph, LabelOrder, boundary_graph, label_order
-    from ._homogenize import EffectiveProperties, homogenize, periodic_pairs_of
-    from ._mesh import Mesh
-    from ._metrics import FidelityReport, fidelity_report, phase_boundary, topology
+    from ._homogenize import EffectiveProperties, homogenize
+    from ._mesh import Mesh, periodic_pairs_of
     from ._morphology import (
         ThinZones,
         inner_gradient,
@@ -115,6 +114,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     )
     from ._triangulate import triangulate_pslg
     from .io import read_mesh, to_meshio, write_mesh
+    from .report import FidelityReport, fidelity_report, phase_boundary, topology
     from .samples import article_shape, load_sample, synthetic_micrograph
 
 

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._mesh import check_pairs, pair_graph, periodic_pairs_of, side_pairs
+
 __all__ = ["EffectiveProperties", "homogenize", "periodic_pairs_of"]
 
 
@@ -187,46 +189,8 @@ def homogenize(
             periodic_pairs = getattr(mesh, "periodic_pairs", None)
         if periodic_pairs is None:
             raise ValueError(f"boundary='periodic': {_PERIODIC_HINT}")
-        _check_pairs(mesh, periodic_pairs)
+        check_pairs(mesh, periodic_pairs)
     return _solve(mesh, kind, props, boundary, element, pixel_size)
-
-
-def periodic_pairs_of(mesh, tol: float = 1e-9) -> np.ndarray:
-    """The vertex pairs on opposite sides of a mesh whose sides match.
-
-    Every vertex on the left side (column -0.5) is paired with the vertex on the right side
-    (column W - 0.5) at the same row, and every vertex on the bottom side (row H - 0.5) with the
-    vertex on the top side (row -0.5) at the same column; a corner is on two sides, so the
-    four corners end up tied together.
-
-    Parameters
-    ----------
-    mesh : Mesh
-    tol : float
-        Largest coordinate difference of a pair, in pixels.
-
-    Returns
-    -------
-    pairs : (K, 2) ndarray of int64
-        The left/bottom vertex, then its right/top partner: first the left-right pairs by
-        increasing row, then the bottom-top pairs by increasing column.
-
-    Raises
-    ------
-    ValueError
-        Some side vertices have no partner at the same row (column) on the opposite side (the
-        message counts them).
-    """
-    pts = np.asarray(mesh.points, dtype=float)
-    pairs, unmatched = _side_pairs(pts, mesh.shape, tol)
-    if unmatched[0] or unmatched[1]:
-        raise ValueError(
-            f"the mesh is not periodic: {unmatched[0]} vertices on the left/right sides and "
-            f"{unmatched[1]} on the bottom/top sides have no partner at the same row (column) "
-            f"on the opposite side (tol={tol:g} px); mesh with periodic=True or homogenize "
-            "with boundary='dirichlet'"
-        )
-    return pairs
 
 
 # --- validation ------------------------------------------------------------------------------
@@ -306,89 +270,20 @@ def _stiffnesses(table, labels) -> dict:
     return out
 
 
-def _check_pairs(mesh, periodic_pairs) -> None:
-    """The given pairs tie the same vertices together as the geometric matching."""
-    from scipy.sparse.csgraph import connected_components
-
-    given = np.asarray(periodic_pairs)
-    n = len(mesh.points)
-    if given.ndim != 2 or given.shape[1] != 2 or given.dtype.kind not in "iu":
-        raise ValueError(
-            f"periodic_pairs must be a (K, 2) array of vertex indices, got {given.dtype} "
-            f"array of shape {given.shape}"
-        )
-    if given.size and (given.min() < 0 or given.max() >= n):
-        raise ValueError(f"periodic_pairs holds vertex indices outside 0..{n - 1}")
-    found = periodic_pairs_of(mesh, tol=1e-9 * max(mesh.shape))
-    _, by_geometry = connected_components(_pair_graph(found, n), directed=False)
-    _, by_pairs = connected_components(_pair_graph(given, n), directed=False)
-    n_both = len(np.unique(by_geometry * np.int64(n) + by_pairs))
-    if not (n_both == by_geometry.max() + 1 == by_pairs.max() + 1):
-        raise ValueError(
-            "periodic_pairs do not match the mesh's sides: they must tie each vertex of the "
-            "left (bottom) side to the vertex at the same row (column) on the right (top) side, "
-            "as periodic_pairs_of(mesh) does"
-        )
-
-
 # --- periodic matching -----------------------------------------------------------------------
-
-
-def _match(ka: np.ndarray, kb: np.ndarray, tol: float):
-    """Indices (ia, ib) of equal keys within tol, each used once, and the unmatched count."""
-    if len(ka) == 0 or len(kb) == 0:
-        return np.empty(0, np.int64), np.empty(0, np.int64), len(ka) + len(kb)
-    order = np.argsort(kb, kind="stable")
-    s = kb[order]
-    pos = np.searchsorted(s, ka)
-    lo = np.clip(pos - 1, 0, len(s) - 1)
-    hi = np.clip(pos, 0, len(s) - 1)
-    pick = np.where(np.abs(s[lo] - ka) <= np.abs(s[hi] - ka), lo, hi)
-    ok = np.abs(s[pick] - ka) <= tol
-    ia = np.flatnonzero(ok)
-    ib = order[pick[ok]]
-    used, first, counts = np.unique(ib, return_index=True, return_counts=True)
-    keep = first[counts == 1]
-    ia, ib = ia[keep], ib[keep]
-    n_pairs = len(ia)
-    return ia, ib, (len(ka) - n_pairs) + (len(kb) - n_pairs)
-
-
-def _side_pairs(x: np.ndarray, shape, tol: float):
-    """Left-right then bottom-top pairs of the points x (pixel coordinates), by coordinates."""
-    h, w = shape
-    left = np.flatnonzero(np.abs(x[:, 1] + 0.5) <= tol)
-    right = np.flatnonzero(np.abs(x[:, 1] - (w - 0.5)) <= tol)
-    bottom = np.flatnonzero(np.abs(x[:, 0] - (h - 0.5)) <= tol)
-    top = np.flatnonzero(np.abs(x[:, 0] + 0.5) <= tol)
-    out, unmatched = [], []
-    for a, b, axis in ((left, right, 0), (bottom, top, 1)):
-        ia, ib, bad = _match(x[a, axis], x[b, axis], tol)
-        order = np.argsort(x[a[ia], axis], kind="stable")
-        out.append(np.stack([a[ia][order], b[ib][order]], axis=1))
-        unmatched.append(bad)
-    return np.concatenate(out).astype(np.int64), unmatched
-
-
-def _pair_graph(pairs: np.ndarray, n: int):
-    from scipy.sparse import coo_matrix
-
-    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
-    ones = np.ones(len(pairs), dtype=np.int8)
-    return coo_matrix((ones, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
 
 
 def _periodic_classes(x: np.ndarray, shape, tol: float) -> np.ndarray:
     """(n,) class of each DOF at x: DOFs tied by periodicity share a class (0..n_classes-1)."""
     from scipy.sparse.csgraph import connected_components
 
-    pairs, unmatched = _side_pairs(x, shape, tol)
+    pairs, unmatched = side_pairs(x, shape, tol)
     if unmatched[0] or unmatched[1]:
         raise ValueError(
             f"the mesh is not periodic: {sum(unmatched)} degrees of freedom on its sides have "
             "no partner on the opposite side"
         )
-    return connected_components(_pair_graph(pairs, len(x)), directed=False)[1]
+    return connected_components(pair_graph(pairs, len(x)), directed=False)[1]
 
 
 # --- the cell problem ------------------------------------------------------------------------

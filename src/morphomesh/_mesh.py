@@ -1,4 +1,5 @@
-"""The mesh value: points, triangles, the phase of each triangle, and its edge sets."""
+"""The mesh value: points, triangles, the phase of each triangle, its edge sets, and what
+every user of a mesh reads off it: its edge table and the pairing of its opposite sides."""
 
 from __future__ import annotations
 
@@ -6,7 +7,19 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["Mesh", "BORDER", "INTERFACE", "SIDE_NAMES"]
+from ._accel import kernels
+
+__all__ = [
+    "BORDER",
+    "INTERFACE",
+    "SIDE_NAMES",
+    "Mesh",
+    "check_pairs",
+    "edge_table",
+    "pair_graph",
+    "periodic_pairs_of",
+    "side_pairs",
+]
 
 INTERFACE, BORDER = 0, 1
 #: Names of the image sides, indexed by side code of border edges.
@@ -100,8 +113,6 @@ class Mesh:
         """The mesh with every triangle split in four at its edge midpoints (for convergence
         studies: the geometry, phases, edge sets and periodicity stay; a periodic mesh stays
         periodic, its midpoints on opposite sides matching)."""
-        from ._metrics import edge_table
-
         n = self.n_points
         tri = self.triangles
         edges, _, _ = edge_table(tri, n)
@@ -133,8 +144,6 @@ class Mesh:
         )
         if self.periodic_pairs is None:
             return out
-        from ._homogenize import periodic_pairs_of
-
         return replace(out, periodic_pairs=periodic_pairs_of(out, tol=0.0))
 
     @property
@@ -161,3 +170,168 @@ class Mesh:
             f"{len(np.unique(self.phase))} phases, {len(self.edges)} constrained edges, "
             f"shape={self.shape}{', periodic' if self.periodic_pairs is not None else ''})"
         )
+
+
+# --- the edge table --------------------------------------------------------------------------
+
+
+def edge_table(triangles: np.ndarray, n_points: int, *, directions: bool = False):
+    """Unique edges of a triangulation and the triangles on each side.
+
+    With ``directions=True`` a fourth array is returned: how many triangles run along each
+    edge from its lower to its higher vertex (1 for an interior edge of a consistently
+    oriented mesh).
+
+    Returns
+    -------
+    edges : (F, 2) ndarray of int64
+        Sorted vertex pairs.
+    tri : (F, 2) ndarray of int64
+        The triangles sharing each edge (-1 where only one does).
+    count : (F,) ndarray of int64
+        How many triangles use each edge.
+    """
+    tris = np.asarray(triangles, dtype=np.int64)
+    K = kernels(3 * len(tris))
+    if K is not None and len(tris) and 0 <= tris.min() and tris.max() < n_points:
+        # the same tables: a counting sort by the lower vertex, one pass over the sorted edges
+        tris = np.ascontiguousarray(tris)
+        m = 3 * len(tris)
+        order = np.empty(m, np.int64)
+        K["edge_order"](tris, int(n_points), order)
+        edges, tri = np.empty((m, 2), np.int64), np.empty((m, 2), np.int64)
+        count, forward = np.empty(m, np.int64), np.empty(m, np.int64)
+        F = K["edge_groups"](tris, order, edges, tri, count, forward)
+        edges, tri, count, forward = (x[:F].copy() for x in (edges, tri, count, forward))
+        return (edges, tri, count, forward) if directions else (edges, tri, count)
+    a = tris[:, [0, 1, 2]].ravel()
+    b = tris[:, [1, 2, 0]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * n_points + hi
+    owner = np.repeat(np.arange(len(tris)), 3)
+    order = np.argsort(key, kind="stable")
+    key, owner = key[order], owner[order]
+    first = np.r_[True, key[1:] != key[:-1]]
+    uid = np.cumsum(first) - 1
+    count = np.bincount(uid)
+    ukey = key[first]
+    edges = np.stack([ukey // n_points, ukey % n_points], 1)
+    tri = np.full((len(ukey), 2), -1, np.int64)
+    tri[uid[first], 0] = owner[first]
+    second = ~first
+    tri[uid[second], 1] = owner[second]
+    if directions:
+        forward = np.bincount(uid, weights=(a < b)[order], minlength=len(ukey)).astype(np.int64)
+        return edges, tri, count, forward
+    return edges, tri, count
+
+
+# --- the pairing of opposite sides -----------------------------------------------------------
+
+
+def periodic_pairs_of(mesh, tol: float = 1e-9) -> np.ndarray:
+    """The vertex pairs on opposite sides of a mesh whose sides match.
+
+    Every vertex on the left side (column -0.5) is paired with the vertex on the right side
+    (column W - 0.5) at the same row, and every vertex on the bottom side (row H - 0.5) with the
+    vertex on the top side (row -0.5) at the same column; a corner is on two sides, so the
+    four corners end up tied together.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    tol : float
+        Largest coordinate difference of a pair, in pixels.
+
+    Returns
+    -------
+    pairs : (K, 2) ndarray of int64
+        The left/bottom vertex, then its right/top partner: first the left-right pairs by
+        increasing row, then the bottom-top pairs by increasing column.
+
+    Raises
+    ------
+    ValueError
+        Some side vertices have no partner at the same row (column) on the opposite side (the
+        message counts them).
+    """
+    pts = np.asarray(mesh.points, dtype=float)
+    pairs, unmatched = side_pairs(pts, mesh.shape, tol)
+    if unmatched[0] or unmatched[1]:
+        raise ValueError(
+            f"the mesh is not periodic: {unmatched[0]} vertices on the left/right sides and "
+            f"{unmatched[1]} on the bottom/top sides have no partner at the same row (column) "
+            f"on the opposite side (tol={tol:g} px); mesh with periodic=True or homogenize "
+            "with boundary='dirichlet'"
+        )
+    return pairs
+
+
+def check_pairs(mesh, periodic_pairs) -> None:
+    """The given pairs tie the same vertices together as the geometric matching."""
+    from scipy.sparse.csgraph import connected_components
+
+    given = np.asarray(periodic_pairs)
+    n = len(mesh.points)
+    if given.ndim != 2 or given.shape[1] != 2 or given.dtype.kind not in "iu":
+        raise ValueError(
+            f"periodic_pairs must be a (K, 2) array of vertex indices, got {given.dtype} "
+            f"array of shape {given.shape}"
+        )
+    if given.size and (given.min() < 0 or given.max() >= n):
+        raise ValueError(f"periodic_pairs holds vertex indices outside 0..{n - 1}")
+    found = periodic_pairs_of(mesh, tol=1e-9 * max(mesh.shape))
+    _, by_geometry = connected_components(pair_graph(found, n), directed=False)
+    _, by_pairs = connected_components(pair_graph(given, n), directed=False)
+    n_both = len(np.unique(by_geometry * np.int64(n) + by_pairs))
+    if not (n_both == by_geometry.max() + 1 == by_pairs.max() + 1):
+        raise ValueError(
+            "periodic_pairs do not match the mesh's sides: they must tie each vertex of the "
+            "left (bottom) side to the vertex at the same row (column) on the right (top) side, "
+            "as periodic_pairs_of(mesh) does"
+        )
+
+
+def _match(ka: np.ndarray, kb: np.ndarray, tol: float):
+    """Indices (ia, ib) of equal keys within tol, each used once, and the unmatched count."""
+    if len(ka) == 0 or len(kb) == 0:
+        return np.empty(0, np.int64), np.empty(0, np.int64), len(ka) + len(kb)
+    order = np.argsort(kb, kind="stable")
+    s = kb[order]
+    pos = np.searchsorted(s, ka)
+    lo = np.clip(pos - 1, 0, len(s) - 1)
+    hi = np.clip(pos, 0, len(s) - 1)
+    pick = np.where(np.abs(s[lo] - ka) <= np.abs(s[hi] - ka), lo, hi)
+    ok = np.abs(s[pick] - ka) <= tol
+    ia = np.flatnonzero(ok)
+    ib = order[pick[ok]]
+    used, first, counts = np.unique(ib, return_index=True, return_counts=True)
+    keep = first[counts == 1]
+    ia, ib = ia[keep], ib[keep]
+    n_pairs = len(ia)
+    return ia, ib, (len(ka) - n_pairs) + (len(kb) - n_pairs)
+
+
+def side_pairs(x: np.ndarray, shape, tol: float):
+    """Left-right then bottom-top pairs of the points x (pixel coordinates), by coordinates."""
+    h, w = shape
+    left = np.flatnonzero(np.abs(x[:, 1] + 0.5) <= tol)
+    right = np.flatnonzero(np.abs(x[:, 1] - (w - 0.5)) <= tol)
+    bottom = np.flatnonzero(np.abs(x[:, 0] - (h - 0.5)) <= tol)
+    top = np.flatnonzero(np.abs(x[:, 0] + 0.5) <= tol)
+    out, unmatched = [], []
+    for a, b, axis in ((left, right, 0), (bottom, top, 1)):
+        ia, ib, bad = _match(x[a, axis], x[b, axis], tol)
+        order = np.argsort(x[a[ia], axis], kind="stable")
+        out.append(np.stack([a[ia][order], b[ib][order]], axis=1))
+        unmatched.append(bad)
+    return np.concatenate(out).astype(np.int64), unmatched
+
+
+def pair_graph(pairs: np.ndarray, n: int):
+    """The (n, n) sparse graph (CSR) whose edges are the vertex pairs."""
+    from scipy.sparse import coo_matrix
+
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    ones = np.ones(len(pairs), dtype=np.int8)
+    return coo_matrix((ones, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()

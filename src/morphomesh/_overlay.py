@@ -304,7 +304,7 @@ def write_overlay(path, grey, mesh: Mesh, *, labels=None, names=None, scale=None
     wrong_mask = None
     n_wrong = 0
     if wrong is None or wrong > 0:
-        from ._metrics import pixel_phase
+        from .report import pixel_phase
 
         wrong_mask = ~pixel_phase(mesh, labels)[0]
         n_wrong = int(np.count_nonzero(wrong_mask))

@@ -372,7 +372,7 @@ def triangulate_periodic(cut: TileCut | PSLG, interior, triangulate, **kw):
         current = cut.assemble(rows, cols)
     if coarsen_kw.get("coarsen_edge") is not None:  # the same sides, coarsened inside
         mesh = triangulate(current, interior, **kw, **coarsen_kw)
-    from ._homogenize import periodic_pairs_of
+    from ._mesh import periodic_pairs_of
 
     pairs = periodic_pairs_of(mesh, tol=0.0)
     info = dict(mesh.info, periodic_side_rounds=rounds, periodic_pairs=int(len(pairs)))

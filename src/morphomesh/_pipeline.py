@@ -10,7 +10,7 @@ import numpy as np
 
 from ._graph import BoundaryGraph, boundary_graph, label_order
 from ._mesh import Mesh
-from ._metrics import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
+from .report import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
 from ._morphology import ThinZones, label_contour, label_thin_zones
 from ._points import InteriorPoints, label_interior_points
 from ._pslg import PSLG, build_pslg

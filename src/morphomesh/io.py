@@ -469,7 +469,7 @@ def _periodic_links(mesh: Mesh):
     Raises ValueError when the pairs do not tie each side vertex to its partner."""
     if mesh.periodic_pairs is None:
         return None
-    from ._homogenize import _check_pairs
+    from ._mesh import check_pairs as _check_pairs
 
     try:  # every side vertex to its partner at the same row (column), nothing else
         _check_pairs(mesh, mesh.periodic_pairs)
@@ -1417,7 +1417,7 @@ def _mesh_from_physical(path, s, xy, tri, phase, e, side, pairs=None) -> Mesh:
     )
     if pairs is None:
         return mesh
-    from ._homogenize import _check_pairs
+    from ._mesh import check_pairs as _check_pairs
 
     try:
         pairs = np.concatenate(_orient_pairs(pts, (H, W), pairs))
@@ -1500,7 +1500,7 @@ def _read_meshio(path: Path, s: float, label_of: dict) -> Mesh:
         )
         tags = _msh_node_tags(path)
         if tags is None:  # binary: meshio does not say which point a node tag is
-            from ._homogenize import periodic_pairs_of
+            from ._mesh import periodic_pairs_of
 
             mesh = _mesh_from_physical(path, s, xy, tri, phase, e, side)
             pairs = periodic_pairs_of(mesh, tol=1e-9 * max(mesh.shape))

@@ -1,4 +1,4 @@
-"""The fidelity checks of a periodic mesh, on the torus.
+"""The checks of a periodic mesh, on the torus.
 
 A periodic mesh of an image is a mesh of the torus that the image tiles: its left and right
 sides are one line, and so are its top and bottom. The checks that see across a side are
@@ -20,11 +20,50 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
-from ._mesh import Mesh
+from .._graph import saddle_joins
+from .._mesh import Mesh, edge_table, side_pairs
+from ._distances import binary_interface, crack_pairs, interface_distances
+from ._executor import InOrder
+from ._junctions import compare_adjacency, junction_corners
+from ._mesh_side import MeshSide
+from ._topology import corner_labels, image_components, one_to_one, split_diagonals
 
-__all__ = ["side_match", "torus_checks"]
+__all__ = ["TorusChecks", "side_match", "torus_checks"]
+
+
+class TorusChecks:
+    """The checks of a periodic mesh, as `fidelity_report` runs them: the pixels on the tile
+    (in its pool), then everything that sees across a side, on the torus (`torus_checks`)."""
+
+    def __init__(self, m: MeshSide, image, labels: np.ndarray, connectivity: int, h: float):
+        self.m, self.labels, self.connectivity, self.h = m, labels, connectivity, h
+
+    def pixels(self):
+        """Pixel centres in a triangle of their own label, and the tile component there."""
+        own, component = self.m.timed("pixels", self.m.pixel_check, self.labels)
+        return own, component, None
+
+    def beside_pixels(self) -> None:
+        """Nothing: the other checks of a periodic mesh see across its sides (`result`)."""
+
+    def result(self, pixels) -> dict:
+        """The checks on the torus, from the tile components the pixel check found."""
+        m = self.m
+        _, component, _ = pixels
+        torus = m.timed(
+            "torus", torus_checks, m.mesh, m.ranks, m.values, self.connectivity, m.rank_of_tri,
+            m.comp, component, self.h, binary=m.L == 2 and bool(np.all(m.known)), table=m.table,
+        )  # fmt: skip
+        topo = torus["topology"]
+        topo["match"] = bool(topo["match"] and np.all(m.known))
+        return {
+            "interfaces": torus["interfaces"],
+            "topology": topo,
+            "adjacency": torus["adjacency"],
+            "junctions": torus["junctions"],
+            "periodic": torus["sides"],
+        }
 
 
 class _TorusEdges:
@@ -33,8 +72,6 @@ class _TorusEdges:
     their vertices: on a narrow tile two different edges may join the same two vertices)."""
 
     def __init__(self, mesh: Mesh, table=None):
-        from ._metrics import edge_table
-
         H, W = mesh.shape
         table = table if table is not None else edge_table(mesh.triangles, mesh.n_points)
         self.edges, self.etri, count = table
@@ -83,11 +120,11 @@ def side_match(mesh: Mesh, tol: float = 0.0, table=None):
         between a vertex moved by a side length and its partner), ``pairs``.
     tedges : _TorusEdges
     """
-    from ._homogenize import _side_pairs
+    from scipy.sparse.csgraph import connected_components
 
     H, W = mesh.shape
     p = mesh.points
-    P, unmatched = _side_pairs(p, (H, W), tol)
+    P, unmatched = side_pairs(p, (H, W), tol)
     unmatched = int(sum(unmatched))
     off = p[P[:, 1]] - p[P[:, 0]]
     # left-right pairs (moved by W along columns): from column -0.5 to column W - 0.5
@@ -115,11 +152,10 @@ def side_match(mesh: Mesh, tol: float = 0.0, table=None):
 
 def _image_components_torus(R: np.ndarray, connectivity: int):
     """Components of every label on the torus under the saddle rule."""
-    from ._graph import saddle_joins
-    from ._metrics import _image_components
+    from scipy.sparse.csgraph import connected_components
 
     H, W = R.shape
-    comp, n = _image_components(R, connectivity)
+    comp, n = image_components(R, connectivity)
     u, v = [comp[:, -1], comp[-1, :]], [comp[:, 0], comp[0, :]]
     same = [R[:, -1] == R[:, 0], R[-1, :] == R[0, :]]
     u = [x[s] for x, s in zip(u, same, strict=True)]
@@ -145,22 +181,21 @@ def _image_components_torus(R: np.ndarray, connectivity: int):
 
 def _image_euler_torus(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
     """(L,) Euler characteristic of each label's closed pixel squares on the torus."""
-    from ._graph import saddle_joins
-    from ._metrics import _corner_labels, _split_diagonals
-
     F = np.bincount(R.ravel(), minlength=L)
     down, right = np.roll(R, -1, 0), np.roll(R, -1, 1)
     E = 4 * F - np.bincount(R[R == down], minlength=L) - np.bincount(R[R == right], minlength=L)
     diag = np.roll(right, -1, 0)  # around corner (i + 1/2, j + 1/2): R, right / down, diag
-    V = _corner_labels(R, right, down, diag, L)
+    V = corner_labels(R, right, down, diag, L)
     main, anti = saddle_joins(np.pad(R, ((0, 1), (0, 1)), mode="wrap"), connectivity)
-    V += _split_diagonals(R, right, down, diag, main, anti, L)
+    V += split_diagonals(R, right, down, diag, main, anti, L)
     return V - E + F
 
 
 def _mesh_topology_torus(mesh: Mesh, rank_of_tri, L: int, cls, te: _TorusEdges):
     """Components (per triangle), their count, and the Euler characteristic per label of the
     mesh on the torus."""
+    from scipy.sparse.csgraph import connected_components
+
     t0, t1 = te.triangle_links()
     same = rank_of_tri[t0] == rank_of_tri[t1]
     T = mesh.n_triangles
@@ -181,7 +216,7 @@ def _mesh_topology_torus(mesh: Mesh, rank_of_tri, L: int, cls, te: _TorusEdges):
     return comp, int(n_comp), V - E + F
 
 
-def _per_label(values, n_comp, chi) -> dict:
+def _per_label_torus(values, n_comp, chi) -> dict:
     return {
         int(values[k]): {"components": int(n_comp[k]), "euler": int(chi[k])}
         for k in range(len(values))
@@ -210,11 +245,9 @@ def _torus_segments(mesh: Mesh, rank_of_tri, LL: int, te: _TorusEdges):
 def _junctions_torus(R, mesh: Mesh, rank_of_tri, L: int, cls) -> dict:
     from scipy.spatial import cKDTree
 
-    from ._metrics import _junction_corners
-
     H, W = R.shape
     right = np.roll(R, -1, 1)
-    i, j = np.nonzero(_junction_corners(R, right, np.roll(R, -1, 0), np.roll(right, -1, 0)))
+    i, j = np.nonzero(junction_corners(R, right, np.roll(R, -1, 0), np.roll(right, -1, 0)))
     ji = np.c_[i + 0.5, j + 0.5]
     vl = np.unique(cls[mesh.triangles].ravel() * L + np.repeat(rank_of_tri, 3))
     n_lab = np.bincount(vl // L, minlength=int(cls.max()) + 1)
@@ -260,15 +293,28 @@ def torus_checks(
     pixel check found them; `table` its `edge_table` of the mesh, if computed. `binary`: two
     labels, every triangle's label in the image (the faster interface sweep).
     """
-    from ._metrics import _adjacency, _crack_pairs, _interface_distances, _one_to_one
-    from ._periodic import wrap
-
-    H, W = R.shape
-    L = len(values)
-    LL = L + 1
     cls, sides, te = side_match(mesh, table=table)
+    topo = _topology_on_torus(
+        mesh, R, values, connectivity, rank_of_tri, comp, component, cls, te, sides["match"]
+    )
+    interfaces, adjacency = _interfaces_on_torus(mesh, R, values, rank_of_tri, te, h, binary)
+    junctions = _junctions_torus(R, mesh, rank_of_tri, len(values), cls)
+    return {
+        "sides": sides,
+        "topology": topo,
+        "interfaces": interfaces,
+        "adjacency": adjacency,
+        "junctions": junctions,
+    }
 
-    # topology on the torus
+
+def _topology_on_torus(
+    mesh: Mesh, R, values, connectivity, rank_of_tri, comp, component, cls, te, sides_match
+) -> dict:
+    """Components and Euler characteristic of every label on the torus, image against mesh,
+    and whether the image's components map one to one to the mesh's (through the tile
+    components `comp` of the triangles and `component` under the pixel centres)."""
+    L = len(values)
     img_comp, n_img = _image_components_torus(R, connectivity)
     first = np.zeros(n_img, np.int64)
     first[img_comp.ravel()] = R.ravel()
@@ -277,30 +323,62 @@ def torus_checks(
     firstm = np.zeros(n_t, np.int64)
     firstm[t_comp] = rank_of_tri
     mesh_n = np.bincount(firstm, minlength=L)
-    img_topo = _per_label(values, img_n, _image_euler_torus(R, L, connectivity))
-    mesh_topo = _per_label(values, mesh_n, chi_m)
+    img_topo = _per_label_torus(values, img_n, _image_euler_torus(R, L, connectivity))
+    mesh_topo = _per_label_torus(values, mesh_n, chi_m)
     # tile components of the mesh -> torus components
     n_tile = int(comp.max()) + 1 if len(comp) else 0
     to_torus = np.zeros(max(n_tile, 1), np.int64)
     to_torus[comp] = t_comp
     pix = np.where(component >= 0, to_torus[np.maximum(component, 0)], -1)
-    one_to_one = _one_to_one(img_comp, n_img, pix, n_t)
+    one = one_to_one(img_comp, n_img, pix, n_t)
     differs = [v for v in img_topo if img_topo[v] != mesh_topo[v]]
-    topo = {
+    return {
         "image": img_topo,
         "mesh": mesh_topo,
-        "match": bool(not differs and one_to_one and sides["match"]),
+        "match": bool(not differs and one and sides_match),
         "labels_differing": differs[:20],
-        "one_to_one": bool(one_to_one),
+        "one_to_one": bool(one),
         "on": "torus",
     }
 
-    # interfaces in a wrapped window: the tile's items are measured, the window's are targets
+
+def _interfaces_on_torus(mesh: Mesh, R, values, rank_of_tri, te, h, binary):
+    """The Hausdorff distances of every interface and the adjacency of the labels, measured in
+    a window of the image wrapped by a margin: the tile's items are measured, the window's are
+    targets."""
+    H, W = R.shape
+    L = len(values)
+    LL = L + 1
     ma, mb, m_pair = _torus_segments(mesh, rank_of_tri, LL, te)
     seg_len = np.sqrt(((mb - ma) ** 2).sum(1)).max(initial=0.0)
     b = int(np.ceil(min(seg_len, max(H, W)))) + 3
-    Rw = wrap(R, b)
-    Hw, Ww = Rw.shape
+    Rw = np.pad(R, b, mode="wrap")  # the tile repeated periodically, b pixels around it
+    wa, wb, wp, wq = _window_segments(ma, mb, m_pair, (H, W), b, Rw.shape)
+    crack, c_pair, c_pix = crack_pairs(Rw)
+    c_pair = (c_pair // L) * LL + c_pair % L
+    mid = crack.mean(axis=1)
+    cq = (
+        (mid[:, 0] >= b - 0.5) & (mid[:, 0] <= b + H - 0.5)
+        & (mid[:, 1] >= b - 0.5) & (mid[:, 1] <= b + W - 0.5)
+    )  # fmt: skip
+    query = (wq, cq, (b, b + H, b, b + W))
+    if binary:  # two labels: one interface, the faster sweep
+        with InOrder() as pool:
+            interfaces = binary_interface(Rw, values, wa, wb, crack, h, pool, query=query)
+    else:
+        interfaces = interface_distances(
+            Rw, values, LL, wa, wb, wp, crack, c_pair, c_pix, h, query=query
+        )
+    adjacency = compare_adjacency(values, LL, c_pair[cq], wp[wq])
+    adjacency["on"] = "torus"
+    return interfaces, adjacency
+
+
+def _window_segments(ma, mb, m_pair, shape, b: int, window):
+    """The mesh's interface segments copied into the wrapped window (the tile at offset `b`, and
+    its eight neighbours as far as they reach into the window): (a, b, pair, in the tile)."""
+    H, W = shape
+    Hw, Ww = window
     A, B, P, Q = [], [], [], []
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
@@ -313,31 +391,4 @@ def torus_checks(
             B.append(b2[ok])
             P.append(m_pair[ok])
             Q.append(np.full(int(ok.sum()), dy == 0 and dx == 0))
-    wa, wb, wp, wq = (np.concatenate(x) for x in (A, B, P, Q))
-    crack, c_pair, c_pix = _crack_pairs(Rw)
-    c_pair = (c_pair // L) * LL + c_pair % L
-    mid = crack.mean(axis=1)
-    cq = (
-        (mid[:, 0] >= b - 0.5) & (mid[:, 0] <= b + H - 0.5)
-        & (mid[:, 1] >= b - 0.5) & (mid[:, 1] <= b + W - 0.5)
-    )  # fmt: skip
-    query = (wq, cq, (b, b + H, b, b + W))
-    if binary:  # two labels: one interface, the faster sweep
-        from ._metrics import _binary_interface, _InOrder
-
-        with _InOrder() as pool:
-            interfaces = _binary_interface(Rw, values, wa, wb, crack, h, pool, query=query)
-    else:
-        interfaces = _interface_distances(
-            Rw, values, LL, wa, wb, wp, crack, c_pair, c_pix, h, query=query
-        )
-    adjacency = _adjacency(values, LL, c_pair[cq], wp[wq])
-    adjacency["on"] = "torus"
-    junctions = _junctions_torus(R, mesh, rank_of_tri, L, cls)
-    return {
-        "sides": sides,
-        "topology": topo,
-        "interfaces": interfaces,
-        "adjacency": adjacency,
-        "junctions": junctions,
-    }
+    return tuple(np.concatenate(x) for x in (A, B, P, Q))
