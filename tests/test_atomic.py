@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import morphomesh
-from morphomesh import io as mio
+from morphomesh.io import _atomic as mio
 from morphomesh.io import (
     atomic_group,
     atomic_output,

@@ -158,7 +158,7 @@ def test_batch_files_follow_the_umask_and_stale_temporaries_go(images, tmp_path)
     import os
     import stat
 
-    from morphomesh import io as mio
+    from morphomesh.io import _atomic as mio
 
     out_dir = tmp_path / "o"
     out_dir.mkdir()

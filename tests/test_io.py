@@ -122,7 +122,7 @@ def test_unknown_suffix_and_unwritable_folder(tmp_path, mesh):
         write_mesh(tmp_path / "a.stl", mesh)
     with pytest.raises(OSError, match="does not exist"):
         write_mesh(tmp_path / "missing" / "a.msh", mesh)
-    import morphomesh.io as mio
+    import morphomesh.io._atomic as mio
 
     orig = mio.os.access
     try:  # root ignores permission bits, so the check is exercised through os.access
@@ -226,7 +226,7 @@ def test_abaqus_numbers_fit_20_characters(tmp_path, mesh, pixel):
 
 
 def test_abaqus_float_is_short_and_exact_where_it_can_be():
-    from morphomesh.io import _abaqus_float
+    from morphomesh.io._abaqus import abaqus_float as _abaqus_float
 
     rng = np.random.default_rng(1)
     for x in rng.uniform(0.01, 1e6, 2000).tolist() + [0.0, -0.0, 0.1 + 0.2, 1e22, 5e-324]:
@@ -244,7 +244,8 @@ def test_abaqus_float_is_short_and_exact_where_it_can_be():
 
 def _surface_check(path, mesh, names, first_side):
     """Every surface's faces are exactly its edge set's edges, on the side it names."""
-    from morphomesh.io import _edge_set_index, _read_abaqus
+    from morphomesh.io._abaqus import read_abaqus as _read_abaqus
+    from morphomesh.io._names import edge_set_index as _edge_set_index
 
     node_id, xy, elements, etype, elsets, surfaces, spelled, _ = _read_abaqus(path)
     assert set(etype.values()) == {"CPS3"}  # triangles only
@@ -269,12 +270,14 @@ def text_nset(path, name):
 
 
 def test_abaqus_surfaces_lie_on_their_edges_and_sides(tmp_path, mesh, labelled):
+    from morphomesh.io._names import label_name
+
     path = write_mesh(tmp_path / "a.inp", mesh)
     names = {0: "complement", 1: "object"}
     _surface_check(path, mesh, names, {"COMPLEMENT", "OBJECT"})
     _, lab_mesh = labelled
     path = write_mesh(tmp_path / "l.inp", lab_mesh)
-    names = {p: morphomesh.io._label_name(p) for p in (-3, 0, 7, 65535)}
+    names = {p: label_name(p) for p in (-3, 0, 7, 65535)}
     _surface_check(path, lab_mesh, names, {n.upper() for n in names.values()})
     assert "*SURFACE, NAME=interface_m3_0_B, TYPE=ELEMENT" in path.read_text()
 

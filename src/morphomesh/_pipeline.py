@@ -10,13 +10,13 @@ import numpy as np
 
 from ._graph import BoundaryGraph, boundary_graph, label_order
 from ._mesh import Mesh
-from .report import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
 from ._morphology import ThinZones, label_contour, label_thin_zones
 from ._points import InteriorPoints, label_interior_points
 from ._pslg import PSLG, build_pslg
 from ._skeleton import RemarkablePoints, label_remarkable_points, label_skeletons
 from ._triangulate import triangulate_pslg
 from ._validate import as_labels, as_mask, check_connectivity, check_positive
+from .report import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
 
 __all__ = [
     "STAGES",

@@ -15,7 +15,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .io import FORMATS, atomic_write_text, write_mesh
+from .io import FORMATS, atomic_write_text, check_destination, write_mesh
 
 __all__ = ["BatchItem", "batch_mesh", "expand_inputs"]
 
@@ -95,7 +95,7 @@ def _n_planes(path: Path) -> int:
 
 
 def _read(item: BatchItem, threshold, labels: bool = False):
-    from .cli import image_to_mask, read_image
+    from .io.images import image_to_mask, read_image
 
     if item.plane is None:
         return read_image(item.path, threshold, labels=labels)
@@ -228,34 +228,11 @@ def batch_mesh(
     OSError
         The output folder cannot be created or written.
     """
-    import dask
+    import dask  # noqa: F401 (every path needs it: without it, fail before any work)
 
-    # every argument is checked now, not in every task
-    if suffix not in FORMATS:
-        raise ValueError(f"unknown mesh format {suffix!r}; use one of {', '.join(FORMATS)}")
-    from ._pipeline import MeshParams
-    from .io import _ABAQUS_TRIANGLES, _check_pixel_size, check_destination
-
-    unknown = sorted(set(params) - set(MeshParams.__dataclass_fields__))
-    if unknown:
-        raise TypeError(f"unknown parameter(s) {unknown}; see MeshParams")
-    MeshParams(**params)
-    _check_pixel_size(pixel_size)
-    if gmsh_version not in ("2.2", "4.1"):
-        raise ValueError(f"gmsh_version must be '2.2' or '4.1', got {gmsh_version!r}")
-    if abaqus_element not in _ABAQUS_TRIANGLES:
-        raise ValueError(
-            f"abaqus_element must be one of {_ABAQUS_TRIANGLES}, got {abaqus_element!r}"
-        )
-    if labels and threshold is not None:
-        raise ValueError("give labels=True or a threshold, not both")
-    items = expand_inputs(inputs)
-    out = Path(outdir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OSError(f"cannot create the output folder {out}: {exc.strerror or exc}") from None
-    check_destination(out / "summary.csv")  # also removes the temporary files of killed runs
+    items, out = _checked(
+        inputs, outdir, suffix, threshold, labels, pixel_size, params, gmsh_version, abaqus_element
+    )
     write = {"gmsh_version": gmsh_version, "abaqus_element": abaqus_element}
     args = (
         str(out),
@@ -268,33 +245,75 @@ def batch_mesh(
         bool(report),
     )
     if scheduler:
-        from distributed import Client, as_completed
-
-        with Client(scheduler) as client:
-            futures = [client.submit(_mesh_one, it, *args, pure=False) for it in items]
-            done = 0
-            for _ in as_completed(futures):
-                done += 1
-                if progress:
-                    progress(done, len(items))
-            rows = client.gather(futures)
+        rows = _on_cluster(scheduler, items, args, progress)
     else:
-        tasks = [dask.delayed(_mesh_one)(it, *args) for it in items]
-        n = workers or os.cpu_count() or 1
-        if len(items) == 1 or n == 1:
-            rows = []
-            for k, t in enumerate(tasks):
-                rows.append(t.compute(scheduler="synchronous"))
-                if progress:
-                    progress(k + 1, len(items))
-        else:
-            rows = list(dask.compute(*tasks, scheduler="processes", num_workers=n))
-            if progress:
-                progress(len(items), len(items))
+        rows = _in_processes(workers, items, args, progress)
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=SUMMARY_FIELDS, extrasaction="ignore")
     writer.writeheader()
     for row in rows:
         writer.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
     atomic_write_text(out / "summary.csv", buf.getvalue())
+    return rows
+
+
+def _checked(
+    inputs, outdir, suffix, threshold, labels, pixel_size, params, gmsh_version, abaqus_element
+):
+    """Every argument, checked now rather than in every task: the items to mesh and the output
+    folder (created; the temporary files of killed runs in it removed)."""
+    if suffix not in FORMATS:
+        raise ValueError(f"unknown mesh format {suffix!r}; use one of {', '.join(FORMATS)}")
+    from ._pipeline import MeshParams
+    from .io._frame import check_pixel_size
+    from .io._options import check_element_and_version
+
+    unknown = sorted(set(params) - set(MeshParams.__dataclass_fields__))
+    if unknown:
+        raise TypeError(f"unknown parameter(s) {unknown}; see MeshParams")
+    MeshParams(**params)
+    check_pixel_size(pixel_size)
+    check_element_and_version(gmsh_version, abaqus_element)
+    if labels and threshold is not None:
+        raise ValueError("give labels=True or a threshold, not both")
+    items = expand_inputs(inputs)
+    out = Path(outdir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OSError(f"cannot create the output folder {out}: {exc.strerror or exc}") from None
+    check_destination(out / "summary.csv")  # also removes the temporary files of killed runs
+    return items, out
+
+
+def _on_cluster(scheduler: str, items, args, progress) -> list[dict]:
+    """The tasks on the dask.distributed cluster of `scheduler`: their rows, in input order."""
+    from distributed import Client, as_completed
+
+    with Client(scheduler) as client:
+        futures = [client.submit(_mesh_one, it, *args, pure=False) for it in items]
+        done = 0
+        for _ in as_completed(futures):
+            done += 1
+            if progress:
+                progress(done, len(items))
+        return client.gather(futures)
+
+
+def _in_processes(workers: int | None, items, args, progress) -> list[dict]:
+    """The tasks in `workers` local processes (in this one for a single image or worker)."""
+    import dask
+
+    tasks = [dask.delayed(_mesh_one)(it, *args) for it in items]
+    n = workers or os.cpu_count() or 1
+    if len(items) == 1 or n == 1:
+        rows = []
+        for k, t in enumerate(tasks):
+            rows.append(t.compute(scheduler="synchronous"))
+            if progress:
+                progress(k + 1, len(items))
+        return rows
+    rows = list(dask.compute(*tasks, scheduler="processes", num_workers=n))
+    if progress:
+        progress(len(items), len(items))
     return rows

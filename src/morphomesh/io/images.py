@@ -1,0 +1,163 @@
+"""Segmented images read from files: a mask (binary, or grey thresholded) or a label image,
+with every error a `UserError` in the command line's words (the command line and the batch
+runner read images through here)."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from ..errors import UserError
+
+__all__ = ["image_to_mask", "read_image", "read_pixels"]
+
+
+_TIFF_MAGIC = (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
+
+
+def read_pixels(path):
+    """The pixels of an image file, and whether they are colour: a 2D array, an (M, N, C) array
+    of colour samples, or a stack.
+
+    TIFF files go through tifffile, every other format through Pillow; the format is told from
+    the file's first bytes, not its name.
+
+    Raises
+    ------
+    UserError
+        No such file, a folder, an empty file, or a file that is not an image (one line).
+    """
+    import numpy as np
+
+    p = Path(path)
+    if not p.exists():
+        raise UserError(f"no such image: {path}")
+    if p.is_dir():
+        raise UserError(f"{path} is a folder: 'morphomesh batch {path}' meshes its images")
+    try:
+        with open(p, "rb") as f:
+            head = f.read(16)
+    except OSError as exc:
+        raise UserError(f"cannot read {path}: {exc.strerror or exc}") from None
+    if not head:
+        raise UserError(f"{path} is empty: not an image")
+    if head[:4] in _TIFF_MAGIC:
+        import tifffile
+
+        log = logging.getLogger("tifffile")
+        quiet, log.disabled = log.disabled, True  # one line from us, not tifffile's log
+        try:
+            with tifffile.TiffFile(p) as tf:
+                series = tf.series[0]
+                img = series.asarray()
+                axes = series.axes
+        except Exception:
+            raise UserError(f"{path} is not an image (a damaged TIFF file)") from None
+        finally:
+            log.disabled = quiet
+        # colour when the samples of a pixel are stored together; planar samples (SYX) are
+        # read as planes (the channels of a microscope, or a stack)
+        return img, img.ndim == 3 and axes.endswith("S") and img.shape[-1] in (2, 3, 4)
+    try:
+        from PIL import Image, UnidentifiedImageError
+    except ImportError:  # pragma: no cover - Pillow comes with scikit-image
+        raise UserError("reading PNG or JPEG images needs Pillow: pip install pillow") from None
+    try:
+        with Image.open(p) as im:
+            if getattr(im, "n_frames", 1) > 1:
+                raise UserError(
+                    f"{path} holds {im.n_frames} frames: save one plane, or a TIFF stack for "
+                    "'morphomesh batch'"
+                )
+            if im.mode == "P" or im.mode == "PA":
+                im = im.convert("RGBA" if "transparency" in im.info or im.mode == "PA" else "RGB")
+            elif im.mode in ("CMYK", "YCbCr", "LAB", "HSV"):
+                im = im.convert("RGB")
+            img = np.asarray(im)
+    except UserError:
+        raise
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError):
+        raise UserError(f"{path} is not an image (PNG, TIFF, JPEG, BMP, ... expected)") from None
+    except Exception:
+        raise UserError(f"{path} is not an image (it cannot be decoded)") from None
+    return img, img.ndim == 3
+
+
+def _one_channel(img, path: str, *, labels: bool, threshold):
+    """A 2D array from an (M, N, C) image: grey stored as colour gives its one channel; true
+    colour needs a threshold (on its luminance)."""
+    import numpy as np
+
+    C = img.shape[2]
+    colour = img[..., :3] if C >= 3 else img[..., :1]
+    alpha = img[..., C - 1] if C in (2, 4) else None
+    opaque = alpha is None or bool(np.all(alpha == alpha.flat[0]))
+    grey = C == 2 or bool(np.all(colour == colour[..., :1]))
+    if grey and opaque:
+        return colour[..., 0]
+    kind = {2: "grey with transparency", 3: "RGB", 4: "RGBA"}[C]
+    if labels:
+        raise UserError(
+            f"{path} is a colour image ({kind}): a label image has one channel; save the labels "
+            "as a grey uint8/uint16 PNG or TIFF"
+        )
+    if threshold is None:
+        raise UserError(
+            f"{path} is a colour image ({kind}): convert it to grey or pick one channel first, "
+            "or give --threshold VALUE|otsu to threshold its luminance"
+        )
+    weights = np.array([0.2125, 0.7154, 0.0721])  # as skimage.color.rgb2gray, in the image's units
+    return colour.astype(np.float64) @ weights if C >= 3 else colour[..., 0].astype(np.float64)
+
+
+def read_image(path: str, threshold: str | None, labels: bool = False, *, keep_pixels=False):
+    """A 2D mask from a PNG or TIFF file (binary, or grey thresholded), or with `labels` the
+    label image itself. With `keep_pixels`, returns ``(array, grey)``: also the 2D image as
+    read (for drawing)."""
+    img, colour = read_pixels(path)
+    if colour:
+        img = _one_channel(img, path, labels=labels, threshold=threshold)
+    if img.ndim != 2:
+        raise UserError(
+            f"{path} has shape {img.shape}: a 2D image is needed (a 3D stack: mesh its planes "
+            "with 'morphomesh batch')"
+        )
+    out = image_to_mask(img, threshold, path, labels=labels)
+    return (out, img) if keep_pixels else out
+
+
+def image_to_mask(img, threshold: str | None, label: str, *, labels: bool = False):
+    """X from a 2D array (binary, or grey values thresholded), or with `labels` the label
+    image; a UserError in the command line's words otherwise."""
+    import numpy as np
+
+    from .._validate import as_labels, as_mask, not_a_mask_reason, two_valued
+
+    img = np.asarray(img)
+    if img.ndim != 2:
+        raise UserError(f"{label} has shape {img.shape}: a 2D image is needed")
+    if labels:
+        if threshold is not None:
+            raise UserError("give --labels or --threshold, not both")
+        try:
+            return as_labels(img, name=label)
+        except (ValueError, TypeError) as exc:
+            raise UserError(str(exc)) from None
+    if threshold is None and img.dtype != bool and img.size and not two_valued(img):
+        if img.dtype.kind == "f" and not np.all(np.isfinite(img)):
+            raise UserError(f"{label} holds NaN or infinite values")
+        reason = not_a_mask_reason(img)
+        if img.dtype.kind in "iu":
+            raise UserError(
+                f"{label} is {reason}, not a mask: for a label image (StarDist, Cellpose, ...) "
+                "use --labels to mesh every label as its own region; for a grey image give "
+                "--threshold VALUE (X = image > VALUE) or --threshold otsu"
+            )
+        raise UserError(
+            f"{label} is {reason}, not a mask: give --threshold VALUE (X = image > VALUE) or "
+            "--threshold otsu"
+        )
+    try:
+        return as_mask(img, name=label, threshold=threshold)
+    except (ValueError, TypeError) as exc:
+        raise UserError(str(exc).replace("threshold must", "--threshold must")) from None
