@@ -166,19 +166,7 @@ def homogenize(
         raise ValueError(
             "give exactly one of conductivity={label: k} and stiffness={label: (E, nu)}"
         )
-    if boundary not in ("periodic", "dirichlet"):
-        raise ValueError(f"boundary must be 'periodic' or 'dirichlet', got {boundary!r}")
-    if element not in ("P1", "P2"):
-        raise ValueError(f"element must be 'P1' or 'P2', got {element!r}")
-    try:
-        pixel_size = float(pixel_size)
-    except (TypeError, ValueError):
-        raise ValueError(f"pixel_size must be a positive number, got {pixel_size!r}") from None
-    if not (math.isfinite(pixel_size) and pixel_size > 0):
-        raise ValueError(f"pixel_size must be a positive number, got {pixel_size!r}")
-    for name in ("points", "triangles", "phase", "shape"):
-        if not hasattr(mesh, name):
-            raise TypeError(f"mesh must be a morphomesh.Mesh (no attribute {name!r})")
+    pixel_size = _check_options(mesh, boundary, element, pixel_size)
     labels = np.unique(np.asarray(mesh.phase))
     if conductivity is not None:
         kind, props = "conductivity", _conductivities(conductivity, labels)
@@ -194,6 +182,25 @@ def homogenize(
 
 
 # --- validation ------------------------------------------------------------------------------
+
+
+def _check_options(mesh, boundary: str, element: str, pixel_size) -> float:
+    """Raise for an unknown boundary condition or element, a pixel size that is not a positive
+    number, or a `mesh` that is not a Mesh; the pixel size as a float."""
+    if boundary not in ("periodic", "dirichlet"):
+        raise ValueError(f"boundary must be 'periodic' or 'dirichlet', got {boundary!r}")
+    if element not in ("P1", "P2"):
+        raise ValueError(f"element must be 'P1' or 'P2', got {element!r}")
+    try:
+        pixel_size = float(pixel_size)
+    except (TypeError, ValueError):
+        raise ValueError(f"pixel_size must be a positive number, got {pixel_size!r}") from None
+    if not (math.isfinite(pixel_size) and pixel_size > 0):
+        raise ValueError(f"pixel_size must be a positive number, got {pixel_size!r}")
+    for name in ("points", "triangles", "phase", "shape"):
+        if not hasattr(mesh, name):
+            raise TypeError(f"mesh must be a morphomesh.Mesh (no attribute {name!r})")
+    return pixel_size
 
 
 def _property(table: dict, label, name: str):
@@ -290,20 +297,63 @@ def _periodic_classes(x: np.ndarray, shape, tol: float) -> np.ndarray:
 
 
 def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size: float):
+    """The cell problem of `mesh` with the checked `props` of every label: its effective tensor
+    and fluctuations (see `homogenize`)."""
     try:
         import skfem
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError(
             "homogenize needs scikit-fem: pip install 'morphomesh[homogenize]'"
         ) from exc
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.linalg import splu
 
     t0 = time.perf_counter()
     points = np.asarray(mesh.points, dtype=float)
     tris = np.asarray(mesh.triangles, dtype=np.int64)
     phase = np.asarray(mesh.phase)
     # the cell problem is solved in pixel units; only the fluctuations carry pixel_size
+    basis, a = _assembled(skfem, points, tris, phase, kind, props, element)
+    macro, components = _macro_fields(basis, kind)
+    rhs = -(a @ macro)
+    p = _reduction(basis, components, boundary, mesh.shape)
+    fluct, n_unknowns, residual = _solve_reduced(a, p, rhs)
+
+    area = _areas(points, tris)
+    cell = area.sum()
+    if boundary == "periodic":  # zero mean over the cell, component by component
+        weights = skfem.LinearForm(lambda v, w: v if kind == "conductivity" else v[0] + v[1])
+        weights = weights.assemble(basis)  # ∫ φ_i
+        for idx in components:
+            fluct[idx] -= (weights[idx] @ fluct[idx]) / cell
+    tensor = macro.T @ (a @ (macro + fluct)) / cell
+    asym = np.abs(tensor - tensor.T).max() / np.abs(tensor).max()
+
+    if kind == "conductivity":
+        at_points = fluct[basis.nodal_dofs[0]].T  # (2, N)
+    else:
+        at_points = np.stack([fluct[basis.nodal_dofs[c]] for c in range(2)], axis=-1)
+        at_points = np.moveaxis(at_points, 1, 0)  # (3, N, 2)
+    fractions = {int(lab): float(area[phase == lab].sum() / cell) for lab in props}
+    info = {
+        "n_dofs": int(basis.N),
+        "n_unknowns": n_unknowns,
+        "residual": float(residual),
+        "asymmetry": float(asym),
+        "seconds": time.perf_counter() - t0,
+    }
+    return EffectiveProperties(
+        tensor=tensor,
+        kind=kind,
+        fluctuations=at_points * pixel_size,
+        volume_fractions=fractions,
+        boundary=boundary,
+        element=element,
+        info=info,
+    )
+
+
+def _assembled(skfem, points, tris, phase, kind: str, props: dict, element: str):
+    """The finite-element basis (P1 or P2, scalar or vector) and the stiffness matrix (CSR)
+    of the cell, each triangle with its label's conductivity or stiffness."""
     fem_mesh = skfem.MeshTri(points.T.copy(), tris.T.copy())
     scalar = skfem.ElementTriP1() if element == "P1" else skfem.ElementTriP2()
     elem = scalar if kind == "conductivity" else skfem.ElementVector(scalar)
@@ -332,30 +382,40 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
             eu, ev = voigt(u.grad), voigt(v.grad)
             return sum(w[f"c{i}{j}"] * eu[j] * ev[i] for i in range(3) for j in range(3))
 
-    a = form.assemble(basis, **w).tocsr()
+    return basis, form.assemble(basis, **w).tocsr()
+
+
+def _macro_fields(basis, kind: str):
+    """The macroscopic fields E·x (or Ē x) of the unit loads at the DOFs, (ndof, cases), exact
+    in the P1 and P2 spaces; and the DOFs of each component of the field."""
     ndof = basis.N
-    # the macroscopic fields E·x (or Ē x), exact in the P1 and P2 spaces
     x = basis.doflocs
     if kind == "conductivity":
-        macro = np.stack([x[0], x[1]], axis=1)  # (ndof, 2)
-        components = [np.arange(ndof)]
-    else:
-        components = basis.split_indices()  # component c of the displacement
-        macro = np.zeros((ndof, 3))
-        r, c = components
-        macro[r, 0] = x[0, r]  # ε11 = 1
-        macro[c, 1] = x[1, c]  # ε22 = 1
-        macro[r, 2] = 0.5 * x[1, r]  # γ12 = 1: ε12 = ε21 = 1/2
-        macro[c, 2] = 0.5 * x[0, c]
-    rhs = -(a @ macro)
+        return np.stack([x[0], x[1]], axis=1), [np.arange(ndof)]  # (ndof, 2)
+    components = basis.split_indices()  # component c of the displacement
+    macro = np.zeros((ndof, 3))
+    r, c = components
+    macro[r, 0] = x[0, r]  # ε11 = 1
+    macro[c, 1] = x[1, c]  # ε22 = 1
+    macro[r, 2] = 0.5 * x[1, r]  # γ12 = 1: ε12 = ε21 = 1/2
+    macro[c, 2] = 0.5 * x[0, c]
+    return macro, components
 
-    # the reduced space: ũ = P ũ_r
+
+def _reduction(basis, components, boundary: str, shape):
+    """P, (ndof, unknowns): the fluctuation is ũ = P ũ_r. Periodic: the DOFs tied across the
+    sides share an unknown, one vertex pinned (no constant mode); Dirichlet: the DOFs on the
+    sides are zero."""
+    from scipy.sparse import csr_matrix
+
+    ndof = basis.N
     if boundary == "periodic":
+        x = basis.doflocs
         cls = np.empty(ndof, dtype=np.int64)
         offset = 0
-        tol = 1e-9 * max(mesh.shape)
+        tol = 1e-9 * max(shape)
         for idx in components:
-            sub = _periodic_classes(x[:, idx].T, mesh.shape, tol)
+            sub = _periodic_classes(x[:, idx].T, shape, tol)
             cls[idx] = sub + offset
             offset += sub.max() + 1
         pinned = np.unique(cls[[idx[0] for idx in components]])  # one vertex: no constant mode
@@ -363,12 +423,18 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
         col = np.full(offset, -1, dtype=np.int64)
         col[free_cls] = np.arange(len(free_cls))
         rows = np.flatnonzero(col[cls] >= 0)
-        p = csr_matrix((np.ones(len(rows)), (rows, col[cls[rows]])), shape=(ndof, len(free_cls)))
-    else:
-        fixed = np.zeros(ndof, dtype=bool)
-        fixed[basis.get_dofs().flatten()] = True
-        rows = np.flatnonzero(~fixed)
-        p = csr_matrix((np.ones(len(rows)), (rows, np.arange(len(rows)))), shape=(ndof, len(rows)))
+        return csr_matrix((np.ones(len(rows)), (rows, col[cls[rows]])), shape=(ndof, len(free_cls)))
+    fixed = np.zeros(ndof, dtype=bool)
+    fixed[basis.get_dofs().flatten()] = True
+    rows = np.flatnonzero(~fixed)
+    return csr_matrix((np.ones(len(rows)), (rows, np.arange(len(rows)))), shape=(ndof, len(rows)))
+
+
+def _solve_reduced(a, p, rhs):
+    """The fluctuations (ndof, cases) solving the reduced problem PᵀAP ũ_r = Pᵀb, the number
+    of unknowns, and the solver's relative residual."""
+    from scipy.sparse.linalg import splu
+
     a_r = (p.T @ a @ p).tocsc()
     b_r = p.T @ rhs
     # symmetric positive definite: a symmetric ordering and no pivoting (COLAMD fills in 10×)
@@ -377,40 +443,7 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
     )
     sol_r = lu.solve(np.asarray(b_r))
     residual = np.linalg.norm(a_r @ sol_r - b_r) / max(np.linalg.norm(b_r), 1e-300)
-    fluct = p @ sol_r  # (ndof, cases)
-
-    area = _areas(points, tris)
-    cell = area.sum()
-    if boundary == "periodic":  # zero mean over the cell, component by component
-        weights = skfem.LinearForm(lambda v, w: v if kind == "conductivity" else v[0] + v[1])
-        weights = weights.assemble(basis)  # ∫ φ_i
-        for idx in components:
-            fluct[idx] -= (weights[idx] @ fluct[idx]) / cell
-    tensor = macro.T @ (a @ (macro + fluct)) / cell
-    asym = np.abs(tensor - tensor.T).max() / np.abs(tensor).max()
-
-    if kind == "conductivity":
-        at_points = fluct[basis.nodal_dofs[0]].T  # (2, N)
-    else:
-        at_points = np.stack([fluct[basis.nodal_dofs[c]] for c in range(2)], axis=-1)
-        at_points = np.moveaxis(at_points, 1, 0)  # (3, N, 2)
-    fractions = {int(lab): float(area[phase == lab].sum() / cell) for lab in props}
-    info = {
-        "n_dofs": int(ndof),
-        "n_unknowns": int(a_r.shape[0]),
-        "residual": float(residual),
-        "asymmetry": float(asym),
-        "seconds": time.perf_counter() - t0,
-    }
-    return EffectiveProperties(
-        tensor=tensor,
-        kind=kind,
-        fluctuations=at_points * pixel_size,
-        volume_fractions=fractions,
-        boundary=boundary,
-        element=element,
-        info=info,
-    )
+    return p @ sol_r, int(a_r.shape[0]), residual
 
 
 def _areas(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
