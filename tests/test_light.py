@@ -28,7 +28,14 @@ def _graphs():
 
 
 @pytest.mark.parametrize("directed", [False, True])
-def test_connected_components_are_scipys(directed):
+def test_connected_components_are_scipys(directed, monkeypatch):
+    """`connected_components` as the command line runs it: scipy.sparse.csgraph not imported
+    (hidden here, where the test imported it), small graphs labelled in numpy."""
+    monkeypatch.delitem(sys.modules, "scipy.sparse.csgraph")
+    calls = []
+    numpy_labelling = _light._components
+    monkeypatch.setattr(_light, "_components", lambda *a: calls.append(a) or numpy_labelling(*a))
+    n_graphs = 0
     for n, u, v in _graphs():
         g = coo_matrix((np.ones(len(u), np.int8), (u, v)), shape=(n, n))
         want = scipy_components(g, directed=directed, connection="weak")
@@ -36,6 +43,8 @@ def test_connected_components_are_scipys(directed):
         assert got[0] == want[0]
         assert got[1].dtype == want[1].dtype
         np.testing.assert_array_equal(got[1], want[1])
+        n_graphs += 1
+    assert len(calls) == n_graphs  # every graph went through the numpy labelling
 
 
 def test_connected_components_numpy_path_is_scipys(monkeypatch):

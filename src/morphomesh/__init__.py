@@ -18,9 +18,12 @@ This package imports neither napari nor Qt; the plugin lives in ``morphomesh._na
 import importlib
 from typing import TYPE_CHECKING
 
-# Public names are imported on first use (PEP 562), so that ``import morphomesh`` and the
-# command line's --help and --version cost no more than they need; every name below is
-# importable as before (``from morphomesh import mesh_image``, ``morphomesh.mesh_image``).
+import lazy_loader
+
+# Public names are imported on first use (lazy_loader, as scikit-image does), so that
+# ``import morphomesh`` and the command line's --help and --version cost no more than they
+# need; every name below is importable as before (``from morphomesh import mesh_image``,
+# ``morphomesh.mesh_image``). EAGER_IMPORT=1 in the environment imports them all at once.
 _EXPORTS = {
     "ContourLoops": "_contour",
     "geodesic_loops": "_contour",
@@ -118,12 +121,19 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from .samples import article_shape, load_sample, synthetic_micrograph
 
 
+_lazy_getattr, _, _ = lazy_loader.attach(
+    __name__,
+    submodules=_SUBMODULES,
+    submod_attrs={
+        module: [name for name, m in _EXPORTS.items() if m == module]
+        for module in dict.fromkeys(_EXPORTS.values())
+    },
+)
+
+
 def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is not None:
-        value = getattr(importlib.import_module(f".{module}", __name__), name)
-    elif name in _SUBMODULES:
-        value = importlib.import_module(f".{name}", __name__)
+    if name in _EXPORTS or name in _SUBMODULES:
+        value = _lazy_getattr(name)
     elif name.startswith("_") and not name.startswith("__"):  # a private module, as if eager
         try:
             value = importlib.import_module(f".{name}", __name__)

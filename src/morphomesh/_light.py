@@ -16,6 +16,12 @@ skimage.measure, triangle and meshio, about 0.15 s of the 0.3 s these take):
   `connected_components` here labels small graphs in numpy, exactly as scipy does (a
   component's label is the rank of its smallest node), and hands larger ones to scipy.
 
+Why not the ordinary imports, made lazily: every mesh needs the KD-tree and the thinning, so a
+lazy import only moves their cost, it does not remove it. Measured with
+``benchmarks/bench_cli_startup.py`` (the horse, 328×400, best of 7, one run after the other):
+the command takes 0.86 s with this module and 1.01 s with the three ordinary imports (b / a
+1.62 instead of 1.84).
+
 Either way the results are scipy's and scikit-image's, bit for bit (tested). A compiled module
 is loaded on its own only while its package is not imported yet, and registered under its own
 name, so that the package, if imported later, uses the same module; if anything about that
