@@ -637,10 +637,6 @@ def interior_points(
         f >= 1.
     avoid_factor : float
         β: points stay β × the local spacing away from the PSLG.
-    thin_radius : float, optional
-        r: with f > 1, points in thin zones keep β × min(θ/f, the zone's local half-width,
-        measured across r) from the PSLG, so that they get the denser points (default, and
-        with f = 1: β·θ/f, which leaves thin zones empty).
     seed : int
         The same seed gives the same points, bit for bit.
 
