@@ -9,20 +9,14 @@ from pathlib import Path
 import numpy as np
 
 from .._mesh import Mesh
-from ._parts import meshio_parts
+from ._parts import parts_for
 
 __all__ = ["msh_node_tags", "write_gmsh22", "writer"]
 
 
 def writer(mesh: Mesh, options):
     """The `MeshFormat` writer of ``.msh`` files (Gmsh ``options.gmsh_version``, ASCII)."""
-    parts = meshio_parts(
-        mesh,
-        pixel_size=options.pixel_size,
-        phase_names=options.phase_names,
-        gmsh_version=options.gmsh_version,
-        file_format="gmsh",
-    )
+    parts = parts_for(mesh, options, "gmsh")
     fmt = "gmsh22" if options.gmsh_version == "2.2" else "gmsh"
 
     def write(tmp: Path, path: Path) -> None:

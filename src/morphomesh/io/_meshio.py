@@ -13,7 +13,7 @@ from .._mesh import Mesh, periodic_pairs_of
 from ._frame import mesh_from_physical
 from ._gmsh import msh_node_tags
 from ._names import label_value, set_base
-from ._parts import meshio_parts
+from ._parts import meshio_parts, parts_for
 
 __all__ = ["read_meshio", "to_meshio", "writer"]
 
@@ -58,13 +58,7 @@ def writer(file_format: str):
     """The `MeshFormat` writer of `file_format` (``vtu`` or ``medit``) through meshio."""
 
     def prepare(mesh: Mesh, options):
-        parts = meshio_parts(
-            mesh,
-            pixel_size=options.pixel_size,
-            phase_names=options.phase_names,
-            gmsh_version=options.gmsh_version,
-            file_format=file_format,
-        )
+        parts = parts_for(mesh, options, file_format)
 
         def write(tmp: Path, path: Path) -> None:
             import meshio

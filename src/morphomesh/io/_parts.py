@@ -11,7 +11,18 @@ from ._frame import check_pixel_size, physical_xy
 from ._names import edge_sets, named_phases, set_base, tag_of_set
 from ._pairs import periodic_links
 
-__all__ = ["meshio_parts"]
+__all__ = ["meshio_parts", "parts_for"]
+
+
+def parts_for(mesh: Mesh, options, file_format: str) -> dict:
+    """`meshio_parts` with `write_mesh`'s options (a `WriteOptions`)."""
+    return meshio_parts(
+        mesh,
+        pixel_size=options.pixel_size,
+        phase_names=options.phase_names,
+        gmsh_version=options.gmsh_version,
+        file_format=file_format,
+    )
 
 
 def meshio_parts(mesh: Mesh, *, pixel_size, phase_names, gmsh_version, file_format) -> dict:

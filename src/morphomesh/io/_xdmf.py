@@ -13,7 +13,7 @@ from ._atomic import atomic_output
 from ._frame import mesh_from_sets
 from ._meshio import read_meshio
 from ._pairs import checked_pairs
-from ._parts import meshio_parts
+from ._parts import parts_for
 
 __all__ = ["files", "read", "read_xdmf_grids", "write_xdmf", "writer"]
 
@@ -29,13 +29,7 @@ def files(path: Path) -> list[Path]:
 def writer(mesh: Mesh, options):
     """The `MeshFormat` writer of ``.xdmf`` files: the XML, and the heavy data in a ``.h5`` file
     beside it, written atomically as well."""
-    parts = meshio_parts(
-        mesh,
-        pixel_size=options.pixel_size,
-        phase_names=options.phase_names,
-        gmsh_version=options.gmsh_version,
-        file_format="xdmf",
-    )
+    parts = parts_for(mesh, options, "xdmf")
     try:
         import h5py  # noqa: F401
     except ImportError:

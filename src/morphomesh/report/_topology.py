@@ -19,6 +19,7 @@ __all__ = [
     "image_components",
     "image_euler",
     "image_topology",
+    "merge_components",
     "mesh_euler",
     "one_to_one",
     "per_label",
@@ -88,6 +89,12 @@ def image_components(R: np.ndarray, connectivity: int):
     k, m = np.nonzero(anti)
     u = np.r_[comp[i, j], comp[k, m + 1]]
     v = np.r_[comp[i + 1, j + 1], comp[k + 1, m]]
+    return merge_components(comp, n, u, v)
+
+
+def merge_components(comp: np.ndarray, n: int, u: np.ndarray, v: np.ndarray):
+    """The `n` components `comp` with each pair (u[k], v[k]) made one: (component per item,
+    count), numbered as scipy numbers the components of the graph of the pairs."""
     if len(u):
         g = coo_matrix((np.ones(len(u)), (u, v)), shape=(n, n))
         n, merged = connected_components(g, directed=False)

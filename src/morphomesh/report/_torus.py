@@ -27,7 +27,13 @@ from ._distances import binary_interface, crack_pairs, interface_distances
 from ._executor import InOrder
 from ._junctions import compare_adjacency, junction_corners
 from ._mesh_side import MeshSide
-from ._topology import corner_labels, image_components, one_to_one, split_diagonals
+from ._topology import (
+    corner_labels,
+    image_components,
+    merge_components,
+    one_to_one,
+    split_diagonals,
+)
 
 __all__ = ["TorusChecks", "side_match", "torus_checks"]
 
@@ -152,8 +158,6 @@ def side_match(mesh: Mesh, tol: float = 0.0, table=None):
 
 def _image_components_torus(R: np.ndarray, connectivity: int):
     """Components of every label on the torus under the saddle rule."""
-    from scipy.sparse.csgraph import connected_components
-
     H, W = R.shape
     comp, n = image_components(R, connectivity)
     u, v = [comp[:, -1], comp[-1, :]], [comp[:, 0], comp[0, :]]
@@ -171,12 +175,7 @@ def _image_components_torus(R: np.ndarray, connectivity: int):
     k, m = np.nonzero(anti & seam)
     u += [ce[i, j], ce[k, m + 1]]
     v += [ce[i + 1, j + 1], ce[k + 1, m]]
-    u, v = np.concatenate(u), np.concatenate(v)
-    if len(u):
-        g = coo_matrix((np.ones(len(u)), (u, v)), shape=(n, n))
-        n, merged = connected_components(g, directed=False)
-        comp = merged.astype(np.int32)[comp]
-    return comp, int(n)
+    return merge_components(comp, n, np.concatenate(u), np.concatenate(v))
 
 
 def _image_euler_torus(R: np.ndarray, L: int, connectivity: int) -> np.ndarray:
