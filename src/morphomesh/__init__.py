@@ -18,9 +18,12 @@ This package imports neither napari nor Qt; the plugin lives in ``morphomesh._na
 import importlib
 from typing import TYPE_CHECKING
 
-# Public names are imported on first use (PEP 562), so that ``import morphomesh`` and the
-# command line's --help and --version cost no more than they need; every name below is
-# importable as before (``from morphomesh import mesh_image``, ``morphomesh.mesh_image``).
+import lazy_loader
+
+# Public names are imported on first use (lazy_loader, as scikit-image does), so that
+# ``import morphomesh`` and the command line's --help and --version cost no more than they
+# need; every name below is importable as before (``from morphomesh import mesh_image``,
+# ``morphomesh.mesh_image``). EAGER_IMPORT=1 in the environment imports them all at once.
 _EXPORTS = {
     "ContourLoops": "_contour",
     "geodesic_loops": "_contour",
@@ -32,10 +35,10 @@ _EXPORTS = {
     "to_meshio": "io",
     "write_mesh": "io",
     "Mesh": "_mesh",
-    "FidelityReport": "_metrics",
-    "fidelity_report": "_metrics",
-    "phase_boundary": "_metrics",
-    "topology": "_metrics",
+    "FidelityReport": "report",
+    "fidelity_report": "report",
+    "phase_boundary": "report",
+    "topology": "report",
     "ThinZones": "_morphology",
     "inner_gradient": "_morphology",
     "label_contour": "_morphology",
@@ -72,7 +75,7 @@ _EXPORTS = {
     "triangulate_pslg": "_triangulate",
     "EffectiveProperties": "_homogenize",
     "homogenize": "_homogenize",
-    "periodic_pairs_of": "_homogenize",
+    "periodic_pairs_of": "_mesh",
     "use_kernels": "_kernels",
 }
 _SUBMODULES = {"io", "samples", "batch", "cli"}  # fmt: skip
@@ -80,10 +83,9 @@ _SUBMODULES = {"io", "samples", "batch", "cli"}  # fmt: skip
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
     from ._contour import ContourLoops, geodesic_loops
     from ._graph import BoundaryGraph, LabelOrder, boundary_graph, label_order
-    from ._homogenize import EffectiveProperties, homogenize, periodic_pairs_of
+    from ._homogenize import EffectiveProperties, homogenize
     from ._kernels import use_kernels
-    from ._mesh import Mesh
-    from ._metrics import FidelityReport, fidelity_report, phase_boundary, topology
+    from ._mesh import Mesh, periodic_pairs_of
     from ._morphology import (
         ThinZones,
         inner_gradient,
@@ -117,15 +119,23 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     )
     from ._triangulate import triangulate_pslg
     from .io import read_mesh, to_meshio, write_mesh
+    from .report import FidelityReport, fidelity_report, phase_boundary, topology
     from .samples import article_shape, load_sample, synthetic_micrograph
 
 
+_lazy_getattr, _, _ = lazy_loader.attach(
+    __name__,
+    submodules=_SUBMODULES,
+    submod_attrs={
+        module: [name for name, m in _EXPORTS.items() if m == module]
+        for module in dict.fromkeys(_EXPORTS.values())
+    },
+)
+
+
 def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is not None:
-        value = getattr(importlib.import_module(f".{module}", __name__), name)
-    elif name in _SUBMODULES:
-        value = importlib.import_module(f".{name}", __name__)
+    if name in _EXPORTS or name in _SUBMODULES:
+        value = _lazy_getattr(name)
     elif name.startswith("_") and not name.startswith("__"):  # a private module, as if eager
         try:
             value = importlib.import_module(f".{name}", __name__)

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._mesh import check_pairs, pair_graph, periodic_pairs_of, side_pairs
+
 __all__ = ["EffectiveProperties", "homogenize", "periodic_pairs_of"]
 
 
@@ -164,6 +166,27 @@ def homogenize(
         raise ValueError(
             "give exactly one of conductivity={label: k} and stiffness={label: (E, nu)}"
         )
+    pixel_size = _check_options(mesh, boundary, element, pixel_size)
+    labels = np.unique(np.asarray(mesh.phase))
+    if conductivity is not None:
+        kind, props = "conductivity", _conductivities(conductivity, labels)
+    else:
+        kind, props = "stiffness", _stiffnesses(stiffness, labels)
+    if boundary == "periodic":
+        if periodic_pairs is None:
+            periodic_pairs = getattr(mesh, "periodic_pairs", None)
+        if periodic_pairs is None:
+            raise ValueError(f"boundary='periodic': {_PERIODIC_HINT}")
+        check_pairs(mesh, periodic_pairs)
+    return _solve(mesh, kind, props, boundary, element, pixel_size)
+
+
+# --- validation ------------------------------------------------------------------------------
+
+
+def _check_options(mesh, boundary: str, element: str, pixel_size) -> float:
+    """Raise for an unknown boundary condition or element, a pixel size that is not a positive
+    number, or a `mesh` that is not a Mesh; the pixel size as a float."""
     if boundary not in ("periodic", "dirichlet"):
         raise ValueError(f"boundary must be 'periodic' or 'dirichlet', got {boundary!r}")
     if element not in ("P1", "P2"):
@@ -177,59 +200,7 @@ def homogenize(
     for name in ("points", "triangles", "phase", "shape"):
         if not hasattr(mesh, name):
             raise TypeError(f"mesh must be a morphomesh.Mesh (no attribute {name!r})")
-    labels = np.unique(np.asarray(mesh.phase))
-    if conductivity is not None:
-        kind, props = "conductivity", _conductivities(conductivity, labels)
-    else:
-        kind, props = "stiffness", _stiffnesses(stiffness, labels)
-    if boundary == "periodic":
-        if periodic_pairs is None:
-            periodic_pairs = getattr(mesh, "periodic_pairs", None)
-        if periodic_pairs is None:
-            raise ValueError(f"boundary='periodic': {_PERIODIC_HINT}")
-        _check_pairs(mesh, periodic_pairs)
-    return _solve(mesh, kind, props, boundary, element, pixel_size)
-
-
-def periodic_pairs_of(mesh, tol: float = 1e-9) -> np.ndarray:
-    """The vertex pairs on opposite sides of a mesh whose sides match.
-
-    Every vertex on the left side (column -0.5) is paired with the vertex on the right side
-    (column W - 0.5) at the same row, and every vertex on the bottom side (row H - 0.5) with the
-    vertex on the top side (row -0.5) at the same column; a corner is on two sides, so the
-    four corners end up tied together.
-
-    Parameters
-    ----------
-    mesh : Mesh
-    tol : float
-        Largest coordinate difference of a pair, in pixels.
-
-    Returns
-    -------
-    pairs : (K, 2) ndarray of int64
-        The left/bottom vertex, then its right/top partner: first the left-right pairs by
-        increasing row, then the bottom-top pairs by increasing column.
-
-    Raises
-    ------
-    ValueError
-        Some side vertices have no partner at the same row (column) on the opposite side (the
-        message counts them).
-    """
-    pts = np.asarray(mesh.points, dtype=float)
-    pairs, unmatched = _side_pairs(pts, mesh.shape, tol)
-    if unmatched[0] or unmatched[1]:
-        raise ValueError(
-            f"the mesh is not periodic: {unmatched[0]} vertices on the left/right sides and "
-            f"{unmatched[1]} on the bottom/top sides have no partner at the same row (column) "
-            f"on the opposite side (tol={tol:g} px); mesh with periodic=True or homogenize "
-            "with boundary='dirichlet'"
-        )
-    return pairs
-
-
-# --- validation ------------------------------------------------------------------------------
+    return pixel_size
 
 
 def _property(table: dict, label, name: str):
@@ -306,109 +277,83 @@ def _stiffnesses(table, labels) -> dict:
     return out
 
 
-def _check_pairs(mesh, periodic_pairs) -> None:
-    """The given pairs tie the same vertices together as the geometric matching."""
-    from scipy.sparse.csgraph import connected_components
-
-    given = np.asarray(periodic_pairs)
-    n = len(mesh.points)
-    if given.ndim != 2 or given.shape[1] != 2 or given.dtype.kind not in "iu":
-        raise ValueError(
-            f"periodic_pairs must be a (K, 2) array of vertex indices, got {given.dtype} "
-            f"array of shape {given.shape}"
-        )
-    if given.size and (given.min() < 0 or given.max() >= n):
-        raise ValueError(f"periodic_pairs holds vertex indices outside 0..{n - 1}")
-    found = periodic_pairs_of(mesh, tol=1e-9 * max(mesh.shape))
-    _, by_geometry = connected_components(_pair_graph(found, n), directed=False)
-    _, by_pairs = connected_components(_pair_graph(given, n), directed=False)
-    n_both = len(np.unique(by_geometry * np.int64(n) + by_pairs))
-    if not (n_both == by_geometry.max() + 1 == by_pairs.max() + 1):
-        raise ValueError(
-            "periodic_pairs do not match the mesh's sides: they must tie each vertex of the "
-            "left (bottom) side to the vertex at the same row (column) on the right (top) side, "
-            "as periodic_pairs_of(mesh) does"
-        )
-
-
 # --- periodic matching -----------------------------------------------------------------------
-
-
-def _match(ka: np.ndarray, kb: np.ndarray, tol: float):
-    """Indices (ia, ib) of equal keys within tol, each used once, and the unmatched count."""
-    if len(ka) == 0 or len(kb) == 0:
-        return np.empty(0, np.int64), np.empty(0, np.int64), len(ka) + len(kb)
-    order = np.argsort(kb, kind="stable")
-    s = kb[order]
-    pos = np.searchsorted(s, ka)
-    lo = np.clip(pos - 1, 0, len(s) - 1)
-    hi = np.clip(pos, 0, len(s) - 1)
-    pick = np.where(np.abs(s[lo] - ka) <= np.abs(s[hi] - ka), lo, hi)
-    ok = np.abs(s[pick] - ka) <= tol
-    ia = np.flatnonzero(ok)
-    ib = order[pick[ok]]
-    used, first, counts = np.unique(ib, return_index=True, return_counts=True)
-    keep = first[counts == 1]
-    ia, ib = ia[keep], ib[keep]
-    n_pairs = len(ia)
-    return ia, ib, (len(ka) - n_pairs) + (len(kb) - n_pairs)
-
-
-def _side_pairs(x: np.ndarray, shape, tol: float):
-    """Left-right then bottom-top pairs of the points x (pixel coordinates), by coordinates."""
-    h, w = shape
-    left = np.flatnonzero(np.abs(x[:, 1] + 0.5) <= tol)
-    right = np.flatnonzero(np.abs(x[:, 1] - (w - 0.5)) <= tol)
-    bottom = np.flatnonzero(np.abs(x[:, 0] - (h - 0.5)) <= tol)
-    top = np.flatnonzero(np.abs(x[:, 0] + 0.5) <= tol)
-    out, unmatched = [], []
-    for a, b, axis in ((left, right, 0), (bottom, top, 1)):
-        ia, ib, bad = _match(x[a, axis], x[b, axis], tol)
-        order = np.argsort(x[a[ia], axis], kind="stable")
-        out.append(np.stack([a[ia][order], b[ib][order]], axis=1))
-        unmatched.append(bad)
-    return np.concatenate(out).astype(np.int64), unmatched
-
-
-def _pair_graph(pairs: np.ndarray, n: int):
-    from scipy.sparse import coo_matrix
-
-    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
-    ones = np.ones(len(pairs), dtype=np.int8)
-    return coo_matrix((ones, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
 
 
 def _periodic_classes(x: np.ndarray, shape, tol: float) -> np.ndarray:
     """(n,) class of each DOF at x: DOFs tied by periodicity share a class (0..n_classes-1)."""
     from scipy.sparse.csgraph import connected_components
 
-    pairs, unmatched = _side_pairs(x, shape, tol)
+    pairs, unmatched = side_pairs(x, shape, tol)
     if unmatched[0] or unmatched[1]:
         raise ValueError(
             f"the mesh is not periodic: {sum(unmatched)} degrees of freedom on its sides have "
             "no partner on the opposite side"
         )
-    return connected_components(_pair_graph(pairs, len(x)), directed=False)[1]
+    return connected_components(pair_graph(pairs, len(x)), directed=False)[1]
 
 
 # --- the cell problem ------------------------------------------------------------------------
 
 
 def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size: float):
+    """The cell problem of `mesh` with the checked `props` of every label: its effective tensor
+    and fluctuations (see `homogenize`)."""
     try:
         import skfem
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError(
             "homogenize needs scikit-fem: pip install 'morphomesh[homogenize]'"
         ) from exc
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.linalg import splu
 
     t0 = time.perf_counter()
     points = np.asarray(mesh.points, dtype=float)
     tris = np.asarray(mesh.triangles, dtype=np.int64)
     phase = np.asarray(mesh.phase)
     # the cell problem is solved in pixel units; only the fluctuations carry pixel_size
+    basis, a = _assembled(skfem, points, tris, phase, kind, props, element)
+    macro, components = _macro_fields(basis, kind)
+    rhs = -(a @ macro)
+    p = _reduction(basis, components, boundary, mesh.shape)
+    fluct, n_unknowns, residual = _solve_reduced(a, p, rhs)
+
+    area = _areas(points, tris)
+    cell = area.sum()
+    if boundary == "periodic":  # zero mean over the cell, component by component
+        weights = skfem.LinearForm(lambda v, w: v if kind == "conductivity" else v[0] + v[1])
+        weights = weights.assemble(basis)  # ∫ φ_i
+        for idx in components:
+            fluct[idx] -= (weights[idx] @ fluct[idx]) / cell
+    tensor = macro.T @ (a @ (macro + fluct)) / cell
+    asym = np.abs(tensor - tensor.T).max() / np.abs(tensor).max()
+
+    if kind == "conductivity":
+        at_points = fluct[basis.nodal_dofs[0]].T  # (2, N)
+    else:
+        at_points = np.stack([fluct[basis.nodal_dofs[c]] for c in range(2)], axis=-1)
+        at_points = np.moveaxis(at_points, 1, 0)  # (3, N, 2)
+    fractions = {int(lab): float(area[phase == lab].sum() / cell) for lab in props}
+    info = {
+        "n_dofs": int(basis.N),
+        "n_unknowns": n_unknowns,
+        "residual": float(residual),
+        "asymmetry": float(asym),
+        "seconds": time.perf_counter() - t0,
+    }
+    return EffectiveProperties(
+        tensor=tensor,
+        kind=kind,
+        fluctuations=at_points * pixel_size,
+        volume_fractions=fractions,
+        boundary=boundary,
+        element=element,
+        info=info,
+    )
+
+
+def _assembled(skfem, points, tris, phase, kind: str, props: dict, element: str):
+    """The finite-element basis (P1 or P2, scalar or vector) and the stiffness matrix (CSR)
+    of the cell, each triangle with its label's conductivity or stiffness."""
     fem_mesh = skfem.MeshTri(points.T.copy(), tris.T.copy())
     scalar = skfem.ElementTriP1() if element == "P1" else skfem.ElementTriP2()
     elem = scalar if kind == "conductivity" else skfem.ElementVector(scalar)
@@ -437,30 +382,40 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
             eu, ev = voigt(u.grad), voigt(v.grad)
             return sum(w[f"c{i}{j}"] * eu[j] * ev[i] for i in range(3) for j in range(3))
 
-    a = form.assemble(basis, **w).tocsr()
+    return basis, form.assemble(basis, **w).tocsr()
+
+
+def _macro_fields(basis, kind: str):
+    """The macroscopic fields E·x (or Ē x) of the unit loads at the DOFs, (ndof, cases), exact
+    in the P1 and P2 spaces; and the DOFs of each component of the field."""
     ndof = basis.N
-    # the macroscopic fields E·x (or Ē x), exact in the P1 and P2 spaces
     x = basis.doflocs
     if kind == "conductivity":
-        macro = np.stack([x[0], x[1]], axis=1)  # (ndof, 2)
-        components = [np.arange(ndof)]
-    else:
-        components = basis.split_indices()  # component c of the displacement
-        macro = np.zeros((ndof, 3))
-        r, c = components
-        macro[r, 0] = x[0, r]  # ε11 = 1
-        macro[c, 1] = x[1, c]  # ε22 = 1
-        macro[r, 2] = 0.5 * x[1, r]  # γ12 = 1: ε12 = ε21 = 1/2
-        macro[c, 2] = 0.5 * x[0, c]
-    rhs = -(a @ macro)
+        return np.stack([x[0], x[1]], axis=1), [np.arange(ndof)]  # (ndof, 2)
+    components = basis.split_indices()  # component c of the displacement
+    macro = np.zeros((ndof, 3))
+    r, c = components
+    macro[r, 0] = x[0, r]  # ε11 = 1
+    macro[c, 1] = x[1, c]  # ε22 = 1
+    macro[r, 2] = 0.5 * x[1, r]  # γ12 = 1: ε12 = ε21 = 1/2
+    macro[c, 2] = 0.5 * x[0, c]
+    return macro, components
 
-    # the reduced space: ũ = P ũ_r
+
+def _reduction(basis, components, boundary: str, shape):
+    """P, (ndof, unknowns): the fluctuation is ũ = P ũ_r. Periodic: the DOFs tied across the
+    sides share an unknown, one vertex pinned (no constant mode); Dirichlet: the DOFs on the
+    sides are zero."""
+    from scipy.sparse import csr_matrix
+
+    ndof = basis.N
     if boundary == "periodic":
+        x = basis.doflocs
         cls = np.empty(ndof, dtype=np.int64)
         offset = 0
-        tol = 1e-9 * max(mesh.shape)
+        tol = 1e-9 * max(shape)
         for idx in components:
-            sub = _periodic_classes(x[:, idx].T, mesh.shape, tol)
+            sub = _periodic_classes(x[:, idx].T, shape, tol)
             cls[idx] = sub + offset
             offset += sub.max() + 1
         pinned = np.unique(cls[[idx[0] for idx in components]])  # one vertex: no constant mode
@@ -468,12 +423,18 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
         col = np.full(offset, -1, dtype=np.int64)
         col[free_cls] = np.arange(len(free_cls))
         rows = np.flatnonzero(col[cls] >= 0)
-        p = csr_matrix((np.ones(len(rows)), (rows, col[cls[rows]])), shape=(ndof, len(free_cls)))
-    else:
-        fixed = np.zeros(ndof, dtype=bool)
-        fixed[basis.get_dofs().flatten()] = True
-        rows = np.flatnonzero(~fixed)
-        p = csr_matrix((np.ones(len(rows)), (rows, np.arange(len(rows)))), shape=(ndof, len(rows)))
+        return csr_matrix((np.ones(len(rows)), (rows, col[cls[rows]])), shape=(ndof, len(free_cls)))
+    fixed = np.zeros(ndof, dtype=bool)
+    fixed[basis.get_dofs().flatten()] = True
+    rows = np.flatnonzero(~fixed)
+    return csr_matrix((np.ones(len(rows)), (rows, np.arange(len(rows)))), shape=(ndof, len(rows)))
+
+
+def _solve_reduced(a, p, rhs):
+    """The fluctuations (ndof, cases) solving the reduced problem PᵀAP ũ_r = Pᵀb, the number
+    of unknowns, and the solver's relative residual."""
+    from scipy.sparse.linalg import splu
+
     a_r = (p.T @ a @ p).tocsc()
     b_r = p.T @ rhs
     # symmetric positive definite: a symmetric ordering and no pivoting (COLAMD fills in 10×)
@@ -482,40 +443,7 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
     )
     sol_r = lu.solve(np.asarray(b_r))
     residual = np.linalg.norm(a_r @ sol_r - b_r) / max(np.linalg.norm(b_r), 1e-300)
-    fluct = p @ sol_r  # (ndof, cases)
-
-    area = _areas(points, tris)
-    cell = area.sum()
-    if boundary == "periodic":  # zero mean over the cell, component by component
-        weights = skfem.LinearForm(lambda v, w: v if kind == "conductivity" else v[0] + v[1])
-        weights = weights.assemble(basis)  # ∫ φ_i
-        for idx in components:
-            fluct[idx] -= (weights[idx] @ fluct[idx]) / cell
-    tensor = macro.T @ (a @ (macro + fluct)) / cell
-    asym = np.abs(tensor - tensor.T).max() / np.abs(tensor).max()
-
-    if kind == "conductivity":
-        at_points = fluct[basis.nodal_dofs[0]].T  # (2, N)
-    else:
-        at_points = np.stack([fluct[basis.nodal_dofs[c]] for c in range(2)], axis=-1)
-        at_points = np.moveaxis(at_points, 1, 0)  # (3, N, 2)
-    fractions = {int(lab): float(area[phase == lab].sum() / cell) for lab in props}
-    info = {
-        "n_dofs": int(ndof),
-        "n_unknowns": int(a_r.shape[0]),
-        "residual": float(residual),
-        "asymmetry": float(asym),
-        "seconds": time.perf_counter() - t0,
-    }
-    return EffectiveProperties(
-        tensor=tensor,
-        kind=kind,
-        fluctuations=at_points * pixel_size,
-        volume_fractions=fractions,
-        boundary=boundary,
-        element=element,
-        info=info,
-    )
+    return p @ sol_r, int(a_r.shape[0]), residual
 
 
 def _areas(points: np.ndarray, tris: np.ndarray) -> np.ndarray:

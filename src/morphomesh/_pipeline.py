@@ -20,7 +20,6 @@ from ._graph import BoundaryGraph
 from ._kernels import ContextPool, image_hint
 from ._labels import label_order
 from ._mesh import Mesh
-from ._metrics import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
 from ._morphology import ThinZones
 from ._params import MAX_MIN_ANGLE, MAX_SMOOTHING, MeshParams, explicit_params, resolve_params
 from ._points import InteriorPoints
@@ -36,6 +35,7 @@ from ._stages import (
     thin_stage,
 )
 from ._validate import as_labels, as_mask
+from .report import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
 
 __all__ = [
     "MAX_MIN_ANGLE",
