@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._centres import near_centre_distance
-from .._morphology import label_contour
+from .._labels import label_contour
 from ._nearest import (
     NearCentres,
     NearCrack,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._graph import label_order
+from .._labels import label_order
 from .._mesh import Mesh
 from .._validate import check_connectivity
 from ._executor import Timer, executor

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from .._graph import label_order, saddle_joins
 from .._kernels import kernels
+from .._labels import label_order, saddle_joins
 from .._light import connected_components
 from .._mesh import Mesh, edge_table
 from .._validate import as_labels, check_connectivity

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from .._graph import saddle_joins
+from .._labels import saddle_joins, wrap
 from .._mesh import Mesh, edge_table, side_pairs
 from ._distances import binary_interface, crack_pairs, interface_distances
 from ._executor import InOrder
@@ -351,7 +351,7 @@ def _interfaces_on_torus(mesh: Mesh, R, values, rank_of_tri, te, h, binary):
     ma, mb, m_pair = _torus_segments(mesh, rank_of_tri, LL, te)
     seg_len = np.sqrt(((mb - ma) ** 2).sum(1)).max(initial=0.0)
     b = int(np.ceil(min(seg_len, max(H, W)))) + 3
-    Rw = np.pad(R, b, mode="wrap")  # the tile repeated periodically, b pixels around it
+    Rw = wrap(R, b)  # the tile repeated periodically, b pixels around it
     wa, wb, wp, wq = _window_segments(ma, mb, m_pair, (H, W), b, Rw.shape)
     crack, c_pair, c_pix = crack_pairs(Rw)
     c_pair = (c_pair // L) * LL + c_pair % L
