@@ -49,11 +49,11 @@ _EXPORTS = {
     "STAGES": "_pipeline",
     "MeshParams": "_pipeline",
     "MeshResult": "_pipeline",
-    "StageError": "_pipeline",
     "mesh_image": "_pipeline",
     "mesh_image_steps": "_pipeline",
     "mesh_labels": "_pipeline",
     "mesh_labels_steps": "_pipeline",
+    "StageError": "errors",
     "InteriorPoints": "_points",
     "hit_and_run": "_points",
     "interior_points": "_points",
@@ -99,7 +99,6 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         STAGES,
         MeshParams,
         MeshResult,
-        StageError,
         mesh_image,
         mesh_image_steps,
         mesh_labels,
@@ -118,6 +117,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         skeletons,
     )
     from ._triangulate import triangulate_pslg
+    from .errors import StageError
     from .io import read_mesh, to_meshio, write_mesh
     from .report import FidelityReport, fidelity_report, phase_boundary, topology
     from .samples import article_shape, load_sample, synthetic_micrograph

@@ -35,6 +35,7 @@ from ._stages import (
     thin_stage,
 )
 from ._validate import as_labels, as_mask
+from .errors import StageError
 from .report import SIDE_BY_SIDE_PIXELS, FidelityReport, ImageSide, fidelity_report
 
 __all__ = [
@@ -135,14 +136,6 @@ class MeshResult:
         rep = "" if self.report is None else f", report {'ok' if self.report.ok else 'FAILED'}"
         n = len(np.unique(self.labels)) if self.labels is not None else 0
         return f"MeshResult({self.labels.shape[0]}x{self.labels.shape[1]}, {n} labels, {mesh}{rep})"
-
-
-class StageError(Exception):
-    """A stage of the pipeline failed; the message names it.
-
-    Not a RuntimeError on purpose: Qt worker threads (superqt) take a RuntimeError for a
-    deleted widget and drop it silently, and this error must reach the user.
-    """
 
 
 def mesh_image_steps(
