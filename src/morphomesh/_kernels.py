@@ -3,9 +3,9 @@
 Each loop that the numpy code runs as many small vectorised steps has a compiled twin, written
 beside its numpy reference in a ``*_kernels`` module (listed in `MODULES`): the PSLG's sleeve,
 path and exact checks, the hit-and-run walks and the repulsion, smoothing, coarsening, segment
-sampling, the distance to contour pixel centres, and the fidelity report's loops. A twin does
-the same arithmetic in the same order, one item at a time, and gives the same results (tested,
-bit for bit): the choice changes the time only.
+sampling, the distance to contour pixel centres, the mesh's edge table and the fidelity
+report's loops. A twin does the same arithmetic in the same order, one item at a time, and gives
+the same results (tested, bit for bit): the choice changes the time only.
 
 The choice belongs to a context (`use_kernels`): a thread or an asyncio task, and the worker
 threads the library starts from it (`ContextPool` runs each task in a copy of the submitting
@@ -38,13 +38,17 @@ __all__ = ["MODULES", "ContextPool", "image_hint", "kernels", "use_kernels"]
 #: The kernel modules, each beside the numpy code it replaces (see the module docstring).
 MODULES = (
     "morphomesh._geometry_kernels",
+    "morphomesh._mesh_kernels",
     "morphomesh._centres_kernels",
     "morphomesh._pslg._sleeve_kernels",
     "morphomesh._pslg._checks_kernels",
     "morphomesh._points_kernels",
     "morphomesh._coarsen_kernels",
     "morphomesh._triangulate_kernels",
-    "morphomesh._report_kernels",
+    "morphomesh.report._nearest_kernels",
+    "morphomesh.report._pixels_kernels",
+    "morphomesh.report._quality_kernels",
+    "morphomesh.report._topology_kernels",
 )
 
 #: Below this much work (items the kernel would loop over) numba is not loaded for it: the numpy
