@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING
 
 import lazy_loader
 
+from ._version import __version__ as __version__
+
 # Public names are imported on first use (lazy_loader, as scikit-image does), so that
 # ``import morphomesh`` and the command line's --help and --version cost no more than they
 # need; every name below is importable as before (``from morphomesh import mesh_image``,
@@ -150,8 +152,6 @@ def __getattr__(name: str):
 def __dir__():
     return sorted(set(globals()) | set(__all__))
 
-
-__version__ = "0.1.0"
 
 __all__ = [
     "BoundaryGraph",

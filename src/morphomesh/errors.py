@@ -34,4 +34,3 @@ USER_ERRORS = (UserError, ValueError, TypeError, OSError)
 def one_line(exc: BaseException) -> str:
     """The message of `exc` on one line (its type's name if it has none)."""
     return " ".join(str(exc).split()) or type(exc).__name__
-

@@ -115,7 +115,7 @@ def progress_bar(stream):
 
 
 def version_text() -> str:
-    from .. import __version__
+    from .._version import __version__
 
     return f"morphomesh {__version__}"
 

@@ -242,7 +242,7 @@ def _check_abaqus_names(names: dict, sets: list, surfaces: list) -> None:
 
 def _heading_and_nodes(mesh: Mesh, element: str, s: float, xy: np.ndarray) -> list[str]:
     """The file's first lines: its heading, then every node in physical units."""
-    from .. import __version__
+    from .._version import __version__
 
     out = [
         "*HEADING",
