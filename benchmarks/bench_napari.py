@@ -22,6 +22,7 @@ def main() -> int:
     import morphomesh
     from morphomesh._napari import _convert as cv
     from morphomesh._napari import _widgets as w
+    from morphomesh._napari._forms import replace_layers
 
     viewer = napari.Viewer(show=False)
     mask = morphomesh.synthetic_micrograph((2048, 2048), n_particles=300, mean_radius=36.0)
@@ -29,14 +30,14 @@ def main() -> int:
     res = morphomesh.mesh_image(mask, report=False)
     print(f"mesh of {res.mesh.n_triangles} triangles")
     t = time.perf_counter()
-    w.replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {})])
+    replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {})])
     print(f"add Surface layer ({res.mesh.n_triangles} triangles): {time.perf_counter() - t:.3f} s")
     t = time.perf_counter()
-    w.replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {})])
+    replace_layers(viewer, [cv.mesh_surface_tuple(res.mesh, "seg", {})])
     print(f"replace Surface layer: {time.perf_counter() - t:.3f} s")
     small = morphomesh.mesh_image(morphomesh.article_shape(), report=False).mesh
     t = time.perf_counter()
-    w.replace_layers(viewer, [cv.mesh_shapes_tuple(small, "small", {})])
+    replace_layers(viewer, [cv.mesh_shapes_tuple(small, "small", {})])
     print(f"add Shapes layer ({small.n_triangles} triangles): {time.perf_counter() - t:.3f} s")
     widget = w.MeshWidget(viewer)
     widget._layer.value = layer

@@ -24,7 +24,7 @@ def main() -> None:
 
     import morphomesh
     from morphomesh._napari import _convert as cv
-    from morphomesh._napari._widgets import replace_layers
+    from morphomesh._napari._forms import replace_layers
 
     OUT.mkdir(parents=True, exist_ok=True)
     viewer = napari.Viewer(show=True)
