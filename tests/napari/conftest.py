@@ -3,10 +3,12 @@
 On a machine without what a viewer needs (an X display, Qt's xcb platform and its libraries,
 OpenGL), Qt aborts the whole process when pytest-qt creates its application. So before a test
 module of this folder is imported, a child process tries (once, after pytest-xvfb has started
-its display); without them the modules are skipped with a reason that names what is missing,
-and the rest of the suite runs.
+its display); without them the modules are not imported, their tests are skipped by name (read
+from the modules' source) with a reason that names what is missing, and the rest of the suite
+runs.
 """
 
+import ast
 import functools
 import importlib.util
 import os
@@ -99,11 +101,35 @@ def _probe(**env):
         return None
 
 
-class _SkippedModule(pytest.Module):
-    """A test module not imported: its collection is skipped, with the reason."""
+class _SkippedModule(pytest.File):
+    """A test module not imported (Qt could abort the process): its test functions, found by
+    name in its source, each skipped with the reason."""
 
     def collect(self):
-        pytest.skip(f"napari viewer tests: {viewer_unavailable()}")
+        reason = f"napari viewer tests: {viewer_unavailable()}"
+        tree = ast.parse(self.path.read_text(encoding="utf-8"), filename=str(self.path))
+        for node in tree.body:
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name.startswith(
+                "test"
+            ):
+                yield _SkippedTest.from_parent(
+                    self, name=node.name, reason=reason, line=node.lineno - 1
+                )
+
+
+class _SkippedTest(pytest.Item):
+    """A viewer test of a module not imported, skipped (by its mark, at set-up)."""
+
+    def __init__(self, *, reason: str, line: int, **kwargs):
+        super().__init__(**kwargs)
+        self.line = line
+        self.add_marker(pytest.mark.skip(reason=reason))
+
+    def runtest(self):  # never reached: the skip mark stops it at set-up
+        raise AssertionError("a skipped viewer test ran")
+
+    def reportinfo(self):
+        return self.path, self.line, self.name
 
 
 def pytest_pycollect_makemodule(module_path, parent):
