@@ -73,3 +73,15 @@ def test_the_choice_is_the_threads_own_and_reaches_its_pools():
     with pytest.raises(TypeError, match="True, False or None"):
         with morphomesh.use_kernels("yes"):
             pass
+
+
+def test_the_reports_pool_keeps_the_callers_choice():
+    """The report's checks run in a `ContextPool` (report._executor): a worker thread sees the
+    caller's choice, where a plain thread would take the loaded kernels by default."""
+    pytest.importorskip("numba")
+    from morphomesh.report._executor import executor
+
+    with morphomesh.use_kernels(True):
+        assert _kernels.kernels() is not None  # loaded
+    with morphomesh.use_kernels(False), executor(100) as pool:
+        assert pool.submit(_kernels.kernels).result() is None
