@@ -30,26 +30,26 @@ _EXPORTS = {
     "ContourLoops": "_contour",
     "geodesic_loops": "_contour",
     "BoundaryGraph": "_graph",
-    "LabelOrder": "_graph",
     "boundary_graph": "_graph",
-    "label_order": "_graph",
     "read_mesh": "io",
     "to_meshio": "io",
     "write_mesh": "io",
     "Mesh": "_mesh",
+    "LabelOrder": "_labels",
+    "label_contour": "_labels",
+    "label_order": "_labels",
+    "MeshParams": "_params",
     "FidelityReport": "report",
     "fidelity_report": "report",
     "phase_boundary": "report",
     "topology": "report",
     "ThinZones": "_morphology",
     "inner_gradient": "_morphology",
-    "label_contour": "_morphology",
     "label_thin_zones": "_morphology",
     "opening_disk": "_morphology",
     "outer_gradient": "_morphology",
     "thin_zones": "_morphology",
     "STAGES": "_pipeline",
-    "MeshParams": "_pipeline",
     "MeshResult": "_pipeline",
     "mesh_image": "_pipeline",
     "mesh_image_steps": "_pipeline",
@@ -84,22 +84,22 @@ _SUBMODULES = {"io", "samples", "batch", "cli"}  # fmt: skip
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
     from ._contour import ContourLoops, geodesic_loops
-    from ._graph import BoundaryGraph, LabelOrder, boundary_graph, label_order
+    from ._graph import BoundaryGraph, boundary_graph
     from ._homogenize import EffectiveProperties, homogenize
     from ._kernels import use_kernels
+    from ._labels import LabelOrder, label_contour, label_order
     from ._mesh import Mesh, periodic_pairs_of
     from ._morphology import (
         ThinZones,
         inner_gradient,
-        label_contour,
         label_thin_zones,
         opening_disk,
         outer_gradient,
         thin_zones,
     )
+    from ._params import MeshParams
     from ._pipeline import (
         STAGES,
-        MeshParams,
         MeshResult,
         mesh_image,
         mesh_image_steps,
