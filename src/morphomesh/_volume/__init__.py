@@ -1,0 +1,6 @@
+"""Volumes: the method of the article carried to 3D (METHOD.md, Part 3).
+
+One module per stage: `_rule` (the saddle rule of the 2×2×2 blocks), `_surface` (the exact
+surface of the resolved partition), then the simplified surface, the interior points and the
+tetrahedralisation.
+"""

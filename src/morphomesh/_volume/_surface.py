@@ -1,0 +1,232 @@
+"""The exact boundary surface of the resolved partition (the 3D crack surface with its bridges).
+
+Every voxel face between two labels (the box's outside counts as a label) is part of the
+surface; where the saddle rule (`_rule`) fills an edge prism or a corner cube, the faces around
+it are cut by the refined grid (δ = 1/4 voxel) and the zone's own faces are added, so that the
+surface is exactly the boundary of the construction: closed and oriented per label, conforming
+(no T-junction), every voxel centre at 1/4 voxel or more from it.
+
+Coordinates are integers in quarter voxels: voxel (i, j, k) is the cube
+[4i - 2, 4i + 2] × [4j - 2, 4j + 2] × [4k - 2, 4k + 2]. Each triangle carries the rank on each
+side (``back``: the side its normal points away from; ``front``: the side it points to) and the
+side of the box it lies on, for the faces against the outside. A voxel face no zone touches is
+two triangles; a touched one is a fan around its centre over the outline of the part its two
+voxels' labels keep, plus the cells of a split corner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._rule import Rule
+
+__all__ = ["FineSurface", "fine_surface", "closed_per_label"]
+
+
+@dataclass(frozen=True, eq=False)
+class FineSurface:
+    """The exact surface.
+
+    Attributes
+    ----------
+    points : (N, 3) ndarray of int64
+        Vertices in quarter voxels (see the module docstring).
+    triangles : (T, 3) ndarray of int64
+        Counter-clockwise seen from `front`.
+    back, front : (T,) ndarray of int32
+        Rank on each side; -1 (`OUT`) for the outside of the box.
+    side : (T,) ndarray of int8
+        Box side (0, 1: axis 0 low and high; 2, 3: axis 1; 4, 5: axis 2) for the faces against
+        the outside, -1 elsewhere.
+    shape : tuple
+        (P, R, C) of the volume.
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    back: np.ndarray
+    front: np.ndarray
+    side: np.ndarray
+    shape: tuple
+
+    @property
+    def coords(self) -> np.ndarray:
+        """(N, 3) float64 vertex coordinates in voxels."""
+        return self.points * 0.25
+
+    @property
+    def n_triangles(self) -> int:
+        return len(self.triangles)
+
+
+def _frame(arr: np.ndarray, a: int) -> np.ndarray:
+    """View of `arr` with axis `a` first, then (a + 1) % 3, then (a + 2) % 3."""
+    return np.transpose(arr, (a, (a + 1) % 3, (a + 2) % 3))
+
+
+def _active_edges(rule: Rule, filled: np.ndarray) -> list:
+    """Per axis: the voxel edges whose quarter points every face along them keeps (the edge is
+    bridged, or a corner at one of its ends is filled)."""
+    out = []
+    for d in range(3):
+        e = rule.edges[d] >= 0
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[d] = slice(0, -1)
+        hi[d] = slice(1, None)
+        out.append(e | filled[tuple(lo)] | filled[tuple(hi)])
+    return out
+
+
+def _untouched_triangles(a, u, v, w):
+    """Two triangles per face (counter-clockwise for normal +a) as (2F, 3, 3) quarter points."""
+    pa = 4 * u - 2
+    pb = 4 * v - 6
+    pc = 4 * w - 6
+    quad = np.array([(0, 0), (4, 0), (4, 4), (0, 4)])
+    tri = np.array([(0, 1, 2), (0, 2, 3)])
+    gb = pb[:, None, None] + quad[tri][None, :, :, 0]  # (F, 2, 3)
+    gc = pc[:, None, None] + quad[tri][None, :, :, 1]
+    ga = np.broadcast_to(pa[:, None, None], gb.shape)
+    xyz = [None, None, None]
+    xyz[a], xyz[(a + 1) % 3], xyz[(a + 2) % 3] = ga, gb, gc
+    return np.stack(xyz, axis=-1).reshape(-1, 3, 3)
+
+
+def fine_surface(rule: Rule) -> FineSurface:
+    """The exact surface of the construction of `rule` (see the module docstring)."""
+    from . import _surface_kernels as K
+
+    q = rule.ranks
+    dims = rule.shape
+    cshape = rule.corner_shape
+    cidx = np.full(cshape, -1, np.int32)
+    cidx.reshape(-1)[rule.corners] = np.arange(len(rule.corners), dtype=np.int32)
+    filled = cidx >= 0
+    # a split corner's cells may differ across a face between two voxels of one label
+    split = np.zeros(cshape, bool)
+    cc = rule.corner_cells
+    inside = cc >= 0
+    first = np.where(inside, cc, -2).max(axis=1)
+    split.reshape(-1)[rule.corners] = np.any(inside & (cc != first[:, None]), axis=1)
+    act = _active_edges(rule, filled)
+    e0, e1, e2 = rule.edges
+    ccells = np.ascontiguousarray(rule.corner_cells, dtype=np.int32)
+    if ccells.size == 0:
+        ccells = np.zeros((1, 8), np.int32)
+
+    tri_pts, tri_lab = [], []
+    touched_rows, touched_act = [], []
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        na, nb, nc = dims[a], dims[b], dims[c]
+        qa = _frame(q, a)
+        lb = qa[0 : na + 1, 1 : nb + 1, 1 : nc + 1]
+        lf = qa[1 : na + 2, 1 : nb + 1, 1 : nc + 1]
+        diff = lb != lf
+        fa = _frame(filled, a)
+        corner_hit = (
+            fa[:, :-1, :-1] | fa[:, 1:, :-1] | fa[:, :-1, 1:] | fa[:, 1:, 1:]
+        )  # (na + 1, nb, nc)
+        ac = _frame(act[c], a)  # (na + 1, nb + 1, nc): edges along c
+        ab = _frame(act[b], a)  # (na + 1, nb, nc + 1): edges along b
+        left, right = ac[:, :-1, :], ac[:, 1:, :]
+        bottom, top = ab[:, :, :-1], ab[:, :, 1:]
+        touched = diff & (corner_hit | left | right | bottom | top)
+        sa = _frame(split, a)
+        touched |= ~diff & (sa[:, :-1, :-1] | sa[:, 1:, :-1] | sa[:, :-1, 1:] | sa[:, 1:, 1:])
+        plain = diff & ~touched
+        u, v, w = np.nonzero(plain)
+        pts = _untouched_triangles(a, u, v + 1, w + 1)
+        back = np.repeat(lb[u, v, w], 2)
+        front = np.repeat(lf[u, v, w], 2)
+        side = np.where(back < 0, 2 * a, np.where(front < 0, 2 * a + 1, -1))
+        tri_pts.append(pts.reshape(-1, 3))
+        tri_lab.append(np.stack([back, front, side], axis=1).astype(np.int32))
+        u, v, w = np.nonzero(touched)
+        touched_rows.append(np.stack([np.full_like(u, a), u, v + 1, w + 1], axis=1))
+        touched_act.append(
+            np.stack([left[u, v, w], right[u, v, w], bottom[u, v, w], top[u, v, w]], axis=1)
+        )
+    rows = np.concatenate(touched_rows).astype(np.int64)
+    if len(rows):
+        p, lab = K.touched_faces(q, e0, e1, e2, cidx, ccells, rows, np.concatenate(touched_act))
+        tri_pts.append(p)
+        tri_lab.append(lab)
+    cells = _filled_cells(rule, q)
+    if len(cells):
+        p, lab = K.zone_faces(q, e0, e1, e2, cidx, ccells, cells)
+        tri_pts.append(p)
+        tri_lab.append(lab)
+    pts = np.concatenate(tri_pts)
+    lab = np.concatenate(tri_lab)
+    off = pts.min(axis=0)
+    span = pts.max(axis=0) - off + 1
+    key = ((pts[:, 0] - off[0]) * span[1] + (pts[:, 1] - off[1])) * span[2] + (pts[:, 2] - off[2])
+    ukey, inverse = np.unique(key, return_inverse=True)
+    points = np.stack(
+        [ukey // (span[1] * span[2]), (ukey // span[2]) % span[1], ukey % span[2]], axis=1
+    ) + off
+    return FineSurface(
+        points=points.astype(np.int64),
+        triangles=inverse.reshape(-1, 3).astype(np.int64),
+        back=lab[:, 0].copy(),
+        front=lab[:, 1].copy(),
+        side=lab[:, 2].astype(np.int8),
+        shape=dims,
+    )
+
+
+def _filled_cells(rule: Rule, q: np.ndarray) -> np.ndarray:
+    """(K, 6) rows (X, Y, Z, mx, my, mz) of the refined cells inside the box in filled zones."""
+    out = []
+    cshape = rule.corner_shape
+    if len(rule.corners):
+        ci, cj, ck = np.unravel_index(rule.corners, cshape)
+        for bx in range(2):
+            for by in range(2):
+                for bz in range(2):
+                    X, Y, Z = ci + bx, cj + by, ck + bz
+                    m = np.stack(
+                        [np.full_like(X, 2 - 2 * bx), np.full_like(X, 2 - 2 * by),
+                         np.full_like(X, 2 - 2 * bz)], axis=1)
+                    rows = np.concatenate([np.stack([X, Y, Z], axis=1), m], axis=1)
+                    out.append(rows[q[X, Y, Z] >= 0])
+    for d in range(3):
+        idx = np.nonzero(rule.edges[d] >= 0)
+        if len(idx[0]) == 0:
+            continue
+        for s1 in range(2):
+            for s2 in range(2):
+                X = [None, None, None]
+                mm = [None, None, None]
+                X[d] = idx[d] + 1
+                mm[d] = np.ones_like(idx[d])
+                o = [t for t in range(3) if t != d]
+                for t, s in zip(o, (s1, s2)):
+                    X[t] = idx[t] + s
+                    mm[t] = np.full_like(idx[t], 2 - 2 * s)
+                out.append(np.stack(X + mm, axis=1))
+    if not out:
+        return np.zeros((0, 6), np.int64)
+    return np.concatenate(out).astype(np.int64)
+
+
+def closed_per_label(surf: FineSurface) -> bool:
+    """Every label's boundary (triangles with it on one side, oriented away from it) is a
+    closed oriented surface: each edge used once in each direction."""
+    tri = surf.triangles
+    rows = []
+    for lab_side, flip in ((surf.back, False), (surf.front, True)):
+        t = tri[:, ::-1] if flip else tri
+        for k in range(3):
+            a, b = t[:, k], t[:, (k + 1) % 3]
+            rows.append(np.stack([lab_side, np.minimum(a, b), np.maximum(a, b),
+                                  np.where(a < b, 1, -1)], axis=1))
+    r = np.concatenate(rows)
+    r = r[r[:, 0] >= 0]
+    key = np.unique(r[:, :3], axis=0, return_inverse=True)[1].ravel()
+    s = np.bincount(key, weights=r[:, 3])
+    return bool(np.all(s == 0))
