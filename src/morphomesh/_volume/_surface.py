@@ -80,14 +80,36 @@ def _active_edges(rule: Rule, filled: np.ndarray) -> list:
     return out
 
 
+MIDPOINTS = True
+
+
 def _untouched_triangles(a, u, v, w):
-    """Two triangles per face (counter-clockwise for normal +a) as (2F, 3, 3) quarter points."""
+    """Eight triangles per face, a fan from its centre over its corners and edge midpoints
+    (counter-clockwise for normal +a), as (8F, 3, 3) quarter points. The midpoints give the
+    simplification the positions half-way up a step of the staircase."""
+    if not MIDPOINTS:
+        return _two_triangles(a, u, v, w)
+    pa = 4 * u - 2
+    pb = 4 * v - 6
+    pc = 4 * w - 6
+    ring = np.array([(0, 0), (2, 0), (4, 0), (4, 2), (4, 4), (2, 4), (0, 4), (0, 2)])
+    tri = np.array([(8, k, (k + 1) % 8) for k in range(8)])
+    pts2 = np.concatenate([ring, [(2, 2)]])
+    gb = pb[:, None, None] + pts2[tri][None, :, :, 0]  # (F, 8, 3)
+    gc = pc[:, None, None] + pts2[tri][None, :, :, 1]
+    ga = np.broadcast_to(pa[:, None, None], gb.shape)
+    xyz = [None, None, None]
+    xyz[a], xyz[(a + 1) % 3], xyz[(a + 2) % 3] = ga, gb, gc
+    return np.stack(xyz, axis=-1).reshape(-1, 3, 3)
+
+
+def _two_triangles(a, u, v, w):
     pa = 4 * u - 2
     pb = 4 * v - 6
     pc = 4 * w - 6
     quad = np.array([(0, 0), (4, 0), (4, 4), (0, 4)])
     tri = np.array([(0, 1, 2), (0, 2, 3)])
-    gb = pb[:, None, None] + quad[tri][None, :, :, 0]  # (F, 2, 3)
+    gb = pb[:, None, None] + quad[tri][None, :, :, 0]
     gc = pc[:, None, None] + quad[tri][None, :, :, 1]
     ga = np.broadcast_to(pa[:, None, None], gb.shape)
     xyz = [None, None, None]
@@ -140,8 +162,9 @@ def fine_surface(rule: Rule) -> FineSurface:
         plain = diff & ~touched
         u, v, w = np.nonzero(plain)
         pts = _untouched_triangles(a, u, v + 1, w + 1)
-        back = np.repeat(lb[u, v, w], 2)
-        front = np.repeat(lf[u, v, w], 2)
+        per = 8 if MIDPOINTS else 2
+        back = np.repeat(lb[u, v, w], per)
+        front = np.repeat(lf[u, v, w], per)
         side = np.where(back < 0, 2 * a, np.where(front < 0, 2 * a + 1, -1))
         tri_pts.append(pts.reshape(-1, 3))
         tri_lab.append(np.stack([back, front, side], axis=1).astype(np.int32))

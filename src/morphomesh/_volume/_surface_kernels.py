@@ -98,8 +98,8 @@ def touched_faces(q, e0, e1, e2, cidx, ccells, faces, act):
     Returns points (3T, 3) and rows (T, 3) of (back, front, side).
     """
     nf = faces.shape[0]
-    pts = np.empty((3 * 24 * nf, 3), np.int64)
-    lab = np.empty((24 * nf, 3), np.int32)
+    pts = np.empty((3 * 32 * nf, 3), np.int64)
+    lab = np.empty((32 * nf, 3), np.int32)
     n = 0
     ing = np.zeros((3, 3), np.bool_)
     pb_ = np.zeros((3, 3), np.int32)
@@ -190,17 +190,36 @@ def touched_faces(q, e0, e1, e2, cidx, ccells, faces, act):
             if not drop:
                 mk += 1
         centre = _face_point(a, pa, pb0, pc0, 2, 2)
-        kept = np.empty(16, np.int64)
+        # kept outline points as face-local positions, with the midpoint of every border
+        # side the outline runs along (every face along that voxel edge has it)
+        kb = np.empty(24, np.int64)
+        kc = np.empty(24, np.int64)
         nk = 0
         for i in range(m):
             if keep[i]:
-                kept[nk] = loop[i]
+                kb[nk] = _GRID[loop[i] // 4]
+                kc[nk] = _GRID[loop[i] % 4]
                 nk += 1
+        rb = np.empty(32, np.int64)
+        rc = np.empty(32, np.int64)
+        nr = 0
         for i in range(nk):
-            g1 = kept[i]
-            g2 = kept[(i + 1) % nk]
-            p1 = _face_point(a, pa, pb0, pc0, _GRID[g1 // 4], _GRID[g1 % 4])
-            p2 = _face_point(a, pa, pb0, pc0, _GRID[g2 // 4], _GRID[g2 % 4])
+            b1, c1 = kb[i], kc[i]
+            b2, c2 = kb[(i + 1) % nk], kc[(i + 1) % nk]
+            rb[nr] = b1
+            rc[nr] = c1
+            nr += 1
+            if b1 == b2 and (b1 == 0 or b1 == 4) and min(c1, c2) < 2 < max(c1, c2):
+                rb[nr] = b1
+                rc[nr] = 2
+                nr += 1
+            elif c1 == c2 and (c1 == 0 or c1 == 4) and min(b1, b2) < 2 < max(b1, b2):
+                rb[nr] = 2
+                rc[nr] = c1
+                nr += 1
+        for i in range(nr):
+            p1 = _face_point(a, pa, pb0, pc0, rb[i], rc[i])
+            p2 = _face_point(a, pa, pb0, pc0, rb[(i + 1) % nr], rc[(i + 1) % nr])
             _put(pts, lab, n, centre, p1, p2, lb, lf, side)
             n += 1
         # sub-squares with a pair of their own (cells of a split corner)

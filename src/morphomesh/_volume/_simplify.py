@@ -1,0 +1,289 @@
+"""The simplified surface: the exact surface of `_surface` reduced by certified half-edge
+collapses (`_simplify_kernels` states the checks), patch by patch, with junction curves and box
+edges simplified as chains and their ends kept.
+
+A *patch* is the set of surface triangles between one pair of labels (or between a label and one
+side of the box). Its triangles are oriented from the lower rank to the higher (from the
+outside into the box on the sides).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._rule import OUT, Rule
+from ._surface import FineSurface
+
+__all__ = ["Surface", "simplify_surface"]
+
+FREE, CURVE, FIXED = 0, 1, 2
+
+#: Integer units per voxel of the simplified surface's coordinates.
+UNIT = 16
+
+
+@dataclass(frozen=True, eq=False)
+class Surface:
+    """A surface of patches (the simplified interfaces and box sides).
+
+    Attributes
+    ----------
+    points : (N, 3) ndarray of int64
+        Vertices in 1/16 voxel (`UNIT`).
+    triangles : (T, 3) ndarray of int64
+        Oriented from `patch_labels[p, 0]` to `patch_labels[p, 1]`.
+    patch : (T,) ndarray of int32
+    patch_labels : (NP, 2) ndarray of int32
+        The ranks on the two sides of each patch (-1: outside the box).
+    patch_side : (NP,) ndarray of int8
+        The box side of a patch against the outside, -1 for an interface.
+    vertex_type : (N,) ndarray of int8
+        0 free, 1 on a curve, 2 fixed.
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    patch: np.ndarray
+    patch_labels: np.ndarray
+    patch_side: np.ndarray
+    vertex_type: np.ndarray
+    shape: tuple
+
+    @property
+    def coords(self) -> np.ndarray:
+        """(N, 3) float64 vertex coordinates in voxels."""
+        return self.points / UNIT
+
+    @property
+    def n_triangles(self) -> int:
+        return len(self.triangles)
+
+
+def _patches(surf: FineSurface):
+    """Canonical patches: (lo, hi, side) per triangle, triangles flipped to point lo -> hi."""
+    lo = np.minimum(surf.back, surf.front)
+    hi = np.maximum(surf.back, surf.front)
+    side = surf.side.astype(np.int64)
+    key = np.stack([lo, hi, side], axis=1)
+    uniq, pid = np.unique(key, axis=0, return_inverse=True)
+    tri = surf.triangles.copy()
+    flip = surf.back > surf.front
+    tri[flip] = tri[flip][:, ::-1]
+    return tri, pid.ravel().astype(np.int32), uniq
+
+
+def _edge_table(tri: np.ndarray, n: int):
+    e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    t = np.tile(np.arange(len(tri)), 3)
+    a, b = np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])
+    key = a * n + b
+    order = np.argsort(key, kind="stable")
+    return key[order], t[order], a[order], b[order]
+
+
+def _classify(tri, pid, n):
+    """Vertex types and the feature edges (where the patches meet, or an edge not shared by
+    exactly two triangles of one patch)."""
+    key, t, a, b = _edge_table(tri, n)
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    counts = np.diff(np.r_[starts, len(key)])
+    p = pid[t]
+    pmin = np.minimum.reduceat(p, starts)
+    pmax = np.maximum.reduceat(p, starts)
+    feat = (counts != 2) | (pmin != pmax)
+    ea, eb = a[starts], b[starts]
+    fa, fb = ea[feat], eb[feat]
+    nfeat = np.bincount(np.r_[fa, fb], minlength=n)
+    from ._simplify_setup_kernels import vertex_types
+
+    vtype = vertex_types(tri, pid, n, nfeat, fa, fb)
+    return vtype, fa, fb
+
+
+def _chains(vtype, fa, fb, points):
+    """Chains of feature edges between fixed vertices (closed loops get three fixed vertices).
+    Returns cnb (ordered curve neighbours), vchain, vcpos, chain_start, chain_pts, vtype."""
+    from ._simplify_setup_kernels import trace_chains
+
+    n = len(vtype)
+    order = np.argsort(np.r_[fa, fb], kind="stable")
+    nb = np.r_[fb, fa][order]
+    src = np.r_[fa, fb][order]
+    start = np.searchsorted(src, np.arange(n + 1))
+    vtype = vtype.copy()
+    cnb, vchain, vcpos, chain_start, chain_verts = trace_chains(vtype, start, nb, n)
+    return cnb, vchain, vcpos, chain_start, points[chain_verts], vtype
+
+
+def _allowed(rule: Rule, uniq: np.ndarray):
+    """Sorted keys (padded voxel index * n_patch + patch) of the voxels a patch may pass
+    through, and the centres that must stay within the tolerance of it."""
+    q = rule.ranks
+    shp = np.array(q.shape)
+    n_patch = len(uniq)
+    lookup = {tuple(r): i for i, r in enumerate(uniq.tolist())}
+    keys = []
+    for a in range(3):
+        sl0 = [slice(1, -1)] * 3
+        sl1 = [slice(1, -1)] * 3
+        sl0[a] = slice(1, -2)
+        sl1[a] = slice(2, -1)
+        A, B = q[tuple(sl0)], q[tuple(sl1)]
+        d = np.nonzero(A != B)
+        if len(d[0]) == 0:
+            continue
+        la, lb = A[d], B[d]
+        lo, hi = np.minimum(la, lb), np.maximum(la, lb)
+        pk = _patch_ids(lookup, lo, hi, np.full_like(lo, -1))
+        idx0 = [d[0] + 1, d[1] + 1, d[2] + 1]
+        idx1 = list(idx0)
+        idx1[a] = idx1[a] + 1
+        v0 = np.ravel_multi_index(idx0, q.shape)
+        v1 = np.ravel_multi_index(idx1, q.shape)
+        good = pk >= 0
+        keys.append(v0[good] * n_patch + pk[good])
+        keys.append(v1[good] * n_patch + pk[good])
+    for a in range(3):
+        for s in range(2):
+            sl = [slice(1, -1)] * 3
+            sl[a] = slice(1, 2) if s == 0 else slice(-2, -1)
+            lab = q[tuple(sl)]
+            idx = np.nonzero(np.ones_like(lab, bool))
+            vals = lab[idx]
+            pk = _patch_ids(lookup, np.full_like(vals, OUT), vals, np.full_like(vals, 2 * a + s))
+            full = [idx[0] + 1, idx[1] + 1, idx[2] + 1]
+            full[a] = np.full_like(idx[a], 1 if s == 0 else shp[a] - 2)
+            v = np.ravel_multi_index(full, q.shape)
+            good = pk >= 0
+            keys.append(v[good] * n_patch + pk[good])
+    keys = np.unique(np.concatenate(keys)) if keys else np.zeros(0, np.int64)
+    vox = keys // n_patch
+    pc = (keys % n_patch).astype(np.int32)
+    ijk = np.stack(np.unravel_index(vox, q.shape), axis=1) - 1
+    astart = np.zeros(q.size + 1, np.int64)
+    np.add.at(astart, vox + 1, 1)
+    astart = np.cumsum(astart)
+    return astart, pc, (4 * ijk).astype(np.int64), pc
+
+
+def _patch_ids(lookup, lo, hi, side):
+    out = np.full(len(lo), -1, np.int64)
+    if len(lo) == 0:
+        return out
+    trip = np.stack([lo, hi, side], axis=1)
+    u, inv = np.unique(trip, axis=0, return_inverse=True)
+    ids = np.array([lookup.get(tuple(r), -1) for r in u.tolist()], np.int64)
+    return ids[inv.ravel()]
+
+
+def simplify_surface(
+    surf: FineSurface,
+    rule: Rule,
+    *,
+    tolerance: float = 1.0,
+    margin: float = 0.25,
+    spacing: float = 8.0,
+    min_angle: float = 20.0,
+    rounds: int = 4,
+) -> Surface:
+    """Simplify the exact surface within the bounds (see `_simplify_kernels`).
+
+    Parameters
+    ----------
+    tolerance : float
+        Hausdorff bound to the exact surface, in voxels (item 7).
+    margin : float
+        Smallest distance from a voxel centre to the surface, in voxels (item 6).
+    spacing : float
+        Longest edge a collapse may create, in voxels.
+    min_angle : float
+        Angle bound of the new triangles, in degrees (item 3).
+    """
+    from . import _simplify_kernels as K
+
+    tri, pid, uniq = _patches(surf)
+    n = len(surf.points)
+    vtype, fa, fb = _classify(tri, pid, n)
+    cnb, vchain, vcpos, chain_start, chain_pts, vtype = _chains(vtype, fa, fb, surf.points)
+    astart, apid, cen_pos, cen_patch = _allowed(rule, uniq)
+    patch_box = uniq[:, 2] >= 0
+    up = UNIT // 4  # quarter voxels to units
+    pos = np.zeros((n + 1, 3), np.int64)
+    pos[:n] = surf.points * up
+    posf = pos.astype(np.float64)
+    tri = tri.astype(np.int64).copy()
+    T = len(tri)
+    alive = np.ones(T, bool)
+    valive = np.ones(n, bool)
+    mesh = (pos, posf, tri, pid, alive, valive, vtype.astype(np.int8))
+    curves = (cnb, vchain, vcpos, chain_start, (chain_pts * up).astype(np.int64))
+    lists = K.build_lists(tri, n)
+    fine_pts = (surf.points[tri] * up).astype(np.int64)
+    ref = (fine_pts, np.r_[pid, cen_patch].astype(np.int32), cen_pos * up, astart, apid,
+           patch_box, np.array(rule.ranks.shape, np.int64))
+    par = (UNIT, float((UNIT * tolerance) ** 2), float((UNIT * margin) ** 2),
+           float((UNIT * spacing) ** 2), float(np.cos(np.radians(min_angle))))
+    work = (np.zeros(T, np.int64), np.zeros(T, np.int64), np.empty(1 << 16, np.int64),
+            np.empty(1 << 16, np.int64), np.empty(1 << 16, np.int64))
+    ctr = np.zeros(8, np.int64)
+    stats = np.zeros(16, np.int64)
+    ver = np.zeros(n, np.int64)
+    g = UNIT
+    off = pos[:n].min(axis=0) - g
+    dims = (pos[:n].max(axis=0) - off) // g + 2
+
+    def grid():
+        # room for as many changes again as the grid holds: a full grid (stale entries of
+        # changed triangles piling up) is rebuilt
+        cap = 8 * int(alive.sum()) + (1 << 16)
+        while True:
+            built, used = K.grid_build(tri, alive, pos, g, off, dims, cap)
+            if used >= 0 and 2 * used <= cap:
+                break
+            cap *= 2
+        ctr[K.C_NENT] = used
+        return built
+
+    gr = grid()
+    cov, n_bad = K.initial_covers(tri, alive, pos, posf, fine_pts, ref[1], ref[2], pid, gr,
+                                  par[1], len(tri))
+
+    times = []
+
+    def run(name, *args):
+        nonlocal gr
+        fn = getattr(K, name)
+        t0 = time.perf_counter()
+        before = stats.copy()
+        while not fn(mesh, curves, lists, gr, cov, ref, par, work, ctr, stats, *args):
+            gr = grid()
+        gr = grid()
+        times.append((name, round(time.perf_counter() - t0, 3), int(alive.sum()),
+                      (stats - before)[[K.S_COLLAPSE, K.S_MOVE, K.S_FLIP]].tolist()))
+
+    run("collapse_pass", ver, True)
+    for _ in range(rounds):
+        run("move_pass")
+        run("flip_pass")
+        ver += 1
+        run("collapse_pass", ver, False)
+    simplify_surface.stats = stats
+    simplify_surface.times = times
+    t2 = tri
+    p2 = pid[alive]
+    used = np.zeros(n, bool)
+    used[t2[alive].ravel()] = True
+    remap = np.cumsum(used) - 1
+    t2 = t2[alive]
+    return Surface(
+        points=pos[:n][used],
+        triangles=remap[t2],
+        patch=p2,
+        patch_labels=uniq[:, :2].astype(np.int32),
+        patch_side=uniq[:, 2].astype(np.int8),
+        vertex_type=vtype[used],
+        shape=surf.shape,
+    )
