@@ -188,6 +188,7 @@ def simplify_surface(
     spacing: float = 8.0,
     min_angle: float = 20.0,
     rounds: int = 4,
+    wedge_angle: float = 15.0,
 ) -> Surface:
     """Simplify the exact surface within the bounds (see `_simplify_kernels`).
 
@@ -225,7 +226,8 @@ def simplify_surface(
     ref = (fine_pts, np.r_[pid, cen_patch].astype(np.int32), cen_pos * up, astart, apid,
            patch_box, np.array(rule.ranks.shape, np.int64))
     par = (UNIT, float((UNIT * tolerance) ** 2), float((UNIT * margin) ** 2),
-           float((UNIT * spacing) ** 2), float(np.cos(np.radians(min_angle))))
+           float((UNIT * spacing) ** 2), float(np.cos(np.radians(min_angle))),
+           float(np.cos(np.radians(wedge_angle))))
     work = (np.zeros(T, np.int64), np.zeros(T, np.int64), np.empty(1 << 16, np.int64),
             np.empty(1 << 16, np.int64), np.empty(1 << 16, np.int64))
     ctr = np.zeros(8, np.int64)

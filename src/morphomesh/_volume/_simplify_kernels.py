@@ -153,7 +153,7 @@ def _tri_bbox(p0, p1, p2):
 def grid_insert(t, tri, pos, grid, ctr):
     """Register triangle t in the cells its closed triangle meets (False when out of room),
     and keep its box in tbox."""
-    g, off, dims, chead, enext, etri, tbox, seen2 = grid
+    g, off, dims, chead, enext, etri, tbox, seen2, scratch = grid
     p0 = pos[tri[t, 0]]
     p1 = pos[tri[t, 1]]
     p2 = pos[tri[t, 2]]
@@ -169,8 +169,8 @@ def grid_insert(t, tri, pos, grid, ctr):
     j0, j1 = (lo1 - off[1]) // g, (hi1 - off[1]) // g
     k0, k1 = (lo2 - off[2]) // g, (hi2 - off[2]) // g
     big = (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1) > 8
-    lo = grid[4][-6:-3]
-    hi = grid[4][-3:]
+    lo = grid[8][0:3]
+    hi = grid[8][3:6]
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
             for k in range(k0, k1 + 1):
@@ -201,7 +201,8 @@ def grid_build(tri, alive, pos, g, off, dims, cap):
     enext = np.empty(cap, np.int64)
     tbox = np.empty((tri.shape[0], 6), np.int64)
     seen2 = np.zeros(tri.shape[0], np.int64)
-    grid = (g, off, dims, chead, enext, etri, tbox, seen2)
+    scratch = np.zeros(6, np.int64)
+    grid = (g, off, dims, chead, enext, etri, tbox, seen2, scratch)
     ctr = np.zeros(1 + C_NENT, np.int64)
     for t in range(tri.shape[0]):
         if alive[t]:
@@ -313,6 +314,63 @@ def _shape_ok(newt, newid, nn, tri, pos, cos_bound, max_edge2, stats):
 
 
 @njit(cache=True)
+def _half_plane_cos(a, b, c, d):
+    """Cosine of the angle between the half-planes of triangles abc and abd along edge ab."""
+    ex, ey, ez = float(b[0] - a[0]), float(b[1] - a[1]), float(b[2] - a[2])
+    ee = ex * ex + ey * ey + ez * ez
+    ux, uy, uz = float(c[0] - a[0]), float(c[1] - a[1]), float(c[2] - a[2])
+    vx, vy, vz = float(d[0] - a[0]), float(d[1] - a[1]), float(d[2] - a[2])
+    fu = (ux * ex + uy * ey + uz * ez) / ee
+    fv = (vx * ex + vy * ey + vz * ez) / ee
+    ux, uy, uz = ux - fu * ex, uy - fu * ey, uz - fu * ez
+    vx, vy, vz = vx - fv * ex, vy - fv * ey, vz - fv * ez
+    nu = np.sqrt(ux * ux + uy * uy + uz * uz)
+    nv = np.sqrt(vx * vx + vy * vy + vz * vz)
+    if nu == 0 or nv == 0:
+        return 1.0
+    return (ux * vx + uy * vy + uz * vz) / (nu * nv)
+
+
+@njit(cache=True)
+def _wedges_ok(newt, nn, tri, pos, alive, tmark, stamp, lists, buf, cos_wedge):
+    """Item 3 (wedges): no new triangle makes an angle under the bound with a triangle it
+    shares an edge with (such a wedge leaves only slivers to the tetrahedra)."""
+    head, tail, nxt = lists
+    for s in range(nn):
+        for k in range(3):
+            p = newt[s, k]
+            q = newt[s, (k + 1) % 3]
+            r = newt[s, (k + 2) % 3]
+            # the other new triangles on pq
+            for s2 in range(nn):
+                if s2 == s:
+                    continue
+                for k2 in range(3):
+                    a = newt[s2, k2]
+                    b = newt[s2, (k2 + 1) % 3]
+                    if (a == p and b == q) or (a == q and b == p):
+                        x = newt[s2, (k2 + 2) % 3]
+                        if _half_plane_cos(pos[p], pos[q], pos[r], pos[x]) > cos_wedge:
+                            return False
+            # the current triangles on pq outside the change (none at a moved vertex: its
+            # scratch copy, past the last vertex, has no list)
+            if p >= head.shape[0] or q >= head.shape[0]:
+                continue
+            n = gather_star(p, head, tail, nxt, alive, tri, buf)
+            for i in range(n):
+                t = buf[i]
+                if tmark[t] == stamp:
+                    continue
+                has_q = tri[t, 0] == q or tri[t, 1] == q or tri[t, 2] == q
+                if not has_q:
+                    continue
+                x = tri[t, 0] + tri[t, 1] + tri[t, 2] - p - q
+                if _half_plane_cos(pos[p], pos[q], pos[r], pos[x]) > cos_wedge:
+                    return False
+    return True
+
+
+@njit(cache=True)
 def _flat(star, ns, newt, nn, tri, pos):
     """Every vertex of the old and the new triangles lies in the plane of the first one."""
     a = pos[tri[star[0], 0]]
@@ -333,7 +391,7 @@ def _flat(star, ns, newt, nn, tri, pos):
 def _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, cand, tbox,
                    seen2):
     """Item 5: candidates collected once over the new triangles' box, then tested."""
-    g, off, dims, chead, enext, etri, tbox_, seen2_ = grid
+    g, off, dims, chead, enext, etri, tbox_, seen2_, scratch_ = grid
     lo0, lo1, lo2, hi0, hi1, hi2 = _tri_bbox(pos[newt[0, 0]], pos[newt[0, 1]], pos[newt[0, 2]])
     for s in range(1, nn):
         b0, b1, b2, c0, c1, c2 = _tri_bbox(pos[newt[s, 0]], pos[newt[s, 1]], pos[newt[s, 2]])
@@ -595,7 +653,7 @@ def _covers_ok(star, ns, newt, newid, nn, tpatch, posf, cov, item_patch, fine_pt
                 if _item_dist_ok(it, F, fine_pts, cen_pos, tp, tol2, pscr):
                     found = t
                     break
-            if found < 0 or m >= ibuf.shape[0]:
+            if found < 0 or m >= ibuf.shape[0] - 16:
                 return -1
             ibuf[m] = it
             itri[m] = found
@@ -633,25 +691,29 @@ def _chain_ok(chain_pts, base, lo_i, hi_i, a, b, c, two, tol2):
 
 @njit(cache=True)
 def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, collapse,
-          mesh, curves, grid, cov, ref, par, work, ctr, stats):
+          mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
     """Items 3 to 7 for replacing the star of u by the new triangles. Returns the number of
     items to re-cover (in work's buffers), -1 when a check fails."""
     pos, posf, tri, tpatch, alive, valive, vtype = mesh
     cnb, vchain, vcpos, chain_start, chain_pts = curves
     fine_pts, item_patch, cen_pos, astart, apid, patch_box, qshape = ref
-    U, tol2, mu2, max_edge2, cos_bound = par
+    U, tol2, mu2, max_edge2, cos_bound, cos_wedge = par
     tmark, seen, cand, ibuf, itri = work
     stamp = ctr[C_STAMP]
     F = fine_pts.shape[0]
-    sa = cand[-15:-12]
-    sb = cand[-12:-9]
-    sc = cand[-9:-6]
-    slo = cand[-6:-3]
-    shi = cand[-3:]
+    sa = itri[-15:-12]
+    sb = itri[-12:-9]
+    sc = itri[-9:-6]
+    slo = itri[-6:-3]
+    shi = itri[-3:]
     if not _shape_ok(newt, newid, nn, tri, pos, cos_bound, max_edge2, stats):
         return -1
     flat = _flat(star, ns, newt, nn, tri, pos)
     if flat_only and not flat:
+        return -1
+    if not flat and not _wedges_ok(newt, nn, tri, pos, alive, tmark, stamp, lists, cand[:4096],
+                                   cos_wedge):
+        stats[S_SHAPE] += 1
         return -1
     if vtype[u] == CURVE:
         h = vchain[u]
@@ -879,7 +941,7 @@ def collapse_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats, ve
                 closers[0, 2] = v
                 ncl = 1
             m = check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, True,
-                      mesh, curves, grid, cov, ref, par, work, ctr, stats)
+                      mesh, curves, lists, grid, cov, ref, par, work, ctr, stats)
             if m < 0:
                 continue
             if ctr[C_NENT] + 512 * nn >= grid[5].shape[0]:
@@ -1019,7 +1081,7 @@ def move_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
                 closers[1, 2] = SCR
                 ncl = 2
             m = check(u, SCR, -1, star, ns, newt, newid, ns, closers, ncl, False, False,
-                      mesh, curves, grid, cov, ref, par, work, ctr, stats)
+                      mesh, curves, lists, grid, cov, ref, par, work, ctr, stats)
             if m < 0:
                 continue
             if ctr[C_NENT] + 512 * ns >= grid[5].shape[0]:
@@ -1095,7 +1157,7 @@ def flip_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
             newid[0] = t
             newid[1] = t2
             m = check(a, b, -1, pair, 2, newt, newid, 2, closers, 0, False, False,
-                      mesh, curves, grid, cov, ref, par, work, ctr, stats)
+                      mesh, curves, lists, grid, cov, ref, par, work, ctr, stats)
             if m < 0:
                 continue
             if ctr[C_NENT] + 1024 >= grid[5].shape[0]:
@@ -1135,7 +1197,7 @@ def flip_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
 def initial_covers(tri, alive, pos, posf, fine_pts, item_patch, cen_pos, tpatch, grid, tol2, F):
     """Cover lists: each exact triangle by itself, each centre by a nearby exact triangle of
     its patch within the tolerance (-1 in `bad` when none)."""
-    g, off, dims, chead, enext, etri, tbox, seen2 = grid
+    g, off, dims, chead, enext, etri, tbox, seen2, scratch = grid
     T = tri.shape[0]
     B = cen_pos.shape[0]
     cov_head = np.full(T, -1, np.int64)

@@ -1,0 +1,248 @@
+"""The fidelity report of a volume mesh, from the mesh and the image alone.
+
+* voxel centres: every voxel centre is located in the tetrahedra; it must lie in one of its own
+  label (a centre in another label, or in none, is counted);
+* per interface a|b: the Hausdorff distance, both ways, between the mesh's faces between a and b
+  and the exact surface of that interface (the voxel faces between a and b, with the bridges of
+  the saddle rule), and between those faces and the centres of the voxels of a and b on it;
+  measured on samples at `step` voxel, so each figure is within step/√2 of the true one;
+* topology: per label, components and Euler characteristic, image (under the rule) against mesh;
+* conformity: every inner face shared by two tetrahedra, the boundary of the mesh exactly the
+  box's sides, no inverted tetrahedron, volumes summing to the box;
+* quality: dihedral angles and radius-edge ratios;
+* per label, its mesh volume against its voxel count.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._rule import Rule
+from ._surface import FineSurface
+from ._topology import image_topology, mesh_topology
+
+__all__ = ["VolumeReport", "volume_report"]
+
+
+@dataclass(frozen=True, eq=False)
+class VolumeReport:
+    """What a volume mesh keeps of its image (see the module docstring)."""
+
+    n_points: int
+    n_tetrahedra: int
+    n_voxels: int
+    voxels_in_other_label: int
+    voxels_unlocated: int
+    interfaces: dict  # "a|b" -> dict of the four distances
+    hausdorff_surface: float
+    hausdorff_centres: float
+    topology: dict  # label -> ((image components, χ), (mesh components, χ))
+    topology_ok: bool
+    conformity: dict
+    min_dihedral: float
+    p5_dihedral: float
+    max_radius_edge: float
+    p99_radius_edge: float
+    volumes: dict  # label -> (mesh volume, voxel volume)
+    step: float
+    checks: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return all(self.checks.values())
+
+    def summary(self) -> str:
+        lines = [
+            f"volume mesh: {self.n_points} points, {self.n_tetrahedra} tetrahedra "
+            f"({self.n_tetrahedra / max(self.n_voxels, 1):.3f} per voxel)",
+            f"voxel centres in another label: {self.voxels_in_other_label}, "
+            f"in none: {self.voxels_unlocated}",
+            f"Hausdorff (max over interfaces, ±{self.step / np.sqrt(2):.2f}): to the exact "
+            f"surface {self.hausdorff_surface:.3f} voxel, to the boundary centres "
+            f"{self.hausdorff_centres:.3f} voxel",
+            f"topology (components, χ) image = mesh for every label: {self.topology_ok}",
+            f"conformity: {self.conformity}",
+            f"dihedral angles: min {self.min_dihedral:.1f}°, p5 {self.p5_dihedral:.1f}°; "
+            f"radius-edge: max {self.max_radius_edge:.2f}, p99 {self.p99_radius_edge:.2f}",
+        ]
+        worst = max(self.volumes.items(), key=lambda kv: abs(kv[1][0] - kv[1][1]) /
+                    max(kv[1][1], 1e-300)) if self.volumes else None
+        if worst:
+            lab, (mv, vv) = worst
+            lines.append(f"volume per label vs voxels: worst {lab}: {mv:.1f} vs {vv:.1f} "
+                         f"({100 * (mv - vv) / max(vv, 1e-300):+.2f} %)")
+        lines.append("checks: " + ", ".join(f"{k} {'ok' if v else 'FAILED'}"
+                                            for k, v in self.checks.items()))
+        return "\n".join(lines)
+
+
+def _dihedral_and_ratio(p):
+    a, b, c, d = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+    faces = [(b, c, d), (a, c, d), (a, b, d), (a, b, c)]
+    n = [np.cross(f[1] - f[0], f[2] - f[0]) for f in faces]
+    n = [x / np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300) for x in n]
+    ang = []
+    for i in range(4):
+        for j in range(i + 1, 4):
+            ang.append(180 - np.degrees(np.arccos(np.clip((n[i] * n[j]).sum(1), -1, 1))))
+    dmin = np.min(ang, axis=0)
+    # circumradius / shortest edge
+    ba, ca, da = b - a, c - a, d - a
+    det = 2 * np.einsum("ij,ij->i", ba, np.cross(ca, da))
+    num = (np.einsum("ij,ij->i", ba, ba)[:, None] * np.cross(ca, da)
+           + np.einsum("ij,ij->i", ca, ca)[:, None] * np.cross(da, ba)
+           + np.einsum("ij,ij->i", da, da)[:, None] * np.cross(ba, ca))
+    R = np.linalg.norm(num, axis=1) / np.maximum(np.abs(det), 1e-300)
+    e = np.stack([np.linalg.norm(x, axis=1) for x in (ba, ca, da, c - b, d - b, d - c)], 1)
+    return dmin, R / e.min(1)
+
+
+def _distances(qpts, P, tri, cap=4.0, g=2.0):
+    from ._report_kernels import dist_to_triangles, grid_of_triangles
+
+    if len(tri) == 0 or len(qpts) == 0:
+        return np.full(len(qpts), np.inf)
+    off = P.min(axis=0) - g
+    dims = ((P.max(axis=0) - off) // g + 2).astype(np.int64)
+    start, items = grid_of_triangles(P, tri, g, off, dims)
+    return dist_to_triangles(qpts, P, tri, start, items, g, off, dims, cap)
+
+
+def volume_report(mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *,
+                  step: float = 0.25) -> VolumeReport:
+    """The report of `mesh` against the volume behind `rule` (see the module docstring).
+
+    `values` maps ranks to label values; `fine` is the exact surface of `rule`.
+    """
+    from ._report_kernels import locate_centres, sample_triangles
+
+    values = np.asarray(values)
+    n_ranks = len(values)
+    rank_of = {int(v): r for r, v in enumerate(values)}
+    tet_rank = np.searchsorted(values, mesh.phase) if n_ranks else np.zeros(0, np.int64)
+    inner = rule.ranks[1:-1, 1:-1, 1:-1]
+    # voxel centres
+    loc, _ = locate_centres(mesh.points, mesh.tetrahedra, tet_rank.astype(np.int64),
+                            np.array(inner.shape, np.int64), 1e-9)
+    flat = inner.ravel()
+    unlocated = int(np.sum(loc == -1))
+    wrong = int(np.sum((loc >= 0) & (loc != flat)) + np.sum(loc == -2))
+    # interfaces: mesh faces vs exact surface and boundary centres, per pair of ranks
+    fp = mesh.face_phase
+    frank = np.where(fp >= 0, np.searchsorted(values, np.maximum(fp, values.min())), -1)
+    mlo, mhi = np.minimum(frank[:, 0], frank[:, 1]), np.maximum(frank[:, 0], frank[:, 1])
+    flo, fhi = np.minimum(fine.back, fine.front), np.maximum(fine.back, fine.front)
+    fP = fine.coords
+    mP = mesh.points
+    interfaces = {}
+    worst_s = 0.0
+    worst_c = 0.0
+    pairs = sorted({(int(a), int(b)) for a, b in zip(mlo, mhi) if a >= 0} |
+                   {(int(a), int(b)) for a, b in zip(flo, fhi) if a >= 0})
+    for a, b in pairs:
+        ms = mesh.faces[(mlo == a) & (mhi == b)]
+        fs = fine.triangles[(flo == a) & (fhi == b)]
+        name = f"{values[a]}|{values[b]}"
+        if len(ms) == 0 or len(fs) == 0:
+            interfaces[name] = {"missing": "mesh" if len(ms) == 0 else "image"}
+            worst_s = np.inf
+            continue
+        qm, _ = sample_triangles(mP, ms, step)
+        qf, _ = sample_triangles(fP, fs, step)
+        d_mf = float(_distances(qm, fP, fs).max())
+        d_fm = float(_distances(qf, mP, ms).max())
+        # boundary centres of both labels along this interface: voxels with a face between them
+        cen = _pair_centres(inner, a, b)
+        d_cm = float(_distances(cen, mP, ms).max()) if len(cen) else 0.0
+        from scipy.spatial import cKDTree
+
+        d_mc = float(cKDTree(cen).query(qm)[0].max()) if len(cen) else 0.0
+        interfaces[name] = {"mesh_to_surface": d_mf, "surface_to_mesh": d_fm,
+                            "mesh_to_centres": d_mc, "centres_to_mesh": d_cm}
+        worst_s = max(worst_s, d_mf, d_fm)
+        worst_c = max(worst_c, d_mc, d_cm)
+    # topology
+    it = image_topology(rule)
+    mt = mesh_topology(mesh.tetrahedra, tet_rank, n_ranks, mesh.n_points)
+    topo = {int(values[r]): ((int(it["components"][r]), int(it["euler"][r])),
+                             (int(mt["components"][r]), int(mt["euler"][r])))
+            for r in range(n_ranks)}
+    topo_ok = all(x == y for x, y in topo.values())
+    # conformity
+    conf = _conformity(mesh)
+    # quality (physical)
+    p = mesh.points[mesh.tetrahedra] * np.asarray(mesh.voxel_size)
+    dmin, ratio = _dihedral_and_ratio(p)
+    vols = mesh.volumes()
+    vox = float(np.prod(mesh.voxel_size))
+    counts = np.bincount(flat, minlength=n_ranks)
+    per = np.bincount(tet_rank, weights=vols, minlength=n_ranks)
+    volumes = {int(values[r]): (float(per[r]), float(counts[r] * vox)) for r in range(n_ranks)}
+    checks = {
+        "voxel centres": wrong == 0 and unlocated == 0,
+        "hausdorff": worst_s <= 1.0 + 1e-9 and worst_c <= 1.0 + 1e-9,
+        "topology": topo_ok,
+        "conformity": all(conf.values()),
+    }
+    _ = rank_of
+    return VolumeReport(
+        n_points=mesh.n_points,
+        n_tetrahedra=mesh.n_tetrahedra,
+        n_voxels=int(inner.size),
+        voxels_in_other_label=wrong,
+        voxels_unlocated=unlocated,
+        interfaces=interfaces,
+        hausdorff_surface=worst_s,
+        hausdorff_centres=worst_c,
+        topology=topo,
+        topology_ok=topo_ok,
+        conformity=conf,
+        min_dihedral=float(dmin.min()) if len(dmin) else 0.0,
+        p5_dihedral=float(np.percentile(dmin, 5)) if len(dmin) else 0.0,
+        max_radius_edge=float(ratio.max()) if len(ratio) else 0.0,
+        p99_radius_edge=float(np.percentile(ratio, 99)) if len(ratio) else 0.0,
+        volumes=volumes,
+        step=step,
+        checks=checks,
+    )
+
+
+def _pair_centres(inner, a, b):
+    """Centres of the voxels of a and b that share a face with a voxel of the other."""
+    pts = []
+    for ax in range(3):
+        s0 = [slice(None)] * 3
+        s1 = [slice(None)] * 3
+        s0[ax] = slice(0, -1)
+        s1[ax] = slice(1, None)
+        A, B = inner[tuple(s0)], inner[tuple(s1)]
+        hit = ((A == a) & (B == b)) | ((A == b) & (B == a))
+        idx = np.argwhere(hit)
+        pts.append(idx.astype(float))
+        nxt = idx.copy()
+        nxt[:, ax] += 1
+        pts.append(nxt.astype(float))
+    out = np.unique(np.concatenate(pts), axis=0) if pts else np.zeros((0, 3))
+    return out
+
+
+def _conformity(mesh) -> dict:
+    tets = mesh.tetrahedra
+    n = mesh.n_points
+    faces = np.sort(np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]],
+                                    tets[:, [0, 1, 2]]]), axis=1)
+    key = (faces[:, 0] * n + faces[:, 1]) * n + faces[:, 2]
+    uk, cnt = np.unique(key, return_counts=True)
+    boundary = uk[cnt == 1]
+    side = np.sort(mesh.faces[mesh.face_kind == 1], axis=1)
+    skey = np.unique((side[:, 0] * n + side[:, 1]) * n + side[:, 2])
+    vols = mesh.volumes()
+    box = float(np.prod(np.asarray(mesh.shape) * np.asarray(mesh.voxel_size)))
+    return {
+        "faces shared by at most two": bool(cnt.max() <= 2) if len(cnt) else True,
+        "boundary is the box sides": bool(np.array_equal(boundary, skey)),
+        "no inverted tetrahedron": bool(np.all(vols > 0)),
+        "volumes sum to the box": bool(abs(vols.sum() - box) <= 1e-9 * box),
+    }
