@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._rule import Rule
-from ._surface import FineSurface
+from ._surface import FineSurface, touched_voxels
 from ._topology import image_topology, mesh_topology
 
 __all__ = ["VolumeReport", "volume_report"]
@@ -136,6 +136,7 @@ def volume_report(mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *,
     flo, fhi = np.minimum(fine.back, fine.front), np.maximum(fine.back, fine.front)
     fP = fine.coords
     mP = mesh.points
+    touched = touched_voxels(fine, inner)
     interfaces = {}
     worst_s = 0.0
     worst_c = 0.0
@@ -153,8 +154,9 @@ def volume_report(mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *,
         qf, _ = sample_triangles(fP, fs, step)
         d_mf = float(_distances(qm, fP, fs).max())
         d_fm = float(_distances(qf, mP, ms).max())
-        # boundary centres of both labels along this interface: voxels with a face between them
-        cen = _pair_centres(inner, a, b)
+        # boundary centres of both labels along this interface: the voxels of a and b with a
+        # face between them, and those holding a piece of the exact interface (bridges)
+        cen = _pair_centres(inner, a, b, touched, fine, flo, fhi)
         d_cm = float(_distances(cen, mP, ms).max()) if len(cen) else 0.0
         from scipy.spatial import cKDTree
 
@@ -209,9 +211,16 @@ def volume_report(mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *,
     )
 
 
-def _pair_centres(inner, a, b):
-    """Centres of the voxels of a and b that share a face with a voxel of the other."""
+def _pair_centres(inner, a, b, touched, fine, flo, fhi):
+    """Centres of the voxels of a and b that share a face with a voxel of the other, or hold a
+    piece of the exact interface between them."""
     pts = []
+    sel = (flo == a) & (fhi == b)
+    for flat in touched:
+        f = flat[sel]
+        f = f[f >= 0]
+        f = f[(inner.ravel()[f] == a) | (inner.ravel()[f] == b)]
+        pts.append(np.stack(np.unravel_index(f, inner.shape), axis=1).astype(float))
     for ax in range(3):
         s0 = [slice(None)] * 3
         s1 = [slice(None)] * 3

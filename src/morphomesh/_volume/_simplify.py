@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._rule import OUT, Rule
-from ._surface import FineSurface
+from ._surface import FineSurface, touched_voxels
 
 __all__ = ["Surface", "simplify_surface"]
 
@@ -118,9 +118,14 @@ def _chains(vtype, fa, fb, points):
     return cnb, vchain, vcpos, chain_start, points[chain_verts], vtype
 
 
-def _allowed(rule: Rule, uniq: np.ndarray):
-    """Sorted keys (padded voxel index * n_patch + patch) of the voxels a patch may pass
-    through, and the centres that must stay within the tolerance of it."""
+def _allowed(rule: Rule, uniq: np.ndarray, surf: FineSurface, pid: np.ndarray):
+    """The voxels a patch may pass through, as a CSR over the padded voxels, and the centres that
+    must stay within the tolerance of it.
+
+    A patch between labels a and b may pass through the voxels of a and b that have a face
+    between a and b (on a box side: the voxels of its label on that side); its centres are
+    those voxels' and the centres of the voxels of a and b that hold a piece of the exact patch
+    (at a bridge of the saddle rule)."""
     q = rule.ranks
     shp = np.array(q.shape)
     n_patch = len(uniq)
@@ -162,11 +167,21 @@ def _allowed(rule: Rule, uniq: np.ndarray):
     keys = np.unique(np.concatenate(keys)) if keys else np.zeros(0, np.int64)
     vox = keys // n_patch
     pc = (keys % n_patch).astype(np.int32)
-    ijk = np.stack(np.unravel_index(vox, q.shape), axis=1) - 1
     astart = np.zeros(q.size + 1, np.int64)
     np.add.at(astart, vox + 1, 1)
     astart = np.cumsum(astart)
-    return astart, pc, (4 * ijk).astype(np.int64), pc
+    # the centres: the allowed voxels, and the voxels of the patch's labels holding a piece of it
+    inner = q[1:-1, 1:-1, 1:-1]
+    extra = []
+    for flat in touched_voxels(surf, inner):
+        ok = flat >= 0
+        lab = np.where(ok, inner.ravel()[np.maximum(flat, 0)], -9)
+        mine = ok & ((lab == uniq[pid, 0]) | (lab == uniq[pid, 1]))
+        ijk = np.stack(np.unravel_index(flat[mine], inner.shape), axis=1) + 1
+        extra.append(np.ravel_multi_index(tuple(ijk.T), q.shape) * n_patch + pid[mine])
+    ckeys = np.unique(np.concatenate([keys] + extra))
+    cijk = np.stack(np.unravel_index(ckeys // n_patch, q.shape), axis=1) - 1
+    return astart, pc, (4 * cijk).astype(np.int64), (ckeys % n_patch).astype(np.int32)
 
 
 def _patch_ids(lookup, lo, hi, side):
@@ -209,7 +224,7 @@ def simplify_surface(
     n = len(surf.points)
     vtype, fa, fb = _classify(tri, pid, n)
     cnb, vchain, vcpos, chain_start, chain_pts, vtype = _chains(vtype, fa, fb, surf.points)
-    astart, apid, cen_pos, cen_patch = _allowed(rule, uniq)
+    astart, apid, cen_pos, cen_patch = _allowed(rule, uniq, surf, pid)
     patch_box = uniq[:, 2] >= 0
     up = UNIT // 4  # quarter voxels to units
     pos = np.zeros((n + 1, 3), np.int64)

@@ -22,7 +22,7 @@ import numpy as np
 
 from ._rule import Rule
 
-__all__ = ["FineSurface", "fine_surface", "closed_per_label"]
+__all__ = ["FineSurface", "closed_per_label", "fine_surface", "touched_voxels"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,6 +235,28 @@ def _filled_cells(rule: Rule, q: np.ndarray) -> np.ndarray:
     if not out:
         return np.zeros((0, 6), np.int64)
     return np.concatenate(out).astype(np.int64)
+
+
+def touched_voxels(surf: FineSurface, ranks: np.ndarray):
+    """For every triangle of the exact surface, the voxels on each side of it whose cube holds
+    it: (T,) flat voxel indices (into the (P, R, C) volume) behind and in front, -1 outside.
+
+    A triangle on a voxel face lies in the two voxels of that face; one inside a voxel (the faces
+    of the rule's zones) in that voxel on both sides."""
+    p = surf.points[surf.triangles].astype(np.float64)
+    c = p.mean(axis=1)
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    shape = np.array(ranks.shape)
+    out = []
+    for sgn in (-1.0, 1.0):
+        q = c + sgn * 0.01 * n  # a hundredth of a quarter voxel off the triangle
+        ijk = np.floor((q + 2.0) / 4.0).astype(np.int64)  # voxel i spans [4i - 2, 4i + 2]
+        inside = np.all((ijk >= 0) & (ijk < shape), axis=1)
+        flat = np.where(inside, np.ravel_multi_index(tuple(np.clip(ijk, 0, shape - 1).T),
+                                                     ranks.shape), -1)
+        out.append(flat)
+    return out[0], out[1]
 
 
 def closed_per_label(surf: FineSurface) -> bool:
