@@ -525,14 +525,12 @@ def _swept(o, star, ns, newt, newid, nn, tri, tpatch, pos, closers, ncl):
 
 
 @njit(cache=True)
-def _centres_ok(star, ns, newt, newid, nn, tri, tpatch, pos, posf, mu2, U, closers, ncl, stats):
-    """Item 6."""
+def _margin_ok(newt, nn, pos, posf, mu2, U, stats):
+    """Item 6, the margin: no voxel centre closer than the margin to a new triangle."""
     mu = 0
     while mu * mu < mu2:
         mu += 1
-    o = np.empty(3, np.int64)
     of = np.empty(3, np.float64)
-    # the margin, triangle by triangle
     for s in range(nn):
         lo0, lo1, lo2, hi0, hi1, hi2 = _tri_bbox(pos[newt[s, 0]], pos[newt[s, 1]],
                                                  pos[newt[s, 2]])
@@ -546,7 +544,14 @@ def _centres_ok(star, ns, newt, newid, nn, tri, tpatch, pos, posf, mu2, U, close
                                        posf[newt[s, 2]]) < mu2:
                         stats[S_MARGIN] += 1
                         return False
-    # nothing swept: centres in the box of the old triangles (which holds the new ones)
+    return True
+
+
+@njit(cache=True)
+def _swept_ok(star, ns, newt, newid, nn, tri, tpatch, pos, U, closers, ncl, stats):
+    """Item 6, the sweep: no voxel centre inside a patch's closed surface of old and new
+    triangles (centres in the box of the old triangles, which holds the new ones)."""
+    o = np.empty(3, np.int64)
     lo0, lo1, lo2, hi0, hi1, hi2 = _tri_bbox(pos[tri[star[0], 0]], pos[tri[star[0], 1]],
                                              pos[tri[star[0], 2]])
     for s in range(1, ns):
@@ -735,6 +740,7 @@ def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, col
     if flat:
         stats[S_FLAT] += 1
     else:
+        # cheapest and most often failing first: the allowed voxels, the margin
         for s in range(nn):
             t = newid[s]
             if not tri_in_allowed(pos[newt[s, 0]], pos[newt[s, 1]], pos[newt[s, 2]], tpatch[t],
@@ -742,17 +748,20 @@ def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, col
                                   slo, shi):
                 stats[S_ALLOWED] += 1
                 return -1
-        if not _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, cand,
-                              grid[6], grid[7]):
-            stats[S_MEET] += 1
-            return -1
-        if not _centres_ok(star, ns, newt, newid, nn, tri, tpatch, pos, posf, mu2, U, closers,
-                           ncl, stats):
+        if not _margin_ok(newt, nn, pos, posf, mu2, U, stats):
             return -1
     m = _covers_ok(star, ns, newt, newid, nn, tpatch, posf, cov, item_patch, fine_pts,
                    cen_pos, F, tol2, ibuf, itri)
     if m < 0:
         stats[S_COVER] += 1
+        return m
+    if not flat:
+        if not _swept_ok(star, ns, newt, newid, nn, tri, tpatch, pos, U, closers, ncl, stats):
+            return -1
+        if not _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, cand,
+                              grid[6], grid[7]):
+            stats[S_MEET] += 1
+            return -1
     return m
 
 

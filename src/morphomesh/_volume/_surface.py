@@ -80,41 +80,62 @@ def _active_edges(rule: Rule, filled: np.ndarray) -> list:
     return out
 
 
-MIDPOINTS = True
+# The ring of a face's outline, counter-clockwise in its (b, c) frame, quarter voxels: corners
+# and the midpoints of the left (b = 0), bottom (c = 0), right and top sides.
+_CORNERS = ((0, 0), (4, 0), (4, 4), (0, 4))
+_MIDS = {"bottom": (2, 0), "right": (4, 2), "top": (2, 4), "left": (0, 2)}
 
 
-def _untouched_triangles(a, u, v, w):
-    """Eight triangles per face, a fan from its centre over its corners and edge midpoints
-    (counter-clockwise for normal +a), as (8F, 3, 3) quarter points. The midpoints give the
-    simplification the positions half-way up a step of the staircase."""
-    if not MIDPOINTS:
-        return _two_triangles(a, u, v, w)
+def _face_template(mask: int):
+    """Triangles (as (k, 3, 2) face-local points) of a face whose crease sides are the bits of
+    `mask` (1 left, 2 right, 4 bottom, 8 top): two triangles when it has none, else a fan from
+    its centre over its corners and the midpoints of its crease sides. A midpoint lets the
+    simplification cross a step of the staircase half-way."""
+    if mask == 0:
+        c = _CORNERS
+        return np.array([(c[0], c[1], c[2]), (c[0], c[2], c[3])])
+    ring = [_CORNERS[0]]
+    if mask & 4:
+        ring.append(_MIDS["bottom"])
+    ring.append(_CORNERS[1])
+    if mask & 2:
+        ring.append(_MIDS["right"])
+    ring.append(_CORNERS[2])
+    if mask & 8:
+        ring.append(_MIDS["top"])
+    ring.append(_CORNERS[3])
+    if mask & 1:
+        ring.append(_MIDS["left"])
+    n = len(ring)
+    return np.array([((2, 2), ring[k], ring[(k + 1) % n]) for k in range(n)])
+
+
+_TEMPLATES = [_face_template(m) for m in range(16)]
+
+
+def _untouched_triangles(a, u, v, w, mask):
+    """The triangles of plain faces (counter-clockwise for normal +a) as (T, 3, 3) quarter
+    points, and the face each comes from."""
     pa = 4 * u - 2
     pb = 4 * v - 6
     pc = 4 * w - 6
-    ring = np.array([(0, 0), (2, 0), (4, 0), (4, 2), (4, 4), (2, 4), (0, 4), (0, 2)])
-    tri = np.array([(8, k, (k + 1) % 8) for k in range(8)])
-    pts2 = np.concatenate([ring, [(2, 2)]])
-    gb = pb[:, None, None] + pts2[tri][None, :, :, 0]  # (F, 8, 3)
-    gc = pc[:, None, None] + pts2[tri][None, :, :, 1]
-    ga = np.broadcast_to(pa[:, None, None], gb.shape)
-    xyz = [None, None, None]
-    xyz[a], xyz[(a + 1) % 3], xyz[(a + 2) % 3] = ga, gb, gc
-    return np.stack(xyz, axis=-1).reshape(-1, 3, 3)
-
-
-def _two_triangles(a, u, v, w):
-    pa = 4 * u - 2
-    pb = 4 * v - 6
-    pc = 4 * w - 6
-    quad = np.array([(0, 0), (4, 0), (4, 4), (0, 4)])
-    tri = np.array([(0, 1, 2), (0, 2, 3)])
-    gb = pb[:, None, None] + quad[tri][None, :, :, 0]
-    gc = pc[:, None, None] + quad[tri][None, :, :, 1]
-    ga = np.broadcast_to(pa[:, None, None], gb.shape)
-    xyz = [None, None, None]
-    xyz[a], xyz[(a + 1) % 3], xyz[(a + 2) % 3] = ga, gb, gc
-    return np.stack(xyz, axis=-1).reshape(-1, 3, 3)
+    out = []
+    owner = []
+    for m in range(16):
+        sel = np.flatnonzero(mask == m)
+        if len(sel) == 0:
+            continue
+        tpl = _TEMPLATES[m]  # (k, 3, 2)
+        gb = pb[sel, None, None] + tpl[None, :, :, 0]
+        gc = pc[sel, None, None] + tpl[None, :, :, 1]
+        ga = np.broadcast_to(pa[sel, None, None], gb.shape)
+        xyz = [None, None, None]
+        xyz[a], xyz[(a + 1) % 3], xyz[(a + 2) % 3] = ga, gb, gc
+        out.append(np.stack(xyz, axis=-1).reshape(-1, 3, 3))
+        owner.append(np.repeat(sel, len(tpl)))
+    if not out:
+        return np.zeros((0, 3, 3), np.int64), np.zeros(0, np.int64)
+    return np.concatenate(out), np.concatenate(owner)
 
 
 def fine_surface(rule: Rule) -> FineSurface:
@@ -157,21 +178,32 @@ def fine_surface(rule: Rule) -> FineSurface:
         left, right = ac[:, :-1, :], ac[:, 1:, :]
         bottom, top = ab[:, :, :-1], ab[:, :, 1:]
         touched = diff & (corner_hit | left | right | bottom | top)
+        # crease sides: the face does not go on flat across that side (same two labels on
+        # the neighbouring voxels in the face's plane)
+        lo_n = qa[0 : na + 1]
+        hi_n = qa[1 : na + 2]
+        crease = np.zeros(diff.shape, np.int64)
+        for bit, (dv, dw) in ((1, (-1, 0)), (2, (1, 0)), (4, (0, -1)), (8, (0, 1))):
+            sv = slice(1 + dv, nb + 1 + dv)
+            sw = slice(1 + dw, nc + 1 + dw)
+            flat = (lo_n[:, sv, sw] == lb) & (hi_n[:, sv, sw] == lf)
+            crease |= np.where(flat, 0, bit)
         sa = _frame(split, a)
         touched |= ~diff & (sa[:, :-1, :-1] | sa[:, 1:, :-1] | sa[:, :-1, 1:] | sa[:, 1:, 1:])
         plain = diff & ~touched
         u, v, w = np.nonzero(plain)
-        pts = _untouched_triangles(a, u, v + 1, w + 1)
-        per = 8 if MIDPOINTS else 2
-        back = np.repeat(lb[u, v, w], per)
-        front = np.repeat(lf[u, v, w], per)
+        pts, owner = _untouched_triangles(a, u, v + 1, w + 1, crease[u, v, w])
+        back = lb[u, v, w][owner]
+        front = lf[u, v, w][owner]
         side = np.where(back < 0, 2 * a, np.where(front < 0, 2 * a + 1, -1))
         tri_pts.append(pts.reshape(-1, 3))
         tri_lab.append(np.stack([back, front, side], axis=1).astype(np.int32))
         u, v, w = np.nonzero(touched)
         touched_rows.append(np.stack([np.full_like(u, a), u, v + 1, w + 1], axis=1))
+        cr = crease[u, v, w]
         touched_act.append(
-            np.stack([left[u, v, w], right[u, v, w], bottom[u, v, w], top[u, v, w]], axis=1)
+            np.stack([left[u, v, w], right[u, v, w], bottom[u, v, w], top[u, v, w],
+                      (cr & 1) > 0, (cr & 2) > 0, (cr & 4) > 0, (cr & 8) > 0], axis=1)
         )
     rows = np.concatenate(touched_rows).astype(np.int64)
     if len(rows):
