@@ -312,6 +312,30 @@ def point_tri_dist2(p, a, b, c):
 
 
 @njit(cache=True)
+def min_angle_cos_scaled(a, b, c, sc):
+    """Cosine of the smallest angle of triangle abc with coordinates scaled by sc (the voxel
+    size: angles in physical space); 1.0 for a degenerate one."""
+    best = -1.0
+    for k in range(3):
+        if k == 0:
+            p, q, r = a, b, c
+        elif k == 1:
+            p, q, r = b, c, a
+        else:
+            p, q, r = c, a, b
+        ux, uy, uz = (q[0] - p[0]) * sc[0], (q[1] - p[1]) * sc[1], (q[2] - p[2]) * sc[2]
+        vx, vy, vz = (r[0] - p[0]) * sc[0], (r[1] - p[1]) * sc[1], (r[2] - p[2]) * sc[2]
+        nu = ux * ux + uy * uy + uz * uz
+        nv = vx * vx + vy * vy + vz * vz
+        if nu == 0 or nv == 0:
+            return 1.0
+        cs = (ux * vx + uy * vy + uz * vz) / np.sqrt(nu * nv)
+        if cs > best:
+            best = cs
+    return best
+
+
+@njit(cache=True)
 def min_angle_cos(a, b, c):
     """Cosine of the smallest angle of triangle abc (1.0 for a degenerate one)."""
     best = -1.0

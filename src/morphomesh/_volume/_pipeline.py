@@ -98,7 +98,7 @@ def mesh_volume(volume, *, spacing=6.0, interior_spacing=6.0, tolerance=1.0, mar
     fine = fine_surface(rule)
     tick("surface")
     surf = simplify_surface(fine, rule, tolerance=tolerance, margin=margin, spacing=spacing,
-                            min_angle=min_angle, wedge_angle=wedge_angle)
+                            min_angle=min_angle, wedge_angle=wedge_angle, voxel_size=voxel_size)
     tick("simplify")
     vs = np.asarray(voxel_size, np.float64)
     thin = volume_thin_zones(order.ranks, thin_radius * vs.min(), vs)

@@ -204,6 +204,7 @@ def simplify_surface(
     min_angle: float = 20.0,
     rounds: int = 4,
     wedge_angle: float = 15.0,
+    voxel_size=(1.0, 1.0, 1.0),
 ) -> Surface:
     """Simplify the exact surface within the bounds (see `_simplify_kernels`).
 
@@ -214,7 +215,10 @@ def simplify_surface(
     margin : float
         Smallest distance from a voxel centre to the surface, in voxels (item 6).
     spacing : float
-        Longest edge a collapse may create, in voxels.
+        Longest edge a collapse may create, in units of the smallest voxel side.
+    voxel_size : (3,) floats
+        (dz, dy, dx): angles and lengths are measured in physical space; the bounds on distance
+        (tolerance, margin) are per axis, in voxels.
     min_angle : float
         Angle bound of the new triangles, in degrees (item 3).
     """
@@ -240,9 +244,11 @@ def simplify_surface(
     fine_pts = (surf.points[tri] * up).astype(np.int64)
     ref = (fine_pts, np.r_[pid, cen_patch].astype(np.int32), cen_pos * up, astart, apid,
            patch_box, np.array(rule.ranks.shape, np.int64))
+    # shapes and lengths in physical space: a unit of the grid is voxel_size / UNIT
+    sc = np.asarray(voxel_size, np.float64) / np.min(voxel_size)
     par = (UNIT, float((UNIT * tolerance) ** 2), float((UNIT * margin) ** 2),
            float((UNIT * spacing) ** 2), float(np.cos(np.radians(min_angle))),
-           float(np.cos(np.radians(wedge_angle))))
+           float(np.cos(np.radians(wedge_angle))), sc)
     work = (np.zeros(T, np.int64), np.zeros(T, np.int64), np.empty(1 << 16, np.int64),
             np.empty(1 << 16, np.int64), np.empty(1 << 16, np.int64))
     ctr = np.zeros(8, np.int64)
@@ -252,10 +258,12 @@ def simplify_surface(
     off = pos[:n].min(axis=0) - g
     dims = (pos[:n].max(axis=0) - off) // g + 2
 
+    room = [1 << 16]
+
     def grid():
         # room for as many changes again as the grid holds: a full grid (stale entries of
-        # changed triangles piling up) is rebuilt
-        cap = 8 * int(alive.sum()) + (1 << 16)
+        # changed triangles piling up) is rebuilt, with more room each time it fills at once
+        cap = 8 * int(alive.sum()) + room[0]
         while True:
             built, used = K.grid_build(tri, alive, pos, g, off, dims, cap)
             if used >= 0 and 2 * used <= cap:
@@ -276,6 +284,7 @@ def simplify_surface(
         t0 = time.perf_counter()
         before = stats.copy()
         while not fn(mesh, curves, lists, gr, cov, ref, par, work, ctr, stats, *args):
+            room[0] *= 2
             gr = grid()
         gr = grid()
         times.append((name, round(time.perf_counter() - t0, 3), int(alive.sum()),

@@ -43,7 +43,7 @@ from numba import njit
 
 from ._geom_kernels import (
     RAYS,
-    min_angle_cos,
+    min_angle_cos_scaled,
     orient3d,
     point_tri_dist2,
     ray_hits,
@@ -275,7 +275,7 @@ def seg_dist2(p, a, b):
 
 
 @njit(cache=True)
-def _shape_ok(newt, newid, nn, tri, pos, cos_bound, max_edge2, stats):
+def _shape_ok(newt, newid, nn, tri, pos, cos_bound, max_edge2, sc, stats):
     """Item 3 for every new triangle against the triangle it replaces."""
     for s in range(nn):
         t = newid[s]
@@ -297,29 +297,32 @@ def _shape_ok(newt, newid, nn, tri, pos, cos_bound, max_edge2, stats):
         if float(n1x) * n0x + float(n1y) * n0y + float(n1z) * n0z <= 0:
             stats[S_FLIPPED] += 1
             return False
-        cs_new = min_angle_cos(a0, a1, a2)
-        if cs_new > cos_bound and cs_new > min_angle_cos(b0, b1, b2) + 1e-12:
+        cs_new = min_angle_cos_scaled(a0, a1, a2, sc)
+        if cs_new > cos_bound and cs_new > min_angle_cos_scaled(b0, b1, b2, sc) + 1e-12:
             stats[S_SHAPE] += 1
             return False
         for k in range(3):
             p = pos[newt[s, k]]
             q = pos[newt[s, (k + 1) % 3]]
-            dx = p[0] - q[0]
-            dy = p[1] - q[1]
-            dz = p[2] - q[2]
-            if float(dx * dx + dy * dy + dz * dz) > max_edge2:
+            dx = (p[0] - q[0]) * sc[0]
+            dy = (p[1] - q[1]) * sc[1]
+            dz = (p[2] - q[2]) * sc[2]
+            if dx * dx + dy * dy + dz * dz > max_edge2:
                 stats[S_SHAPE] += 1
                 return False
     return True
 
 
 @njit(cache=True)
-def _half_plane_cos(a, b, c, d):
-    """Cosine of the angle between the half-planes of triangles abc and abd along edge ab."""
-    ex, ey, ez = float(b[0] - a[0]), float(b[1] - a[1]), float(b[2] - a[2])
+def _half_plane_cos(a, b, c, d, sc):
+    """Cosine of the angle between the half-planes of triangles abc and abd along edge ab
+    (coordinates scaled by sc)."""
+    ex, ey, ez = (b[0] - a[0]) * sc[0], (b[1] - a[1]) * sc[1], (b[2] - a[2]) * sc[2]
     ee = ex * ex + ey * ey + ez * ez
-    ux, uy, uz = float(c[0] - a[0]), float(c[1] - a[1]), float(c[2] - a[2])
-    vx, vy, vz = float(d[0] - a[0]), float(d[1] - a[1]), float(d[2] - a[2])
+    if ee == 0:
+        return 1.0
+    ux, uy, uz = (c[0] - a[0]) * sc[0], (c[1] - a[1]) * sc[1], (c[2] - a[2]) * sc[2]
+    vx, vy, vz = (d[0] - a[0]) * sc[0], (d[1] - a[1]) * sc[1], (d[2] - a[2]) * sc[2]
     fu = (ux * ex + uy * ey + uz * ez) / ee
     fv = (vx * ex + vy * ey + vz * ez) / ee
     ux, uy, uz = ux - fu * ex, uy - fu * ey, uz - fu * ez
@@ -332,7 +335,7 @@ def _half_plane_cos(a, b, c, d):
 
 
 @njit(cache=True)
-def _wedges_ok(newt, nn, tri, pos, alive, tmark, stamp, lists, buf, cos_wedge):
+def _wedges_ok(newt, nn, tri, pos, alive, tmark, stamp, lists, buf, cos_wedge, sc):
     """Item 3 (wedges): no new triangle makes an angle under the bound with a triangle it
     shares an edge with (such a wedge leaves only slivers to the tetrahedra)."""
     head, tail, nxt = lists
@@ -350,7 +353,7 @@ def _wedges_ok(newt, nn, tri, pos, alive, tmark, stamp, lists, buf, cos_wedge):
                     b = newt[s2, (k2 + 1) % 3]
                     if (a == p and b == q) or (a == q and b == p):
                         x = newt[s2, (k2 + 2) % 3]
-                        if _half_plane_cos(pos[p], pos[q], pos[r], pos[x]) > cos_wedge:
+                        if _half_plane_cos(pos[p], pos[q], pos[r], pos[x], sc) > cos_wedge:
                             return False
             # the current triangles on pq outside the change (none at a moved vertex: its
             # scratch copy, past the last vertex, has no list)
@@ -365,7 +368,7 @@ def _wedges_ok(newt, nn, tri, pos, alive, tmark, stamp, lists, buf, cos_wedge):
                 if not has_q:
                     continue
                 x = tri[t, 0] + tri[t, 1] + tri[t, 2] - p - q
-                if _half_plane_cos(pos[p], pos[q], pos[r], pos[x]) > cos_wedge:
+                if _half_plane_cos(pos[p], pos[q], pos[r], pos[x], sc) > cos_wedge:
                     return False
     return True
 
@@ -702,22 +705,22 @@ def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, col
     pos, posf, tri, tpatch, alive, valive, vtype = mesh
     cnb, vchain, vcpos, chain_start, chain_pts = curves
     fine_pts, item_patch, cen_pos, astart, apid, patch_box, qshape = ref
-    U, tol2, mu2, max_edge2, cos_bound, cos_wedge = par
+    U, tol2, mu2, max_edge2, cos_bound, cos_wedge, sc = par
     tmark, seen, cand, ibuf, itri = work
     stamp = ctr[C_STAMP]
     F = fine_pts.shape[0]
-    sa = itri[-15:-12]
-    sb = itri[-12:-9]
-    sc = itri[-9:-6]
-    slo = itri[-6:-3]
-    shi = itri[-3:]
-    if not _shape_ok(newt, newid, nn, tri, pos, cos_bound, max_edge2, stats):
+    s_a = itri[-15:-12]
+    s_b = itri[-12:-9]
+    s_c = itri[-9:-6]
+    s_lo = itri[-6:-3]
+    s_hi = itri[-3:]
+    if not _shape_ok(newt, newid, nn, tri, pos, cos_bound, max_edge2, sc, stats):
         return -1
     flat = _flat(star, ns, newt, nn, tri, pos)
     if flat_only and not flat:
         return -1
     if not flat and not _wedges_ok(newt, nn, tri, pos, alive, tmark, stamp, lists, cand[:4096],
-                                   cos_wedge):
+                                   cos_wedge, sc):
         stats[S_SHAPE] += 1
         return -1
     if vtype[u] == CURVE:
@@ -744,8 +747,8 @@ def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, col
         for s in range(nn):
             t = newid[s]
             if not tri_in_allowed(pos[newt[s, 0]], pos[newt[s, 1]], pos[newt[s, 2]], tpatch[t],
-                                  astart, apid, qshape, patch_box[tpatch[t]], U, sa, sb, sc,
-                                  slo, shi):
+                                  astart, apid, qshape, patch_box[tpatch[t]], U, s_a, s_b,
+                                  s_c, s_lo, s_hi):
                 stats[S_ALLOWED] += 1
                 return -1
         if not _margin_ok(newt, nn, pos, posf, mu2, U, stats):
@@ -1147,8 +1150,11 @@ def flip_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
                     exists = True
             if exists:
                 continue
-            c_old = max(min_angle_cos(pos[u], pos[v], pos[a]), min_angle_cos(pos[v], pos[u], pos[b]))
-            c_new = max(min_angle_cos(pos[u], pos[b], pos[a]), min_angle_cos(pos[b], pos[v], pos[a]))
+            sc = par[6]
+            c_old = max(min_angle_cos_scaled(pos[u], pos[v], pos[a], sc),
+                        min_angle_cos_scaled(pos[v], pos[u], pos[b], sc))
+            c_new = max(min_angle_cos_scaled(pos[u], pos[b], pos[a], sc),
+                        min_angle_cos_scaled(pos[b], pos[v], pos[a], sc))
             if c_new >= c_old - 1e-9:
                 continue
             ctr[C_STAMP] += 1
