@@ -335,3 +335,70 @@ def pair_graph(pairs: np.ndarray, n: int):
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
     ones = np.ones(len(pairs), dtype=np.int8)
     return coo_matrix((ones, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
+
+
+#: Names of the box sides, indexed by side code of side faces (plane, row, col; low, high).
+BOX_SIDE_NAMES = ("plane_low", "plane_high", "row_low", "row_high", "col_low", "col_high")
+
+
+@dataclass(frozen=True, eq=False)
+class VolumeMesh:
+    """A conforming tetrahedral mesh of the whole box, every label.
+
+    Coordinates are (plane, row, col) in voxels: voxel (i, j, k) is the cube
+    [i ± 0.5] × [j ± 0.5] × [k ± 0.5]; `voxel_size` (dz, dy, dx) gives the physical size.
+
+    Attributes
+    ----------
+    points : (N, 3) ndarray of float64
+    tetrahedra : (M, 4) ndarray of int64
+    phase : (M,) ndarray of int64
+        The input's label value under each tetrahedron.
+    faces : (F, 3) ndarray of int64
+        The surface triangles: interfaces between labels and the six box sides, oriented from
+        ``face_phase[:, 0]`` to ``face_phase[:, 1]``.
+    face_kind : (F,) ndarray of int8
+        0 interface, 1 box side.
+    face_side : (F,) ndarray of int8
+        Box side (0, 1: plane low, high; 2, 3: row; 4, 5: col) of a side face, -1 else.
+    face_phase : (F, 2) ndarray of int64
+        Label behind and in front of each face (on a box side: the label inside; the outside is
+        -1 where -1 is not a label).
+    shape : tuple
+    voxel_size : tuple
+    info : dict
+    """
+
+    points: np.ndarray
+    tetrahedra: np.ndarray
+    phase: np.ndarray
+    faces: np.ndarray
+    face_kind: np.ndarray
+    face_side: np.ndarray
+    face_phase: np.ndarray
+    shape: tuple
+    voxel_size: tuple = (1.0, 1.0, 1.0)
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @property
+    def n_tetrahedra(self) -> int:
+        return len(self.tetrahedra)
+
+    def volumes(self) -> np.ndarray:
+        """(M,) signed volume of each tetrahedron, in physical units."""
+        p = self.points[self.tetrahedra] * np.asarray(self.voxel_size)
+        return (
+            np.einsum("ij,ij->i", p[:, 1] - p[:, 0], np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]))
+            / 6.0
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"VolumeMesh({self.n_points} points, {self.n_tetrahedra} tetrahedra, "
+            f"{len(np.unique(self.phase))} labels, {len(self.faces)} faces, "
+            f"shape={self.shape})"
+        )

@@ -66,9 +66,7 @@ def _seg_seg_2d(p, q, r, s, i, j):
 @njit(cache=True, inline="always")
 def _on(a, b, c, i, j):
     """Collinear c lies within the box of segment ab."""
-    return min(a[i], b[i]) <= c[i] <= max(a[i], b[i]) and min(a[j], b[j]) <= c[j] <= max(
-        a[j], b[j]
-    )
+    return min(a[i], b[i]) <= c[i] <= max(a[i], b[i]) and min(a[j], b[j]) <= c[j] <= max(a[j], b[j])
 
 
 @njit(cache=True)

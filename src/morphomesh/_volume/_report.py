@@ -67,14 +67,23 @@ class VolumeReport:
             f"dihedral angles: min {self.min_dihedral:.1f}°, p5 {self.p5_dihedral:.1f}°; "
             f"radius-edge: max {self.max_radius_edge:.2f}, p99 {self.p99_radius_edge:.2f}",
         ]
-        worst = max(self.volumes.items(), key=lambda kv: abs(kv[1][0] - kv[1][1]) /
-                    max(kv[1][1], 1e-300)) if self.volumes else None
+        worst = (
+            max(
+                self.volumes.items(),
+                key=lambda kv: abs(kv[1][0] - kv[1][1]) / max(kv[1][1], 1e-300),
+            )
+            if self.volumes
+            else None
+        )
         if worst:
             lab, (mv, vv) = worst
-            lines.append(f"volume per label vs voxels: worst {lab}: {mv:.1f} vs {vv:.1f} "
-                         f"({100 * (mv - vv) / max(vv, 1e-300):+.2f} %)")
-        lines.append("checks: " + ", ".join(f"{k} {'ok' if v else 'FAILED'}"
-                                            for k, v in self.checks.items()))
+            lines.append(
+                f"volume per label vs voxels: worst {lab}: {mv:.1f} vs {vv:.1f} "
+                f"({100 * (mv - vv) / max(vv, 1e-300):+.2f} %)"
+            )
+        lines.append(
+            "checks: " + ", ".join(f"{k} {'ok' if v else 'FAILED'}" for k, v in self.checks.items())
+        )
         return "\n".join(lines)
 
 
@@ -91,9 +100,11 @@ def _dihedral_and_ratio(p):
     # circumradius / shortest edge
     ba, ca, da = b - a, c - a, d - a
     det = 2 * np.einsum("ij,ij->i", ba, np.cross(ca, da))
-    num = (np.einsum("ij,ij->i", ba, ba)[:, None] * np.cross(ca, da)
-           + np.einsum("ij,ij->i", ca, ca)[:, None] * np.cross(da, ba)
-           + np.einsum("ij,ij->i", da, da)[:, None] * np.cross(ba, ca))
+    num = (
+        np.einsum("ij,ij->i", ba, ba)[:, None] * np.cross(ca, da)
+        + np.einsum("ij,ij->i", ca, ca)[:, None] * np.cross(da, ba)
+        + np.einsum("ij,ij->i", da, da)[:, None] * np.cross(ba, ca)
+    )
     R = np.linalg.norm(num, axis=1) / np.maximum(np.abs(det), 1e-300)
     e = np.stack([np.linalg.norm(x, axis=1) for x in (ba, ca, da, c - b, d - b, d - c)], 1)
     return dmin, R / e.min(1)
@@ -110,8 +121,9 @@ def _distances(qpts, P, tri, cap=4.0, g=2.0):
     return dist_to_triangles(qpts, P, tri, start, items, g, off, dims, cap)
 
 
-def volume_report(mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *,
-                  step: float = 0.25) -> VolumeReport:
+def volume_report(
+    mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *, step: float = 0.25
+) -> VolumeReport:
     """The report of `mesh` against the volume behind `rule` (see the module docstring).
 
     `values` maps ranks to label values; `fine` is the exact surface of `rule`.
@@ -124,8 +136,13 @@ def volume_report(mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *,
     tet_rank = np.searchsorted(values, mesh.phase) if n_ranks else np.zeros(0, np.int64)
     inner = rule.ranks[1:-1, 1:-1, 1:-1]
     # voxel centres
-    loc, _ = locate_centres(mesh.points, mesh.tetrahedra, tet_rank.astype(np.int64),
-                            np.array(inner.shape, np.int64), 1e-9)
+    loc, _ = locate_centres(
+        mesh.points,
+        mesh.tetrahedra,
+        tet_rank.astype(np.int64),
+        np.array(inner.shape, np.int64),
+        1e-9,
+    )
     flat = inner.ravel()
     unlocated = int(np.sum(loc == -1))
     wrong = int(np.sum((loc >= 0) & (loc != flat)) + np.sum(loc == -2))
@@ -140,8 +157,10 @@ def volume_report(mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *,
     interfaces = {}
     worst_s = 0.0
     worst_c = 0.0
-    pairs = sorted({(int(a), int(b)) for a, b in zip(mlo, mhi) if a >= 0} |
-                   {(int(a), int(b)) for a, b in zip(flo, fhi) if a >= 0})
+    pairs = sorted(
+        {(int(a), int(b)) for a, b in zip(mlo, mhi, strict=True) if a >= 0}
+        | {(int(a), int(b)) for a, b in zip(flo, fhi, strict=True) if a >= 0}
+    )
     for a, b in pairs:
         ms = mesh.faces[(mlo == a) & (mhi == b)]
         fs = fine.triangles[(flo == a) & (fhi == b)]
@@ -161,16 +180,24 @@ def volume_report(mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *,
         from scipy.spatial import cKDTree
 
         d_mc = float(cKDTree(cen).query(qm)[0].max()) if len(cen) else 0.0
-        interfaces[name] = {"mesh_to_surface": d_mf, "surface_to_mesh": d_fm,
-                            "mesh_to_centres": d_mc, "centres_to_mesh": d_cm}
+        interfaces[name] = {
+            "mesh_to_surface": d_mf,
+            "surface_to_mesh": d_fm,
+            "mesh_to_centres": d_mc,
+            "centres_to_mesh": d_cm,
+        }
         worst_s = max(worst_s, d_mf, d_fm)
         worst_c = max(worst_c, d_mc, d_cm)
     # topology
     it = image_topology(rule)
     mt = mesh_topology(mesh.tetrahedra, tet_rank, n_ranks, mesh.n_points)
-    topo = {int(values[r]): ((int(it["components"][r]), int(it["euler"][r])),
-                             (int(mt["components"][r]), int(mt["euler"][r])))
-            for r in range(n_ranks)}
+    topo = {
+        int(values[r]): (
+            (int(it["components"][r]), int(it["euler"][r])),
+            (int(mt["components"][r]), int(mt["euler"][r])),
+        )
+        for r in range(n_ranks)
+    }
     topo_ok = all(x == y for x, y in topo.values())
     # conformity
     conf = _conformity(mesh)
@@ -240,8 +267,12 @@ def _pair_centres(inner, a, b, touched, fine, flo, fhi):
 def _conformity(mesh) -> dict:
     tets = mesh.tetrahedra
     n = mesh.n_points
-    faces = np.sort(np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]],
-                                    tets[:, [0, 1, 2]]]), axis=1)
+    faces = np.sort(
+        np.concatenate(
+            [tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]], tets[:, [0, 1, 2]]]
+        ),
+        axis=1,
+    )
     key = (faces[:, 0] * n + faces[:, 1]) * n + faces[:, 2]
     uk, cnt = np.unique(key, return_counts=True)
     boundary = uk[cnt == 1]

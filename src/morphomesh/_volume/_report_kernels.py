@@ -28,8 +28,11 @@ def locate_centres(points, tets, tet_label, shape, eps):
         m00, m10, m20 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
         m01, m11, m21 = c[0] - a[0], c[1] - a[1], c[2] - a[2]
         m02, m12, m22 = d[0] - a[0], d[1] - a[1], d[2] - a[2]
-        det = (m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20)
-               + m02 * (m10 * m21 - m11 * m20))
+        det = (
+            m00 * (m11 * m22 - m12 * m21)
+            - m01 * (m10 * m22 - m12 * m20)
+            + m02 * (m10 * m21 - m11 * m20)
+        )
         if det == 0:
             continue
         i00 = (m11 * m22 - m12 * m21) / det
@@ -148,8 +151,11 @@ def sample_triangles(P, tri, step):
         a = P[tri[t, 0]]
         b = P[tri[t, 1]]
         c = P[tri[t, 2]]
-        L = max(np.sqrt(((b - a) ** 2).sum()), np.sqrt(((c - a) ** 2).sum()),
-                np.sqrt(((c - b) ** 2).sum()))
+        L = max(
+            np.sqrt(((b - a) ** 2).sum()),
+            np.sqrt(((c - a) ** 2).sum()),
+            np.sqrt(((c - b) ** 2).sum()),
+        )
         m = max(int(np.ceil(L / step)), 1)
         ns[t] = m
         total += (m + 1) * (m + 2) // 2

@@ -145,5 +145,6 @@ def saddle_rule(ranks: np.ndarray, connectivity: int = 3) -> Rule:
     from ._rule_kernels import corners as corner_kernel
 
     corners, cells = corner_kernel(q, *edges, RINGS, CELL_EDGES)
-    return Rule(ranks=q, edges=edges, corners=corners, corner_cells=cells,
-                connectivity=connectivity)
+    return Rule(
+        ranks=q, edges=edges, corners=corners, corner_cells=cells, connectivity=connectivity
+    )

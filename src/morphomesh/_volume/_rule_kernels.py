@@ -13,6 +13,7 @@ def find(par, i):
         i = par[i]
     return i
 
+
 @njit(cache=True)
 def corners(q, e0, e1, e2, rings, cell_edges):
     P1, R1, C1 = q.shape[0] - 1, q.shape[1] - 1, q.shape[2] - 1
@@ -23,7 +24,6 @@ def corners(q, e0, e1, e2, rings, cell_edges):
     b = np.empty(8, np.int32)
     ev = np.empty(6, np.int32)
     par = np.empty(8, np.int64)
-    cnt = np.zeros(8, np.int64)
     labs = np.empty(8, np.int32)
     for i in range(P1):
         for j in range(R1):
@@ -143,4 +143,3 @@ def corners(q, e0, e1, e2, rings, cell_edges):
                         out_cells[n, c] = v
                 n += 1
     return out_idx[:n], out_cells[:n]
-

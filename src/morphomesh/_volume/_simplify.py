@@ -242,15 +242,33 @@ def simplify_surface(
     curves = (cnb, vchain, vcpos, chain_start, (chain_pts * up).astype(np.int64))
     lists = K.build_lists(tri, n)
     fine_pts = (surf.points[tri] * up).astype(np.int64)
-    ref = (fine_pts, np.r_[pid, cen_patch].astype(np.int32), cen_pos * up, astart, apid,
-           patch_box, np.array(rule.ranks.shape, np.int64))
+    ref = (
+        fine_pts,
+        np.r_[pid, cen_patch].astype(np.int32),
+        cen_pos * up,
+        astart,
+        apid,
+        patch_box,
+        np.array(rule.ranks.shape, np.int64),
+    )
     # shapes and lengths in physical space: a unit of the grid is voxel_size / UNIT
     sc = np.asarray(voxel_size, np.float64) / np.min(voxel_size)
-    par = (UNIT, float((UNIT * tolerance) ** 2), float((UNIT * margin) ** 2),
-           float((UNIT * spacing) ** 2), float(np.cos(np.radians(min_angle))),
-           float(np.cos(np.radians(wedge_angle))), sc)
-    work = (np.zeros(T, np.int64), np.zeros(T, np.int64), np.empty(1 << 16, np.int64),
-            np.empty(1 << 16, np.int64), np.empty(1 << 16, np.int64))
+    par = (
+        UNIT,
+        float((UNIT * tolerance) ** 2),
+        float((UNIT * margin) ** 2),
+        float((UNIT * spacing) ** 2),
+        float(np.cos(np.radians(min_angle))),
+        float(np.cos(np.radians(wedge_angle))),
+        sc,
+    )
+    work = (
+        np.zeros(T, np.int64),
+        np.zeros(T, np.int64),
+        np.empty(1 << 16, np.int64),
+        np.empty(1 << 16, np.int64),
+        np.empty(1 << 16, np.int64),
+    )
     ctr = np.zeros(8, np.int64)
     stats = np.zeros(16, np.int64)
     ver = np.zeros(n, np.int64)
@@ -273,8 +291,9 @@ def simplify_surface(
         return built
 
     gr = grid()
-    cov, n_bad = K.initial_covers(tri, alive, pos, posf, fine_pts, ref[1], ref[2], pid, gr,
-                                  par[1], len(tri))
+    cov, n_bad = K.initial_covers(
+        tri, alive, pos, posf, fine_pts, ref[1], ref[2], pid, gr, par[1], len(tri)
+    )
 
     times = []
 
@@ -287,8 +306,14 @@ def simplify_surface(
             room[0] *= 2
             gr = grid()
         gr = grid()
-        times.append((name, round(time.perf_counter() - t0, 3), int(alive.sum()),
-                      (stats - before)[[K.S_COLLAPSE, K.S_MOVE, K.S_FLIP]].tolist()))
+        times.append(
+            (
+                name,
+                round(time.perf_counter() - t0, 3),
+                int(alive.sum()),
+                (stats - before)[[K.S_COLLAPSE, K.S_MOVE, K.S_FLIP]].tolist(),
+            )
+        )
 
     run("collapse_pass", ver, True)
     for _ in range(rounds):

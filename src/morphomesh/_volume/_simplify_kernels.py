@@ -56,8 +56,21 @@ FREE, CURVE, FIXED = 0, 1, 2
 # counters in `ctr`
 C_STAMP, C_SSTAMP, C_NENT = 0, 1, 2
 # statistics in `stats`
-(S_LINK, S_SHAPE, S_CURVE, S_ALLOWED, S_MEET, S_SWEPT, S_COVER, S_COLLAPSE, S_MARGIN,
- S_FLIPPED, S_MOVE, S_FLIP, S_FLAT) = range(13)
+(
+    S_LINK,
+    S_SHAPE,
+    S_CURVE,
+    S_ALLOWED,
+    S_MEET,
+    S_SWEPT,
+    S_COVER,
+    S_COLLAPSE,
+    S_MARGIN,
+    S_FLIPPED,
+    S_MOVE,
+    S_FLIP,
+    S_FLAT,
+) = range(13)
 
 
 # --------------------------------------------------------------------------------------------
@@ -247,8 +260,9 @@ def tri_in_allowed(p0, p1, p2, pid, astart, apid, qshape, box_patch, U, a, b, c,
                 if i < 0 or j < 0 or k < 0 or i >= P or j >= R or k >= C:
                     if box_patch:
                         continue
-                elif _allowed(astart, apid, ((i + 1) * qshape[1] + (j + 1)) * qshape[2] + k + 1,
-                              pid):
+                elif _allowed(
+                    astart, apid, ((i + 1) * qshape[1] + (j + 1)) * qshape[2] + k + 1, pid
+                ):
                     continue
                 lo[0] = S * (U * i - h)
                 lo[1] = S * (U * j - h)
@@ -391,8 +405,7 @@ def _flat(star, ns, newt, nn, tri, pos):
 
 
 @njit(cache=True)
-def _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, cand, tbox,
-                   seen2):
+def _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, cand, tbox, seen2):
     """Item 5: candidates collected once over the new triangles' box, then tested."""
     g, off, dims, chead, enext, etri, tbox_, seen2_, scratch_ = grid
     lo0, lo1, lo2, hi0, hi1, hi2 = _tri_bbox(pos[newt[0, 0]], pos[newt[0, 1]], pos[newt[0, 2]])
@@ -425,9 +438,16 @@ def _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, can
                 while e >= 0:
                     t2 = etri[e]
                     nx = enext[e]
-                    if (not alive[t2] or seen2[t2] == cs or tbox[t2, 3] < x0
-                            or tbox[t2, 0] > x0 + g or tbox[t2, 4] < x1 or tbox[t2, 1] > x1 + g
-                            or tbox[t2, 5] < x2 or tbox[t2, 2] > x2 + g):
+                    if (
+                        not alive[t2]
+                        or seen2[t2] == cs
+                        or tbox[t2, 3] < x0
+                        or tbox[t2, 0] > x0 + g
+                        or tbox[t2, 4] < x1
+                        or tbox[t2, 1] > x1 + g
+                        or tbox[t2, 5] < x2
+                        or tbox[t2, 2] > x2 + g
+                    ):
                         if prev < 0:
                             chead[cell] = nx
                         else:
@@ -442,8 +462,14 @@ def _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, can
                     seen[t2] = ss
                     if tmark[t2] == stamp:
                         continue
-                    if (tbox[t2, 3] < lo0 or tbox[t2, 0] > hi0 or tbox[t2, 4] < lo1
-                            or tbox[t2, 1] > hi1 or tbox[t2, 5] < lo2 or tbox[t2, 2] > hi2):
+                    if (
+                        tbox[t2, 3] < lo0
+                        or tbox[t2, 0] > hi0
+                        or tbox[t2, 4] < lo1
+                        or tbox[t2, 1] > hi1
+                        or tbox[t2, 5] < lo2
+                        or tbox[t2, 2] > hi2
+                    ):
                         continue
                     if nc >= cand.shape[0]:
                         return False
@@ -453,8 +479,14 @@ def _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, can
         a0, a1, a2, d0, d1, d2 = _tri_bbox(pos[newt[s, 0]], pos[newt[s, 1]], pos[newt[s, 2]])
         for q in range(nc):
             t2 = cand[q]
-            if (tbox[t2, 3] < a0 or tbox[t2, 0] > d0 or tbox[t2, 4] < a1 or tbox[t2, 1] > d1
-                    or tbox[t2, 5] < a2 or tbox[t2, 2] > d2):
+            if (
+                tbox[t2, 3] < a0
+                or tbox[t2, 0] > d0
+                or tbox[t2, 4] < a1
+                or tbox[t2, 1] > d1
+                or tbox[t2, 5] < a2
+                or tbox[t2, 2] > d2
+            ):
                 continue
             if tri_tri_bad(pos, newt[s], tri[t2]):
                 return False
@@ -535,16 +567,17 @@ def _margin_ok(newt, nn, pos, posf, mu2, U, stats):
         mu += 1
     of = np.empty(3, np.float64)
     for s in range(nn):
-        lo0, lo1, lo2, hi0, hi1, hi2 = _tri_bbox(pos[newt[s, 0]], pos[newt[s, 1]],
-                                                 pos[newt[s, 2]])
+        lo0, lo1, lo2, hi0, hi1, hi2 = _tri_bbox(pos[newt[s, 0]], pos[newt[s, 1]], pos[newt[s, 2]])
         for i in range(-((mu - lo0) // U), (hi0 + mu) // U + 1):
             for j in range(-((mu - lo1) // U), (hi1 + mu) // U + 1):
                 for k in range(-((mu - lo2) // U), (hi2 + mu) // U + 1):
                     of[0] = U * i
                     of[1] = U * j
                     of[2] = U * k
-                    if point_tri_dist2(of, posf[newt[s, 0]], posf[newt[s, 1]],
-                                       posf[newt[s, 2]]) < mu2:
+                    if (
+                        point_tri_dist2(of, posf[newt[s, 0]], posf[newt[s, 1]], posf[newt[s, 2]])
+                        < mu2
+                    ):
                         stats[S_MARGIN] += 1
                         return False
     return True
@@ -555,11 +588,13 @@ def _swept_ok(star, ns, newt, newid, nn, tri, tpatch, pos, U, closers, ncl, stat
     """Item 6, the sweep: no voxel centre inside a patch's closed surface of old and new
     triangles (centres in the box of the old triangles, which holds the new ones)."""
     o = np.empty(3, np.int64)
-    lo0, lo1, lo2, hi0, hi1, hi2 = _tri_bbox(pos[tri[star[0], 0]], pos[tri[star[0], 1]],
-                                             pos[tri[star[0], 2]])
+    lo0, lo1, lo2, hi0, hi1, hi2 = _tri_bbox(
+        pos[tri[star[0], 0]], pos[tri[star[0], 1]], pos[tri[star[0], 2]]
+    )
     for s in range(1, ns):
-        b0, b1, b2, c0, c1, c2 = _tri_bbox(pos[tri[star[s], 0]], pos[tri[star[s], 1]],
-                                           pos[tri[star[s], 2]])
+        b0, b1, b2, c0, c1, c2 = _tri_bbox(
+            pos[tri[star[s], 0]], pos[tri[star[s], 1]], pos[tri[star[s], 2]]
+        )
         lo0 = min(lo0, b0)
         lo1 = min(lo1, b1)
         lo2 = min(lo2, b2)
@@ -603,8 +638,9 @@ def _item_dist_ok(item, F, fine_pts, cen_pos, tri_pts, tol2, p):
 
 
 @njit(cache=True)
-def _covers_ok(star, ns, newt, newid, nn, tpatch, posf, cov, item_patch, fine_pts, cen_pos,
-               F, tol2, ibuf, itri):
+def _covers_ok(
+    star, ns, newt, newid, nn, tpatch, posf, cov, item_patch, fine_pts, cen_pos, F, tol2, ibuf, itri
+):
     """Item 7: every item of the old triangles finds a new triangle of its patch (the one that
     took its old cover's place first). Returns the number of items (in ibuf, their new covers in
     itri), -1 if one fails."""
@@ -698,8 +734,30 @@ def _chain_ok(chain_pts, base, lo_i, hi_i, a, b, c, two, tol2):
 
 
 @njit(cache=True)
-def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, collapse,
-          mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
+def check(
+    u,
+    v,
+    w_other,
+    star,
+    ns,
+    newt,
+    newid,
+    nn,
+    closers,
+    ncl,
+    flat_only,
+    collapse,
+    mesh,
+    curves,
+    lists,
+    grid,
+    cov,
+    ref,
+    par,
+    work,
+    ctr,
+    stats,
+):
     """Items 3 to 7 for replacing the star of u by the new triangles. Returns the number of
     items to re-cover (in work's buffers), -1 when a check fails."""
     pos, posf, tri, tpatch, alive, valive, vtype = mesh
@@ -719,8 +777,9 @@ def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, col
     flat = _flat(star, ns, newt, nn, tri, pos)
     if flat_only and not flat:
         return -1
-    if not flat and not _wedges_ok(newt, nn, tri, pos, alive, tmark, stamp, lists, cand[:4096],
-                                   cos_wedge, sc):
+    if not flat and not _wedges_ok(
+        newt, nn, tri, pos, alive, tmark, stamp, lists, cand[:4096], cos_wedge, sc
+    ):
         stats[S_SHAPE] += 1
         return -1
     if vtype[u] == CURVE:
@@ -732,11 +791,11 @@ def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, col
         lo_i = vcpos[c0] if vtype[c0] == CURVE else 0
         hi_i = vcpos[c1] if vtype[c1] == CURVE else last
         if collapse:
-            good = _chain_ok(chain_pts, base, lo_i, hi_i, posf[w_other], posf[v], posf[v],
-                             False, tol2)
+            good = _chain_ok(
+                chain_pts, base, lo_i, hi_i, posf[w_other], posf[v], posf[v], False, tol2
+            )
         else:
-            good = _chain_ok(chain_pts, base, lo_i, hi_i, posf[c0], posf[v], posf[c1], True,
-                             tol2)
+            good = _chain_ok(chain_pts, base, lo_i, hi_i, posf[c0], posf[v], posf[c1], True, tol2)
         if not good:
             stats[S_CURVE] += 1
             return -1
@@ -746,23 +805,52 @@ def check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, col
         # cheapest and most often failing first: the allowed voxels, the margin
         for s in range(nn):
             t = newid[s]
-            if not tri_in_allowed(pos[newt[s, 0]], pos[newt[s, 1]], pos[newt[s, 2]], tpatch[t],
-                                  astart, apid, qshape, patch_box[tpatch[t]], U, s_a, s_b,
-                                  s_c, s_lo, s_hi):
+            if not tri_in_allowed(
+                pos[newt[s, 0]],
+                pos[newt[s, 1]],
+                pos[newt[s, 2]],
+                tpatch[t],
+                astart,
+                apid,
+                qshape,
+                patch_box[tpatch[t]],
+                U,
+                s_a,
+                s_b,
+                s_c,
+                s_lo,
+                s_hi,
+            ):
                 stats[S_ALLOWED] += 1
                 return -1
         if not _margin_ok(newt, nn, pos, posf, mu2, U, stats):
             return -1
-    m = _covers_ok(star, ns, newt, newid, nn, tpatch, posf, cov, item_patch, fine_pts,
-                   cen_pos, F, tol2, ibuf, itri)
+    m = _covers_ok(
+        star,
+        ns,
+        newt,
+        newid,
+        nn,
+        tpatch,
+        posf,
+        cov,
+        item_patch,
+        fine_pts,
+        cen_pos,
+        F,
+        tol2,
+        ibuf,
+        itri,
+    )
     if m < 0:
         stats[S_COVER] += 1
         return m
     if not flat:
         if not _swept_ok(star, ns, newt, newid, nn, tri, tpatch, pos, U, closers, ncl, stats):
             return -1
-        if not _meets_nothing(newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, cand,
-                              grid[6], grid[7]):
+        if not _meets_nothing(
+            newt, nn, tri, pos, alive, tmark, stamp, seen, ctr, grid, cand, grid[6], grid[7]
+        ):
             stats[S_MEET] += 1
             return -1
     return m
@@ -952,8 +1040,30 @@ def collapse_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats, ve
                 closers[0, 1] = u
                 closers[0, 2] = v
                 ncl = 1
-            m = check(u, v, w_other, star, ns, newt, newid, nn, closers, ncl, flat_only, True,
-                      mesh, curves, lists, grid, cov, ref, par, work, ctr, stats)
+            m = check(
+                u,
+                v,
+                w_other,
+                star,
+                ns,
+                newt,
+                newid,
+                nn,
+                closers,
+                ncl,
+                flat_only,
+                True,
+                mesh,
+                curves,
+                lists,
+                grid,
+                cov,
+                ref,
+                par,
+                work,
+                ctr,
+                stats,
+            )
             if m < 0:
                 continue
             if ctr[C_NENT] + 512 * nn >= grid[5].shape[0]:
@@ -1000,8 +1110,9 @@ def collapse_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats, ve
                     if vmark[x] != stamp:
                         vmark[x] = stamp
                         ver[x] += 1
-                        hn = _push_vertex(x, mesh, curves, lists, ver, heap, hn, star2, tg[2048:],
-                                          dist[2048:])
+                        hn = _push_vertex(
+                            x, mesh, curves, lists, ver, heap, hn, star2, tg[2048:], dist[2048:]
+                        )
             done = True
             break
         _ = done
@@ -1092,8 +1203,30 @@ def move_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
                 closers[1, 1] = cnb[u, 1]
                 closers[1, 2] = SCR
                 ncl = 2
-            m = check(u, SCR, -1, star, ns, newt, newid, ns, closers, ncl, False, False,
-                      mesh, curves, lists, grid, cov, ref, par, work, ctr, stats)
+            m = check(
+                u,
+                SCR,
+                -1,
+                star,
+                ns,
+                newt,
+                newid,
+                ns,
+                closers,
+                ncl,
+                False,
+                False,
+                mesh,
+                curves,
+                lists,
+                grid,
+                cov,
+                ref,
+                par,
+                work,
+                ctr,
+                stats,
+            )
             if m < 0:
                 continue
             if ctr[C_NENT] + 512 * ns >= grid[5].shape[0]:
@@ -1151,10 +1284,14 @@ def flip_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
             if exists:
                 continue
             sc = par[6]
-            c_old = max(min_angle_cos_scaled(pos[u], pos[v], pos[a], sc),
-                        min_angle_cos_scaled(pos[v], pos[u], pos[b], sc))
-            c_new = max(min_angle_cos_scaled(pos[u], pos[b], pos[a], sc),
-                        min_angle_cos_scaled(pos[b], pos[v], pos[a], sc))
+            c_old = max(
+                min_angle_cos_scaled(pos[u], pos[v], pos[a], sc),
+                min_angle_cos_scaled(pos[v], pos[u], pos[b], sc),
+            )
+            c_new = max(
+                min_angle_cos_scaled(pos[u], pos[b], pos[a], sc),
+                min_angle_cos_scaled(pos[b], pos[v], pos[a], sc),
+            )
             if c_new >= c_old - 1e-9:
                 continue
             ctr[C_STAMP] += 1
@@ -1171,8 +1308,30 @@ def flip_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
             newt[1, 2] = a
             newid[0] = t
             newid[1] = t2
-            m = check(a, b, -1, pair, 2, newt, newid, 2, closers, 0, False, False,
-                      mesh, curves, lists, grid, cov, ref, par, work, ctr, stats)
+            m = check(
+                a,
+                b,
+                -1,
+                pair,
+                2,
+                newt,
+                newid,
+                2,
+                closers,
+                0,
+                False,
+                False,
+                mesh,
+                curves,
+                lists,
+                grid,
+                cov,
+                ref,
+                par,
+                work,
+                ctr,
+                stats,
+            )
             if m < 0:
                 continue
             if ctr[C_NENT] + 1024 >= grid[5].shape[0]:

@@ -202,8 +202,19 @@ def fine_surface(rule: Rule) -> FineSurface:
         touched_rows.append(np.stack([np.full_like(u, a), u, v + 1, w + 1], axis=1))
         cr = crease[u, v, w]
         touched_act.append(
-            np.stack([left[u, v, w], right[u, v, w], bottom[u, v, w], top[u, v, w],
-                      (cr & 1) > 0, (cr & 2) > 0, (cr & 4) > 0, (cr & 8) > 0], axis=1)
+            np.stack(
+                [
+                    left[u, v, w],
+                    right[u, v, w],
+                    bottom[u, v, w],
+                    top[u, v, w],
+                    (cr & 1) > 0,
+                    (cr & 2) > 0,
+                    (cr & 4) > 0,
+                    (cr & 8) > 0,
+                ],
+                axis=1,
+            )
         )
     rows = np.concatenate(touched_rows).astype(np.int64)
     if len(rows):
@@ -221,9 +232,10 @@ def fine_surface(rule: Rule) -> FineSurface:
     span = pts.max(axis=0) - off + 1
     key = ((pts[:, 0] - off[0]) * span[1] + (pts[:, 1] - off[1])) * span[2] + (pts[:, 2] - off[2])
     ukey, inverse = np.unique(key, return_inverse=True)
-    points = np.stack(
-        [ukey // (span[1] * span[2]), (ukey // span[2]) % span[1], ukey % span[2]], axis=1
-    ) + off
+    points = (
+        np.stack([ukey // (span[1] * span[2]), (ukey // span[2]) % span[1], ukey % span[2]], axis=1)
+        + off
+    )
     return FineSurface(
         points=points.astype(np.int64),
         triangles=inverse.reshape(-1, 3).astype(np.int64),
@@ -245,8 +257,13 @@ def _filled_cells(rule: Rule, q: np.ndarray) -> np.ndarray:
                 for bz in range(2):
                     X, Y, Z = ci + bx, cj + by, ck + bz
                     m = np.stack(
-                        [np.full_like(X, 2 - 2 * bx), np.full_like(X, 2 - 2 * by),
-                         np.full_like(X, 2 - 2 * bz)], axis=1)
+                        [
+                            np.full_like(X, 2 - 2 * bx),
+                            np.full_like(X, 2 - 2 * by),
+                            np.full_like(X, 2 - 2 * bz),
+                        ],
+                        axis=1,
+                    )
                     rows = np.concatenate([np.stack([X, Y, Z], axis=1), m], axis=1)
                     out.append(rows[q[X, Y, Z] >= 0])
     for d in range(3):
@@ -260,7 +277,7 @@ def _filled_cells(rule: Rule, q: np.ndarray) -> np.ndarray:
                 X[d] = idx[d] + 1
                 mm[d] = np.ones_like(idx[d])
                 o = [t for t in range(3) if t != d]
-                for t, s in zip(o, (s1, s2)):
+                for t, s in zip(o, (s1, s2), strict=True):
                     X[t] = idx[t] + s
                     mm[t] = np.full_like(idx[t], 2 - 2 * s)
                 out.append(np.stack(X + mm, axis=1))
@@ -285,8 +302,9 @@ def touched_voxels(surf: FineSurface, ranks: np.ndarray):
         q = c + sgn * 0.01 * n  # a hundredth of a quarter voxel off the triangle
         ijk = np.floor((q + 2.0) / 4.0).astype(np.int64)  # voxel i spans [4i - 2, 4i + 2]
         inside = np.all((ijk >= 0) & (ijk < shape), axis=1)
-        flat = np.where(inside, np.ravel_multi_index(tuple(np.clip(ijk, 0, shape - 1).T),
-                                                     ranks.shape), -1)
+        flat = np.where(
+            inside, np.ravel_multi_index(tuple(np.clip(ijk, 0, shape - 1).T), ranks.shape), -1
+        )
         out.append(flat)
     return out[0], out[1]
 
@@ -300,8 +318,11 @@ def closed_per_label(surf: FineSurface) -> bool:
         t = tri[:, ::-1] if flip else tri
         for k in range(3):
             a, b = t[:, k], t[:, (k + 1) % 3]
-            rows.append(np.stack([lab_side, np.minimum(a, b), np.maximum(a, b),
-                                  np.where(a < b, 1, -1)], axis=1))
+            rows.append(
+                np.stack(
+                    [lab_side, np.minimum(a, b), np.maximum(a, b), np.where(a < b, 1, -1)], axis=1
+                )
+            )
     r = np.concatenate(rows)
     r = r[r[:, 0] >= 0]
     key = np.unique(r[:, :3], axis=0, return_inverse=True)[1].ravel()

@@ -210,14 +210,20 @@ def touched_faces(q, e0, e1, e2, cidx, ccells, faces, act):
             rc[nr] = c1
             nr += 1
             # the midpoint of a crease side (act[r, 4:8]: left, right, bottom, top)
-            if b1 == b2 and (b1 == 0 or b1 == 4) and min(c1, c2) < 2 < max(c1, c2) and (
-                act[r, 4] if b1 == 0 else act[r, 5]
+            if (
+                b1 == b2
+                and (b1 == 0 or b1 == 4)
+                and min(c1, c2) < 2 < max(c1, c2)
+                and (act[r, 4] if b1 == 0 else act[r, 5])
             ):
                 rb[nr] = b1
                 rc[nr] = 2
                 nr += 1
-            elif c1 == c2 and (c1 == 0 or c1 == 4) and min(b1, b2) < 2 < max(b1, b2) and (
-                act[r, 6] if c1 == 0 else act[r, 7]
+            elif (
+                c1 == c2
+                and (c1 == 0 or c1 == 4)
+                and min(b1, b2) < 2 < max(b1, b2)
+                and (act[r, 6] if c1 == 0 else act[r, 7])
             ):
                 rb[nr] = 2
                 rc[nr] = c1

@@ -19,8 +19,9 @@ from scipy.sparse.csgraph import connected_components
 __all__ = ["label_tetrahedra", "tetrahedralize"]
 
 
-def tetrahedralize(points, triangles, interior=None, *, radius_edge: float = 2.0,
-                   min_dihedral: float = 10.0):
+def tetrahedralize(
+    points, triangles, interior=None, *, radius_edge: float = 2.0, min_dihedral: float = 10.0
+):
     """Tetrahedra of the complex (physical coordinates); returns (nodes, tets)."""
     try:
         import tetgen
@@ -32,9 +33,7 @@ def tetrahedralize(points, triangles, interior=None, *, radius_edge: float = 2.0
     if interior is not None and len(interior):
         pts = np.concatenate([pts, np.asarray(interior, np.float64)])
     tg = tetgen.TetGen(pts, np.asarray(triangles, np.int32))
-    nodes, tets, _, _ = tg.tetrahedralize(
-        switches=f"pq{radius_edge:g}/{min_dihedral:g}YO9/7Q"
-    )
+    nodes, tets, _, _ = tg.tetrahedralize(switches=f"pq{radius_edge:g}/{min_dihedral:g}YO9/7Q")
     if not np.array_equal(nodes[: len(pts)], pts):
         raise RuntimeError("TetGen moved an input point")
     return nodes, np.asarray(tets, np.int64)
@@ -46,8 +45,9 @@ def label_tetrahedra(nodes, tets, triangles, back, front):
     nodes = np.asarray(nodes, np.float64)
     n_points = len(nodes)
     K = len(tets)
-    faces = np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 3, 2]], tets[:, [0, 1, 3]],
-                            tets[:, [0, 2, 1]]])
+    faces = np.concatenate(
+        [tets[:, [1, 2, 3]], tets[:, [0, 3, 2]], tets[:, [0, 1, 3]], tets[:, [0, 2, 1]]]
+    )
     opposite = np.concatenate([tets[:, 0], tets[:, 1], tets[:, 2], tets[:, 3]])
     # make every face outward: its normal points away from the opposite vertex
     p = nodes[faces]

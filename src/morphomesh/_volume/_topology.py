@@ -195,8 +195,12 @@ def image_topology(rule: Rule) -> dict:
     comp_rank[comp] = inner.ravel()
     components = np.bincount(comp_rank, minlength=n_ranks)
     # χ of the plain corners: every corner's 8-bit pattern for each rank present in it
-    blocks = [q[x : x + P + 1, y : y + R + 1, z : z + C + 1] for x in (0, 1) for y in (0, 1)
-              for z in (0, 1)]
+    blocks = [
+        q[x : x + P + 1, y : y + R + 1, z : z + C + 1]
+        for x in (0, 1)
+        for y in (0, 1)
+        for z in (0, 1)
+    ]
     stack = np.stack([b.ravel() for b in blocks], axis=1)  # (corners, 8)
     mixed = np.any(stack != stack[:, :1], axis=1)
     st = stack[mixed]
@@ -222,8 +226,14 @@ def mesh_topology(tets: np.ndarray, label: np.ndarray, n_ranks: int, n_points: i
     tets = np.asarray(tets, np.int64)
     label = np.asarray(label, np.int64)
     K = len(tets)
-    faces = np.concatenate([np.sort(tets[:, [1, 2, 3]], 1), np.sort(tets[:, [0, 2, 3]], 1),
-                            np.sort(tets[:, [0, 1, 3]], 1), np.sort(tets[:, [0, 1, 2]], 1)])
+    faces = np.concatenate(
+        [
+            np.sort(tets[:, [1, 2, 3]], 1),
+            np.sort(tets[:, [0, 2, 3]], 1),
+            np.sort(tets[:, [0, 1, 3]], 1),
+            np.sort(tets[:, [0, 1, 2]], 1),
+        ]
+    )
     owner = np.tile(np.arange(K), 4)
     fkey = (faces[:, 0] * n_points + faces[:, 1]) * n_points + faces[:, 2]
     order = np.argsort(fkey, kind="stable")
@@ -238,8 +248,9 @@ def mesh_topology(tets: np.ndarray, label: np.ndarray, n_ranks: int, n_points: i
     comp_label[comp] = label
     components = np.bincount(comp_label, minlength=n_ranks)
     euler = np.zeros(n_ranks, np.int64)
-    edges = np.concatenate([np.sort(tets[:, [i, j]], 1) for i, j in
-                            ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))])
+    edges = np.concatenate(
+        [np.sort(tets[:, [i, j]], 1) for i, j in ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))]
+    )
     ekey = edges[:, 0] * n_points + edges[:, 1]
     elab = np.tile(label, 6)
     flab = np.repeat(label, 1)[owner]
