@@ -412,3 +412,33 @@ def test_image_components_kernel_matches_numpy(connectivity):
             slow = _image_components(R, connectivity)
         assert fast[1] == slow[1] and fast[0].dtype == slow[0].dtype
         np.testing.assert_array_equal(fast[0], slow[0])
+
+
+def test_load_kernels_in_the_background_serves_small_images():
+    """A long-lived process loads the kernels beside its work (napari's Mesh segmentation does
+    on opening): afterwards the default rule gives them to a small image too, and the mesh is
+    the numpy code's, bit for bit."""
+    import subprocess
+    import sys
+
+    pytest.importorskip("numba")
+    code = (
+        "import numpy as np, morphomesh\n"
+        "from morphomesh import _kernels\n"
+        "img = morphomesh.load_sample('article')\n"
+        "assert _kernels.kernels(work=10) is None  # small work: not loaded by itself\n"
+        "with morphomesh.use_kernels(False):\n"
+        "    ref = morphomesh.mesh_image(img, report=False).mesh\n"
+        "t = morphomesh.load_kernels(background=True)\n"
+        "t.join()\n"
+        "assert _kernels.kernels(work=10) is not None\n"
+        "m = morphomesh.mesh_image(img, report=False).mesh\n"
+        "assert np.array_equal(m.points, ref.points)\n"
+        "assert np.array_equal(m.triangles, ref.triangles)\n"
+        "assert morphomesh.load_kernels(background=True) is None  # loaded: nothing to do\n"
+        "print('ok')\n"
+    )
+    env = {k: v for k, v in __import__("os").environ.items() if k != "MORPHOMESH_NO_NUMBA"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600, env=env)  # fmt: skip
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]

@@ -339,3 +339,39 @@ def test_a_corner_marked_as_one_segment_stays():
     assert coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)[3].all()
     with _kernels.use_kernels(False):
         assert coarsen(pts, tri, segs, locked, 28.0, seg_marks=marks)[3].all()
+
+
+def test_max_edge_grades_the_coarsening_past_two_theta():
+    """max_edge: the longest new edge in units of θ (2 by default, inf for no cap). Larger caps
+    give edges past 2θ, the bound and the boundary the same; the default is the mesh of
+    before; without coarsen it changes nothing (Triangle)."""
+    img = data.binary_blobs(256, rng=1)
+    base = morphomesh.mesh_image(img, coarsen=True, seed=0)
+    assert morphomesh.mesh_image(img, coarsen=True, max_edge=2.0, seed=0).mesh.n_triangles == (
+        base.mesh.n_triangles
+    )
+    theta = base.params.interior_spacing
+    counts = []
+    for cap in (2.0, 4.0, float("inf")):
+        r = morphomesh.mesh_image(img, coarsen=True, max_edge=cap, seed=0)
+        assert r.report.ok
+        assert r.mesh.angles().min() >= 28.0 - 1e-6
+
+        # the boundary: the same union of constrained edges (collinear pieces may merge)
+        def length(m):
+            return np.linalg.norm(np.diff(m.points[m.edges], axis=1), axis=2).sum()
+
+        assert np.isclose(length(r.mesh), length(base.mesh), rtol=1e-12)
+        e = r.mesh.points[r.mesh.triangles]
+        longest = np.linalg.norm(e - np.roll(e, 1, axis=1), axis=2).max()
+        counts.append((r.mesh.n_triangles, longest))
+    # the angle bound, not the cap, is what stops coarsening here: about the same count (the
+    # greedy rounds are not monotone in the cap), with edges past the default cap
+    assert all(abs(n / counts[0][0] - 1) < 0.01 for n, _ in counts)
+    assert counts[2][1] > 2 * theta  # past the default cap
+    plain = morphomesh.mesh_image(img, seed=0).mesh
+    same = morphomesh.mesh_image(img, max_edge=8.0, seed=0).mesh
+    assert np.array_equal(plain.triangles, same.triangles)
+    for bad, exc in ((0.0, ValueError), (-1.0, ValueError), ("2", TypeError), (True, TypeError)):
+        with pytest.raises(exc, match="max_edge"):
+            morphomesh.MeshParams(max_edge=bad)

@@ -277,7 +277,7 @@ def test_steps_generator_yields_progress_and_returns_the_result():
     same = mesh_image(disc(), seed=3, report=False)
     assert np.array_equal(result.mesh.triangles, same.mesh.triangles)
     with pytest.raises(ValueError, match="2D image"):
-        next(mesh_image_steps(np.zeros((2, 3, 4))))
+        next(mesh_image_steps(np.zeros((2, 3, 4, 5))))
 
 
 @pytest.mark.parametrize(

@@ -72,7 +72,8 @@ def test_float_zero_one_accepted_grey_rejected():
 @pytest.mark.parametrize(
     "bad, exc, words",
     [
-        (np.zeros((3, 4, 5), bool), ValueError, "2D image.*3D stack"),
+        (np.zeros((2, 3, 4, 5), bool), ValueError, r"2D image.*\(2, 3, 4, 5\)"),
+        (np.zeros((6, 5, 3), np.uint8), ValueError, "colour image.*voxel_size"),
         (np.zeros(5, bool), ValueError, "2D image"),
         (np.zeros((0, 4), bool), ValueError, "empty"),
         (np.array([[0.0, np.nan]]), ValueError, "NaN"),

@@ -1,4 +1,4 @@
-"""morphomesh: finite-element triangle meshes of segmented 2D images.
+"""morphomesh: finite-element meshes of segmented images: triangles in 2D, tetrahedra in 3D.
 
 The method of N'Guyen, Kanit & Imad (Computation 2025, 13(2), 52): the morphological contour,
 skeleton end points as remarkable contour points, a PSLG traced by geodesic propagation along
@@ -78,7 +78,11 @@ _EXPORTS = {
     "EffectiveProperties": "_homogenize",
     "homogenize": "_homogenize",
     "periodic_pairs_of": "_mesh",
+    "VolumeMesh": "_mesh",
     "use_kernels": "_kernels",
+    "load_kernels": "_kernels",
+    "VOLUME_STAGES": "_volume",
+    "VolumeReport": "_volume",
 }
 _SUBMODULES = {"io", "samples", "batch", "cli"}  # fmt: skip
 
@@ -86,9 +90,9 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from ._contour import ContourLoops, geodesic_loops
     from ._graph import BoundaryGraph, boundary_graph
     from ._homogenize import EffectiveProperties, homogenize
-    from ._kernels import use_kernels
+    from ._kernels import load_kernels, use_kernels
     from ._labels import LabelOrder, label_contour, label_order
-    from ._mesh import Mesh, periodic_pairs_of
+    from ._mesh import Mesh, VolumeMesh, periodic_pairs_of
     from ._morphology import (
         ThinZones,
         inner_gradient,
@@ -119,6 +123,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         skeletons,
     )
     from ._triangulate import triangulate_pslg
+    from ._volume import VOLUME_STAGES, VolumeReport
     from .errors import StageError
     from .io import read_mesh, to_meshio, write_mesh
     from .report import FidelityReport, fidelity_report, phase_boundary, topology
@@ -206,4 +211,8 @@ __all__ = [
     "homogenize",
     "periodic_pairs_of",
     "use_kernels",
+    "load_kernels",
+    "VOLUME_STAGES",
+    "VolumeMesh",
+    "VolumeReport",
 ]

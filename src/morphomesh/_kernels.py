@@ -33,7 +33,7 @@ from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
-__all__ = ["MODULES", "ContextPool", "image_hint", "kernels", "use_kernels"]
+__all__ = ["MODULES", "ContextPool", "image_hint", "kernels", "load_kernels", "use_kernels"]
 
 #: The kernel modules, each beside the numpy code it replaces (see the module docstring).
 MODULES = (
@@ -136,6 +136,31 @@ def kernels(work: int | None = None) -> dict | None:
     elif not choice:
         return None
     return _KERNELS if _TRIED else _load()
+
+
+def load_kernels(background: bool = False) -> threading.Thread | None:
+    """Load the compiled kernels now, for a long-lived process (a napari session, a script
+    meshing many small images): once loaded they serve every size, where the default rule
+    would keep images under `MIN_IMAGE_PIXELS` on the numpy code. The meshes are the same
+    either way, bit for bit; only the time differs.
+
+    Nothing happens without numba, under ``MORPHOMESH_NO_NUMBA``, or when they are loaded
+    already. With `background`, a daemon thread loads them and is returned (None if there is
+    nothing to do): calls made meanwhile run the numpy code, or wait for the load if they ask
+    for the kernels.
+    """
+    if _TRIED or os.environ.get("MORPHOMESH_NO_NUMBA"):
+        return None
+    import importlib.util
+
+    if importlib.util.find_spec("numba") is None:
+        return None
+    if not background:
+        _load()
+        return None
+    thread = threading.Thread(target=_load, name="morphomesh-kernels", daemon=True)
+    thread.start()
+    return thread
 
 
 def _small(work: int | None) -> bool:

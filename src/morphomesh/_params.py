@@ -87,6 +87,12 @@ class MeshParams:
         CDT (whose extra Steiner points go anyway), the boundary the same set of points (see
         `triangulate_pslg`). It costs about 0.6 s at 2048², so it is off by default; off,
         every interior point is a mesh vertex.
+    max_edge : float
+        With `coarsen`, the longest edge the coarsening may create, in units of the interior
+        spacing θ (divided by f in thin zones): 2 (2θ, the longest edge the point process
+        itself makes) by default; larger gives fewer, larger triangles where the quality bound
+        allows them, ``float("inf")`` no cap at all. The boundary, the angle bound and every
+        fidelity figure are the same whatever its value.
     """
 
     spacing: float = field(default=10.0, metadata=_spin(1.0, 1000.0, 0.5))
@@ -104,6 +110,7 @@ class MeshParams:
     triangulator: str = "triangle"
     periodic: bool = False
     coarsen: bool = False
+    max_edge: float = field(default=2.0, metadata=_spin(0.5, 1000.0, 0.5))
 
     def __post_init__(self):
         for name in (
@@ -118,6 +125,12 @@ class MeshParams:
         ):
             check_positive(getattr(self, name), name)
         check_positive(self.min_angle, "min_angle", allow_zero=True)
+        if isinstance(self.max_edge, bool) or not isinstance(
+            self.max_edge, int | float | np.number
+        ):
+            raise TypeError(f"max_edge must be a number, got {type(self.max_edge).__name__}")
+        if not (self.max_edge > 0):  # inf allowed: no cap
+            raise ValueError(f"max_edge must be > 0 (inf for no cap), got {self.max_edge}")
         if self.thin_factor < 1:
             raise ValueError(f"thin_factor must be >= 1, got {self.thin_factor}")
         for name, least in (("spacing", 1.0), ("interior_spacing", 1.0)):

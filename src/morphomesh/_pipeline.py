@@ -19,7 +19,7 @@ import numpy as np
 from ._graph import BoundaryGraph
 from ._kernels import ContextPool, image_hint
 from ._labels import label_order
-from ._mesh import Mesh
+from ._mesh import Mesh, VolumeMesh
 from ._morphology import ThinZones
 from ._params import MAX_MIN_ANGLE, MAX_SMOOTHING, MeshParams, explicit_params, resolve_params
 from ._points import InteriorPoints
@@ -102,6 +102,13 @@ class MeshResult:
         the wait for it) and ``'report: image side'`` (the report's checks of the image
         alone, during the mesh stages; not part of ``timings['report']``).
 
+    surface : Surface or None
+        For a volume: the certified simplified surface (interfaces and box sides).
+
+    A 3D array is meshed as a volume: `mesh` is a `VolumeMesh` (tetrahedra), `report` a
+    `VolumeReport`, `interior` the volume's interior points, `surface` the simplified surface;
+    the planar fields (contour … pslg) are None.
+
     Fields after the stage given as ``until=`` are None. With ``periodic=True`` the contour,
     thin zones and skeletons are the tile's, while `graph` and `remarkable` are those of the
     image wrapped by ``pslg.stats['periodic_margin']`` pixels on every side (in its
@@ -124,6 +131,7 @@ class MeshResult:
     timings: dict = field(default_factory=dict)
     report_timings: dict = field(default_factory=dict)
     background: dict = field(default_factory=dict)
+    surface: object | None = None
 
     @property
     def loops(self) -> BoundaryGraph | None:
@@ -132,10 +140,16 @@ class MeshResult:
 
     def __repr__(self) -> str:
         m = self.mesh
-        mesh = f"{m.n_triangles} triangles, {m.n_points} points" if m is not None else "no mesh"
+        if m is None:
+            mesh = "no mesh"
+        elif isinstance(m, VolumeMesh):
+            mesh = f"{m.n_tetrahedra} tetrahedra, {m.n_points} points"
+        else:
+            mesh = f"{m.n_triangles} triangles, {m.n_points} points"
         rep = "" if self.report is None else f", report {'ok' if self.report.ok else 'FAILED'}"
         n = len(np.unique(self.labels)) if self.labels is not None else 0
-        return f"MeshResult({self.labels.shape[0]}x{self.labels.shape[1]}, {n} labels, {mesh}{rep})"
+        shape = "x".join(str(k) for k in self.labels.shape)
+        return f"MeshResult({shape}, {n} labels, {mesh}{rep})"
 
 
 def mesh_image_steps(
@@ -146,6 +160,7 @@ def mesh_image_steps(
     threshold: float | str | None = None,
     until: str | None = None,
     max_memory: float | None = None,
+    voxel_size=None,
     **kwargs,
 ) -> Generator[tuple[str, float], None, MeshResult]:
     """`mesh_image` as a generator: yields ``(stage, fraction)`` before each stage.
@@ -156,7 +171,14 @@ def mesh_image_steps(
 
     With `until` set to a name in `STAGES`, it stops after that stage: the later fields of the
     result are None. The napari stage widgets use it to show one stage at a time.
+
+    A 3D array is meshed as a volume (see `mesh_labels`): the stages are `VOLUME_STAGES`.
     """
+    if _is_volume(mask, voxel_size):
+        p = resolve_params(params, kwargs)
+        x = as_mask(mask, threshold=threshold, ndim=3)
+        return (yield from _volume(x.view(np.uint8), x, p, voxel_size, report, until))
+    _no_voxel_size(voxel_size)
     p = _checked(mask, params, kwargs, max_memory)
     x = as_mask(mask, threshold=threshold)
     return (yield from _steps(x.view(np.uint8), x, p, report, until))
@@ -169,9 +191,15 @@ def mesh_labels_steps(
     report: bool = True,
     until: str | None = None,
     max_memory: float | None = None,
+    voxel_size=None,
     **kwargs,
 ) -> Generator[tuple[str, float], None, MeshResult]:
     """`mesh_labels` as a generator (see `mesh_image_steps`)."""
+    if _is_volume(labels, voxel_size):
+        p = resolve_params(params, kwargs)
+        lab = as_labels(labels, ndim=3)
+        return (yield from _volume(lab, None, p, voxel_size, report, until))
+    _no_voxel_size(voxel_size)
     p = _checked(labels, params, kwargs, max_memory)
     lab = as_labels(labels)
     return (yield from _steps(lab, None, p, report, until))
@@ -251,6 +279,50 @@ GRAPH_BESIDE = "skeletons"
 IMAGE_SIDE_FROM = "boundary graph"
 #: The name of the report's image side in `MeshResult.background`.
 REPORT_IMAGE_SIDE = "report: image side"
+
+
+def _is_volume(image, voxel_size) -> bool:
+    """Whether a 3D array is a volume; (H, W, 3) and (H, W, 4) read as colour unless a
+    voxel size says they are volumes (ValueError)."""
+    if np.ndim(image) != 3:
+        return False
+    if np.shape(image)[-1] in (3, 4) and voxel_size is None:
+        raise ValueError(
+            f"an array of shape {np.shape(image)} looks like a colour image: convert it to "
+            "grey and threshold it, or pass one plane, e.g. image[0]; for a volume of "
+            f"{np.shape(image)[-1]} columns give voxel_size=(dz, dy, dx)"
+        )
+    return True
+
+
+def _no_voxel_size(voxel_size):
+    if voxel_size is not None:
+        raise ValueError(
+            "voxel_size is for 3D volumes; a 2D image takes its pixel size when written "
+            "(write_mesh(..., pixel_size=...))"
+        )
+
+
+def _volume(lab, x, p: MeshParams, voxel_size, report: bool, until: str | None):
+    """The stages of a volume (`_volume.volume_steps`) on a checked 3D array; returns the
+    `MeshResult` (its planar fields None)."""
+    from ._volume import volume_steps
+
+    out = yield from volume_steps(lab, p, voxel_size, report=report, until=until)
+    fields = {f: None for f in MeshResult.__dataclass_fields__}
+    fields.update(
+        labels=lab,
+        mask=x,
+        params=p,
+        mesh=out.get("mesh"),
+        report=out.get("report"),
+        interior=out.get("interior"),
+        surface=out.get("surface"),
+        timings=out["timings"],
+        report_timings={},
+        background={},
+    )
+    return MeshResult(**fields)
 
 
 def _steps(lab, x, p: MeshParams, report: bool, until: str | None):
@@ -445,11 +517,13 @@ def mesh_labels(
     triangulator: str = "triangle",
     periodic: bool = False,
     coarsen: bool = False,
+    max_edge: float = 2.0,
     params: MeshParams | None = None,
     progress: Callable[[str, float], None] | None = None,
     report: bool = True,
     until: str | None = None,
     max_memory: float | None = None,
+    voxel_size=None,
 ) -> MeshResult:
     """Mesh a label image: every label its own region, one conforming mesh.
 
@@ -512,6 +586,12 @@ def mesh_labels(
         Steiner points go anyway), the boundary the same set of points (see `triangulate_pslg`).
         It costs about 0.6 s at 2048², so it is off by default; off, every interior point is a
         mesh vertex.
+    max_edge : float
+        With `coarsen`, the longest edge the coarsening may create, in units of the interior
+        spacing θ (divided by f in thin zones): 2 (2θ, the longest edge the point process
+        itself makes) by default; larger gives fewer, larger triangles where the quality bound
+        allows them, ``float("inf")`` no cap at all. The boundary, the angle bound and every
+        fidelity figure are the same whatever its value.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.
@@ -526,6 +606,11 @@ def mesh_labels(
         Bytes the run may plan to use (default: 80 % of this machine's RAM). The peak is
         estimated from the image size and the parameters before any work (see `check_work`);
         above it a ValueError names the image size or the parameter.
+    voxel_size : (3,) sequence of float, optional
+        For a volume, (dz, dy, dx): the size of a voxel along planes, rows and columns
+        (confocal stacks often have dz 3–5× dx). Shapes are measured and meshed in physical
+        space (lengths such as `spacing` are in units of the smallest of the three); the
+        fidelity bound holds per axis, in voxels. Default (1, 1, 1). Only for 3D input.
 
     Returns
     -------
@@ -541,7 +626,9 @@ def mesh_labels(
     ([0, 3, 7], True)
     """
     p = explicit_params(params, locals())
-    steps = mesh_labels_steps(labels, params=p, report=report, until=until, max_memory=max_memory)
+    steps = mesh_labels_steps(
+        labels, params=p, report=report, until=until, max_memory=max_memory, voxel_size=voxel_size
+    )
     return _drive(steps, progress)
 
 
@@ -564,11 +651,13 @@ def mesh_image(
     triangulator: str = "triangle",
     periodic: bool = False,
     coarsen: bool = False,
+    max_edge: float = 2.0,
     params: MeshParams | None = None,
     progress: Callable[[str, float], None] | None = None,
     report: bool = True,
     until: str | None = None,
     max_memory: float | None = None,
+    voxel_size=None,
 ) -> MeshResult:
     """Mesh a segmented 2D image: both phases, conforming, faithful to the pixels.
 
@@ -629,6 +718,12 @@ def mesh_image(
         Steiner points go anyway), the boundary the same set of points (see `triangulate_pslg`).
         It costs about 0.6 s at 2048², so it is off by default; off, every interior point is a
         mesh vertex.
+    max_edge : float
+        With `coarsen`, the longest edge the coarsening may create, in units of the interior
+        spacing θ (divided by f in thin zones): 2 (2θ, the longest edge the point process
+        itself makes) by default; larger gives fewer, larger triangles where the quality bound
+        allows them, ``float("inf")`` no cap at all. The boundary, the angle bound and every
+        fidelity figure are the same whatever its value.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.
@@ -643,6 +738,11 @@ def mesh_image(
         Bytes the run may plan to use (default: 80 % of this machine's RAM). The peak is
         estimated from the image size and the parameters before any work (see `check_work`);
         above it a ValueError names the image size or the parameter.
+    voxel_size : (3,) sequence of float, optional
+        For a volume, (dz, dy, dx): the size of a voxel along planes, rows and columns
+        (confocal stacks often have dz 3–5× dx). Shapes are measured and meshed in physical
+        space (lengths such as `spacing` are in units of the smallest of the three); the
+        fidelity bound holds per axis, in voxels. Default (1, 1, 1). Only for 3D input.
 
     Returns
     -------
@@ -660,6 +760,12 @@ def mesh_image(
     """
     p = explicit_params(params, locals())
     steps = mesh_image_steps(
-        mask, params=p, report=report, threshold=threshold, until=until, max_memory=max_memory
+        mask,
+        params=p,
+        report=report,
+        threshold=threshold,
+        until=until,
+        max_memory=max_memory,
+        voxel_size=voxel_size,
     )
     return _drive(steps, progress)

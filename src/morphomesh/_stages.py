@@ -113,7 +113,7 @@ def coarsening(p: MeshParams) -> dict:
     points only (CDT refines by circumcentres and adds a third more than Triangle: this takes
     those the bound does not need back, and every interior point stays a vertex)."""
     kw = {
-        "coarsen_edge": 2.0 * p.interior_spacing,
+        "coarsen_edge": p.max_edge * p.interior_spacing,
         "thin_factor": p.thin_factor,
         "coarsen_border": not p.periodic,  # a periodic mesh's sides must match
     }

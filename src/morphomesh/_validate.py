@@ -67,7 +67,9 @@ def _threshold_value(arr: np.ndarray, threshold) -> float:
     return threshold
 
 
-def as_mask(image, *, name: str = "mask", threshold: float | str | None = None) -> np.ndarray:
+def as_mask(
+    image, *, name: str = "mask", threshold: float | str | None = None, ndim: int = 2
+) -> np.ndarray:
     """Return a 2D boolean mask X from a binary image, or from any image and a threshold.
 
     An image with more than two distinct values is not read as a mask unless told how: a grey
@@ -84,6 +86,8 @@ def as_mask(image, *, name: str = "mask", threshold: float | str | None = None) 
         The argument's name, used in error messages.
     threshold : float or 'otsu', optional
         X = image > threshold; ``'otsu'`` computes the threshold by Otsu's method.
+    ndim : {2, 3}
+        The dimension asked for (3: a volume (P, R, C)).
 
     Returns
     -------
@@ -101,7 +105,9 @@ def as_mask(image, *, name: str = "mask", threshold: float | str | None = None) 
     arr = np.asarray(image)
     if arr.dtype == object or arr.dtype.kind in "USVcmM":
         raise TypeError(f"{name} must be a numeric or boolean 2D array, got dtype {arr.dtype!s}")
-    if arr.ndim != 2:
+    if ndim == 3 and arr.ndim != 3:
+        raise ValueError(f"{name} must be a 3D volume (P, R, C), got an array of shape {arr.shape}")
+    if ndim == 2 and arr.ndim != 2:
         hint = ""
         if arr.ndim == 3:
             hint = (
@@ -134,14 +140,19 @@ def as_mask(image, *, name: str = "mask", threshold: float | str | None = None) 
     )
 
 
-def as_labels(image, *, name: str = "labels") -> np.ndarray:
-    """Return a 2D int64 label image: every distinct value is a region.
+def as_labels(image, *, name: str = "labels", ndim: int = 2) -> np.ndarray:
+    """Return a 2D (or, with ``ndim=3``, 3D) int64 label image: every distinct value is a
+    region.
 
     Parameters
     ----------
     image : (M, N) array_like of int or bool
         Integer labels (any values, negative too). A boolean mask is the labels 0 and 1. Float
         arrays are accepted when every value is a whole number (labels saved as floats).
+    name : str
+        The argument's name, used in error messages.
+    ndim : {2, 3}
+        The dimension asked for (3: a volume (P, R, C)).
 
     Raises
     ------
@@ -153,7 +164,9 @@ def as_labels(image, *, name: str = "labels") -> np.ndarray:
     arr = np.asarray(image)
     if arr.dtype == object or arr.dtype.kind in "USVcmM":
         raise TypeError(f"{name} must be an integer 2D array, got dtype {arr.dtype!s}")
-    if arr.ndim != 2:
+    if ndim == 3 and arr.ndim != 3:
+        raise ValueError(f"{name} must be a 3D volume (P, R, C), got an array of shape {arr.shape}")
+    if ndim == 2 and arr.ndim != 2:
         hint = " (a 3D stack or a colour image: pass one plane, e.g. labels[0])"
         raise ValueError(
             f"{name} must be a 2D image, got an array of shape {arr.shape}"

@@ -4,3 +4,8 @@ One module per stage: `_rule` (the saddle rule of the 2×2×2 blocks), `_surface
 surface of the resolved partition), then the simplified surface, the interior points and the
 tetrahedralisation.
 """
+
+from ._pipeline import VOLUME_STAGES, mesh_volume, volume_steps
+from ._report import VolumeReport, volume_report
+
+__all__ = ["VOLUME_STAGES", "VolumeReport", "mesh_volume", "volume_report", "volume_steps"]

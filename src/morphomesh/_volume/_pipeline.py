@@ -1,8 +1,15 @@
-"""Volumes, stage by stage: the rule, the exact surface, its certified simplification, the
-interior points and the tetrahedra (a first driver; the public API dispatches to it)."""
+"""Volumes, stage by stage: the saddle rule, the exact surface, its certified simplification,
+the interior points, the tetrahedra and the report (`morphomesh.mesh_labels` and `mesh_image`
+run these on a 3D array).
+
+`volume_steps` is the generator the public functions drive (it yields ``(stage, fraction)``
+before each stage, as the planar pipeline does, and returns the fields of the `MeshResult`);
+`mesh_volume` runs it to the end and returns the mesh alone.
+"""
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -15,91 +22,180 @@ from ._simplify import simplify_surface
 from ._surface import fine_surface
 from ._tetra import label_tetrahedra, tetrahedralize
 
-__all__ = ["mesh_volume"]
+__all__ = ["VOLUME_STAGES", "check_voxel_size", "mesh_volume", "volume_steps"]
+
+#: The stages of a volume, in order (``until=`` takes these names).
+VOLUME_STAGES = (
+    "saddle rule",
+    "surface",
+    "simplification",
+    "interior points",
+    "tetrahedra",
+    "report",
+)
+
+#: The smallest angle of a simplified surface triangle, and between two surface triangles
+#: meeting along an edge (degrees, in physical space); the tetrahedra's radius-edge bound and
+#: the smallest dihedral angle TetGen refines towards.
+SURFACE_MIN_ANGLE = 20.0
+WEDGE_ANGLE = 15.0
+RADIUS_EDGE = 2.0
+MIN_DIHEDRAL = 10.0
+#: Centres of voxels stay this far (voxels) from the simplified surface.
+MARGIN = 0.05
 
 
-def mesh_volume(
-    volume,
-    *,
-    spacing=6.0,
-    interior_spacing=6.0,
-    tolerance=1.0,
-    margin=0.05,
-    min_angle=20.0,
-    wedge_angle=15.0,
-    thin_radius=2.0,
-    thin_factor=2.0,
-    avoid_factor=0.8,
-    connectivity=3,
-    seed=0,
-    voxel_size=(1.0, 1.0, 1.0),
-    radius_edge=2.0,
-    min_dihedral=10.0,
-):
-    """Mesh a 3D label volume (a first driver; see the module docstring)."""
-    timings = {}
-    t0 = time.perf_counter()
+def check_voxel_size(voxel_size) -> tuple:
+    """(dz, dy, dx) as three positive finite floats, or a ValueError naming the problem."""
+    if voxel_size is None:
+        return (1.0, 1.0, 1.0)
+    if isinstance(voxel_size, (int, float, np.number)) and not isinstance(voxel_size, bool):
+        voxel_size = (voxel_size,) * 3
+    try:
+        vs = tuple(float(v) for v in voxel_size)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"voxel_size must be three numbers (dz, dy, dx), got {voxel_size!r}"
+        ) from None
+    if len(vs) != 3:
+        raise ValueError(f"voxel_size must be three numbers (dz, dy, dx), got {len(vs)}: {vs}")
+    if not all(math.isfinite(v) and v > 0 for v in vs):
+        raise ValueError(f"voxel_size must be positive and finite, got {vs}")
+    return vs
 
-    def tick(name):
-        nonlocal t0
-        t = time.perf_counter()
-        timings[name] = t - t0
-        t0 = t
 
-    vol = np.asarray(volume)
-    order = label_order(vol)
-    rule = saddle_rule(order.ranks, connectivity)
-    tick("rule")
-    fine = fine_surface(rule)
-    tick("surface")
-    surf = simplify_surface(
-        fine,
-        rule,
-        tolerance=tolerance,
-        margin=margin,
-        spacing=spacing,
-        min_angle=min_angle,
-        wedge_angle=wedge_angle,
-        voxel_size=voxel_size,
+def _connectivity_3d(connectivity: int) -> int:
+    """The planar rule's name carried to 3D: 2 (objects 8-connected) -> objects 26-connected,
+    the background 6-connected; 1 the opposite."""
+    return 3 if int(connectivity) == 2 else 1
+
+
+def volume_steps(ranks_image, p, voxel_size, *, report: bool = True, until: str | None = None):
+    """The stages on a checked 3D label array and parameters (a `MeshParams`): yields
+    ``(stage, fraction)`` before each stage; returns a dict of the result's fields (``mesh``,
+    ``report``, ``surface``, ``interior``, ``timings``, ``rule``, ``order``)."""
+    if until is not None and until not in VOLUME_STAGES:
+        raise ValueError(f"until must be one of {VOLUME_STAGES} for a volume, got {until!r}")
+    if p.periodic:
+        raise ValueError("periodic=True is for 2D images: periodic volumes are not supported")
+    names = VOLUME_STAGES[: VOLUME_STAGES.index(until) + 1] if until else VOLUME_STAGES
+    if not report and until is None:
+        names = names[:-1]
+    vs = np.asarray(check_voxel_size(voxel_size), np.float64)
+    vol = np.asarray(ranks_image)
+    out: dict = {"timings": {}}
+    timings = out["timings"]
+    state: dict = {}
+
+    def rule_stage():
+        order = label_order(vol)
+        state["order"] = order
+        state["rule"] = saddle_rule(order.ranks, _connectivity_3d(p.connectivity))
+        # the label value of each rank of the rule (connectivity 1 reverses the ranks)
+        state["values"] = order.values if state["rule"].connectivity == 3 else order.values[::-1]
+        out.update(rule=state["rule"], order=order)
+
+    def surface_stage():
+        state["fine"] = fine_surface(state["rule"])
+        out["fine"] = state["fine"]
+
+    def simplify_stage():
+        state["surf"] = simplify_surface(
+            state["fine"],
+            state["rule"],
+            tolerance=p.tolerance,
+            margin=MARGIN,
+            spacing=p.spacing * vs.min(),
+            min_angle=SURFACE_MIN_ANGLE,
+            wedge_angle=WEDGE_ANGLE,
+            voxel_size=tuple(vs),
+        )
+        out["surface"] = state["surf"]
+
+    def interior_stage():
+        ranks = state["order"].ranks
+        thin = volume_thin_zones(ranks, p.thin_radius * vs.min(), vs)
+        out["interior"] = volume_interior_points(
+            ranks,
+            spacing=p.interior_spacing * vs.min(),
+            seed=p.seed,
+            voxel_size=vs,
+            avoid_factor=p.avoid_factor,
+            thin=thin,
+            thin_factor=p.thin_factor,
+        )
+        out["thin"] = thin
+
+    def tetra_stage():
+        surf = state["surf"]
+        nodes, tets = tetrahedralize(
+            surf.coords * vs,
+            surf.triangles,
+            out["interior"].points * vs,
+            radius_edge=RADIUS_EDGE,
+            min_dihedral=MIN_DIHEDRAL,
+        )
+        lab = surf.patch_labels[surf.patch]
+        rank = label_tetrahedra(nodes, tets, surf.triangles, lab[:, 0], lab[:, 1])
+        side = surf.patch_side[surf.patch].astype(np.int8)
+        values = state["values"]
+        fp = np.where(lab >= 0, values[np.maximum(lab, 0)], -1)
+        out["mesh"] = VolumeMesh(
+            points=nodes / vs,
+            tetrahedra=tets,
+            phase=values[rank],
+            faces=surf.triangles.astype(np.int64),
+            face_kind=(side >= 0).astype(np.int8),
+            face_side=side,
+            face_phase=fp.astype(np.int64),
+            shape=vol.shape,
+            voxel_size=tuple(float(x) for x in vs),
+            info={
+                "fine_triangles": state["fine"].n_triangles,
+                "surface_triangles": surf.n_triangles,
+                "interior_points": len(out["interior"]),
+            },
+        )
+
+    def report_stage():
+        from ._report import volume_report
+
+        out["report"] = volume_report(out["mesh"], state["rule"], state["fine"], state["values"])
+
+    stages = dict(
+        zip(
+            VOLUME_STAGES,
+            (rule_stage, surface_stage, simplify_stage, interior_stage, tetra_stage, report_stage),
+            strict=True,
+        )
     )
-    tick("simplify")
-    vs = np.asarray(voxel_size, np.float64)
-    thin = volume_thin_zones(order.ranks, thin_radius * vs.min(), vs)
-    pts = volume_interior_points(
-        order.ranks,
-        spacing=interior_spacing * vs.min(),
-        seed=seed,
-        voxel_size=vs,
-        avoid_factor=avoid_factor,
-        thin=thin,
-        thin_factor=thin_factor,
+    clock = time.perf_counter()
+    for k, name in enumerate(names):
+        yield name, k / len(names)
+        stages[name]()
+        now = time.perf_counter()
+        timings[name], clock = now - clock, now
+    timings["total"] = sum(timings.values())
+    return out
+
+
+def mesh_volume(volume, p=None, *, voxel_size=None, report: bool = False):
+    """Run every stage on a 3D label array; returns ``(mesh, rule, order)`` (the report, if
+    asked, is ``mesh.info['report']``). A helper for scripts and tests; the public functions
+    are `morphomesh.mesh_labels` and `mesh_image`."""
+    from .._params import MeshParams
+
+    steps = volume_steps(
+        np.asarray(volume), p if p is not None else MeshParams(), voxel_size, report=report
     )
-    tick("interior")
-    phys = surf.coords * vs
-    nodes, tets = tetrahedralize(
-        phys, surf.triangles, pts.points * vs, radius_edge=radius_edge, min_dihedral=min_dihedral
-    )
-    lab = surf.patch_labels[surf.patch]
-    rank = label_tetrahedra(nodes, tets, surf.triangles, lab[:, 0], lab[:, 1])
-    tick("tetrahedra")
-    side = surf.patch_side[surf.patch].astype(np.int8)
-    values = order.values
-    fp = np.where(lab >= 0, values[np.maximum(lab, 0)], -1)
-    mesh = VolumeMesh(
-        points=nodes / vs,
-        tetrahedra=tets,
-        phase=values[rank],
-        faces=surf.triangles.astype(np.int64),
-        face_kind=(side >= 0).astype(np.int8),
-        face_side=side,
-        face_phase=fp.astype(np.int64),
-        shape=vol.shape,
-        voxel_size=tuple(float(x) for x in vs),
-        info={
-            "timings": timings,
-            "fine_triangles": fine.n_triangles,
-            "surface_triangles": surf.n_triangles,
-            "interior_points": len(pts),
-        },
-    )
-    return mesh, rule, order
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            out = stop.value
+            break
+    mesh = out["mesh"]
+    mesh.info["timings"] = out["timings"]
+    if report:
+        mesh.info["report"] = out["report"]
+    return mesh, out["rule"], out["order"]

@@ -15,7 +15,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import json
+import math
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -53,6 +55,15 @@ class VolumeReport:
     def ok(self) -> bool:
         return all(self.checks.values())
 
+    def to_dict(self) -> dict:
+        """Plain Python values (JSON-ready: label keys as strings, infinity as None)."""
+        d = asdict(self)
+        d["ok"] = self.ok
+        return _plain(d)
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(), **kw)
+
     def summary(self) -> str:
         lines = [
             f"volume mesh: {self.n_points} points, {self.n_tetrahedra} tetrahedra "
@@ -87,11 +98,38 @@ class VolumeReport:
         return "\n".join(lines)
 
 
+def _plain(x):
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    return x
+
+
 def _dihedral_and_ratio(p):
+    """(K,) smallest dihedral angle (degrees) and (K,) radius-edge ratio of tetrahedra p (K,4,3).
+
+    The normal of the face opposite each vertex is turned away from that vertex (whatever the
+    tetrahedron's orientation), so the dihedral angle at the edge shared by the faces opposite
+    vertices i and j is 180° minus the angle between their normals.
+    """
     a, b, c, d = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+    verts = (a, b, c, d)
     faces = [(b, c, d), (a, c, d), (a, b, d), (a, b, c)]
-    n = [np.cross(f[1] - f[0], f[2] - f[0]) for f in faces]
-    n = [x / np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300) for x in n]
+    n = []
+    for i, f in enumerate(faces):
+        x = np.cross(f[1] - f[0], f[2] - f[0])
+        away = np.einsum("ij,ij->i", x, verts[i] - f[0]) > 0
+        x[away] = -x[away]
+        n.append(x / np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300))
     ang = []
     for i in range(4):
         for j in range(i + 1, 4):
@@ -110,45 +148,30 @@ def _dihedral_and_ratio(p):
     return dmin, R / e.min(1)
 
 
-def _distances(qpts, P, tri, cap=4.0, g=2.0):
-    from ._report_kernels import dist_to_triangles, grid_of_triangles
+def _max_distance(qpts, P, tri, cap=4.0, g=2.0) -> float:
+    """The largest distance from a point of `qpts` to the nearest triangle `tri` of `P` (0 for
+    no point, inf for no triangle or a point with none within `cap`), found through a grid of
+    the triangles (cells of `g`) without each point's exact distance: the search of a point
+    stops once it cannot raise the maximum."""
+    from ._report_kernels import grid_of_triangles, max_dist_to_triangles
 
-    if len(tri) == 0 or len(qpts) == 0:
-        return np.full(len(qpts), np.inf)
+    if len(qpts) == 0:
+        return 0.0
+    if len(tri) == 0:
+        return float("inf")
     off = P.min(axis=0) - g
     dims = ((P.max(axis=0) - off) // g + 2).astype(np.int64)
     start, items = grid_of_triangles(P, tri, g, off, dims)
-    return dist_to_triangles(qpts, P, tri, start, items, g, off, dims, cap)
+    return float(max_dist_to_triangles(qpts, P, tri, start, items, g, off, dims, cap))
 
 
-def volume_report(
-    mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *, step: float = 0.25
-) -> VolumeReport:
-    """The report of `mesh` against the volume behind `rule` (see the module docstring).
+def _interfaces(mesh, fine: FineSurface, frank, values, inner, step: float):
+    """Per pair of ranks a < b with faces in the mesh or the exact surface: the four Hausdorff
+    distances between the mesh's faces, the exact surface and the boundary voxel centres
+    ({"a|b": {...}}, or {"missing": ...} when one side has none), and the worst to the
+    surface and to the centres."""
+    from ._report_kernels import sample_triangles
 
-    `values` maps ranks to label values; `fine` is the exact surface of `rule`.
-    """
-    from ._report_kernels import locate_centres, sample_triangles
-
-    values = np.asarray(values)
-    n_ranks = len(values)
-    rank_of = {int(v): r for r, v in enumerate(values)}
-    tet_rank = np.searchsorted(values, mesh.phase) if n_ranks else np.zeros(0, np.int64)
-    inner = rule.ranks[1:-1, 1:-1, 1:-1]
-    # voxel centres
-    loc, _ = locate_centres(
-        mesh.points,
-        mesh.tetrahedra,
-        tet_rank.astype(np.int64),
-        np.array(inner.shape, np.int64),
-        1e-9,
-    )
-    flat = inner.ravel()
-    unlocated = int(np.sum(loc == -1))
-    wrong = int(np.sum((loc >= 0) & (loc != flat)) + np.sum(loc == -2))
-    # interfaces: mesh faces vs exact surface and boundary centres, per pair of ranks
-    fp = mesh.face_phase
-    frank = np.where(fp >= 0, np.searchsorted(values, np.maximum(fp, values.min())), -1)
     mlo, mhi = np.minimum(frank[:, 0], frank[:, 1]), np.maximum(frank[:, 0], frank[:, 1])
     flo, fhi = np.minimum(fine.back, fine.front), np.maximum(fine.back, fine.front)
     fP = fine.coords
@@ -171,12 +194,12 @@ def volume_report(
             continue
         qm, _ = sample_triangles(mP, ms, step)
         qf, _ = sample_triangles(fP, fs, step)
-        d_mf = float(_distances(qm, fP, fs).max())
-        d_fm = float(_distances(qf, mP, ms).max())
+        d_mf = _max_distance(qm, fP, fs, g=1.0)  # small triangles: small cells
+        d_fm = _max_distance(qf, mP, ms)
         # boundary centres of both labels along this interface: the voxels of a and b with a
         # face between them, and those holding a piece of the exact interface (bridges)
         cen = _pair_centres(inner, a, b, touched, fine, flo, fhi)
-        d_cm = float(_distances(cen, mP, ms).max()) if len(cen) else 0.0
+        d_cm = _max_distance(cen, mP, ms)
         from scipy.spatial import cKDTree
 
         d_mc = float(cKDTree(cen).query(qm)[0].max()) if len(cen) else 0.0
@@ -188,6 +211,48 @@ def volume_report(
         }
         worst_s = max(worst_s, d_mf, d_fm)
         worst_c = max(worst_c, d_mc, d_cm)
+    return interfaces, worst_s, worst_c
+
+
+def volume_report(
+    mesh, rule: Rule, fine: FineSurface, values: np.ndarray, *, step: float = 0.25
+) -> VolumeReport:
+    """The report of `mesh` against the volume behind `rule` (see the module docstring).
+
+    `values` maps ranks to label values; `fine` is the exact surface of `rule`.
+    """
+    from ._report_kernels import locate_centres
+
+    values = np.asarray(values)
+    n_ranks = len(values)
+    # ranks of label values (`values` is in rank order, not sorted: the background first)
+    sorter = np.argsort(values, kind="stable")
+
+    def rank_of_value(x):
+        x = np.asarray(x)
+        if not n_ranks:
+            return np.full(x.shape, -1, np.int64)
+        r = sorter[np.minimum(np.searchsorted(values, x, sorter=sorter), n_ranks - 1)]
+        return np.where(values[r] == x, r, -1).astype(np.int64)
+
+    tet_rank = rank_of_value(mesh.phase)
+    inner = rule.ranks[1:-1, 1:-1, 1:-1]
+    # voxel centres
+    loc, _ = locate_centres(
+        mesh.points,
+        mesh.tetrahedra,
+        tet_rank.astype(np.int64),
+        np.array(inner.shape, np.int64),
+        1e-9,
+    )
+    flat = inner.ravel()
+    unlocated = int(np.sum(loc == -1))
+    wrong = int(np.sum((loc >= 0) & (loc != flat)) + np.sum(loc == -2))
+    # interfaces: mesh faces vs exact surface and boundary centres, per pair of ranks
+    fp = mesh.face_phase
+    frank = rank_of_value(fp)
+    frank[np.asarray(mesh.face_kind) != 0] = -1  # box sides (the outside may be label -1)
+    interfaces, worst_s, worst_c = _interfaces(mesh, fine, frank, values, inner, step)
     # topology
     it = image_topology(rule)
     mt = mesh_topology(mesh.tetrahedra, tet_rank, n_ranks, mesh.n_points)
@@ -215,7 +280,6 @@ def volume_report(
         "topology": topo_ok,
         "conformity": all(conf.values()),
     }
-    _ = rank_of
     return VolumeReport(
         n_points=mesh.n_points,
         n_tetrahedra=mesh.n_tetrahedra,

@@ -108,19 +108,20 @@ def grid_of_triangles(P, tri, g, off, dims):
 
 
 @njit(cache=True)
-def dist_to_triangles(q, P, tri, start, items, g, off, dims, cap):
-    """Distance from each point of q to the nearest triangle (searching cells outwards up to
-    `cap`); inf when none within cap."""
+def max_dist_to_triangles(q, P, tri, start, items, g, off, dims, cap):
+    """max over the points of q of the distance to the nearest triangle (cells searched outwards
+    up to `cap`; inf if a point has none within cap): a point's search stops at the first
+    triangle nearer than the largest distance so far, which it cannot raise."""
     n = q.shape[0]
-    out = np.full(n, np.inf)
+    worst = 0.0
     reach = int(np.ceil(cap / g)) + 1
     for s in range(n):
         i0 = int((q[s, 0] - off[0]) // g)
         j0 = int((q[s, 1] - off[1]) // g)
         k0 = int((q[s, 2] - off[2]) // g)
         best = np.inf
+        done = False
         for r in range(reach + 1):
-            # shell r around the point's cell
             for i in range(i0 - r, i0 + r + 1):
                 for j in range(j0 - r, j0 + r + 1):
                     for k in range(k0 - r, k0 + r + 1):
@@ -134,11 +135,20 @@ def dist_to_triangles(q, P, tri, start, items, g, off, dims, cap):
                             d2 = point_tri_dist2(q[s], P[tri[t, 0]], P[tri[t, 1]], P[tri[t, 2]])
                             if d2 < best:
                                 best = d2
-            # everything within r * g of the point has been seen
-            if best < np.inf and np.sqrt(best) <= r * g:
+                                if best <= worst:
+                                    done = True
+                                    break
+                        if done:
+                            break
+                    if done:
+                        break
+                if done:
+                    break
+            if done or (best < np.inf and np.sqrt(best) <= r * g):
                 break
-        out[s] = np.sqrt(best)
-    return out
+        if not done and best > worst:
+            worst = best
+    return np.sqrt(worst)
 
 
 @njit(cache=True)

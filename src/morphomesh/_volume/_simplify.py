@@ -194,6 +194,52 @@ def _patch_ids(lookup, lo, hi, side):
     return ids[inv.ravel()]
 
 
+def label_volumes(points, tri, pid, uniq, alive) -> np.ndarray:
+    """(R,) volume of each rank's region enclosed by the oriented patches (triangles face the
+    higher rank of their patch; box sides face into the box), in the cube of `points`' unit."""
+    t = tri if alive is None else tri[alive]
+    p = pid if alive is None else pid[alive]
+    P = np.asarray(points, np.float64)[t]
+    det = np.einsum("ij,ij->i", P[:, 0], np.cross(P[:, 1], P[:, 2])) / 6.0
+    lo, hi = uniq[p, 0], uniq[p, 1]
+    n = int(uniq[:, 1].max()) + 1
+    vol = np.zeros(n)
+    inside = lo >= 0
+    np.add.at(vol, lo[inside], det[inside])
+    np.add.at(vol, hi, -det)
+    return vol
+
+
+def restore_hpatch(pos, tri, pid, alive, uniq, target, n_ranks) -> np.ndarray:
+    """The offset (voxels, along the patch's normal: into its higher rank) of the free vertices
+    of each patch that moves every rank's volume to `target` (voxels³; `pos` in units): the volume
+    each interface patch passes from its higher rank to its lower is w (φ_lo − φ_hi) for a
+    weight w, its area, with φ solving the area-weighted graph Laplacian of the ranks
+    L φ = target − volume (the least change that balances every rank); the offset is then
+    φ_lo − φ_hi, at most half a voxel. Box sides do not move."""
+    P = np.asarray(pos, np.float64) / UNIT
+    err = np.asarray(target, np.float64) - label_volumes(P, tri, pid, uniq, alive)
+    t = tri[alive]
+    p = pid[alive]
+    X = P[t]
+    area = 0.5 * np.linalg.norm(np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]), axis=1)
+    w = np.bincount(p, weights=area, minlength=len(uniq))
+    lo, hi = uniq[:, 0], uniq[:, 1]
+    iface = (lo >= 0) & (uniq[:, 2] < 0) & (w > 0)
+    L = np.zeros((n_ranks, n_ranks))
+    for k in np.flatnonzero(iface):
+        a, b = lo[k], hi[k]
+        L[a, a] += w[k]
+        L[b, b] += w[k]
+        L[a, b] -= w[k]
+        L[b, a] -= w[k]
+    phi = np.linalg.pinv(L) @ err
+    h = np.zeros(len(uniq))
+    h[iface] = np.clip(phi[lo[iface]] - phi[hi[iface]], -0.5, 0.5)
+    h[np.abs(h) < 0.5 / UNIT] = 0.0  # a move under half a unit rounds to none
+    return h
+
+
 def simplify_surface(
     surf: FineSurface,
     rule: Rule,
@@ -205,6 +251,7 @@ def simplify_surface(
     rounds: int = 4,
     wedge_angle: float = 15.0,
     voxel_size=(1.0, 1.0, 1.0),
+    restore: int = 6,
 ) -> Surface:
     """Simplify the exact surface within the bounds (see `_simplify_kernels`).
 
@@ -221,10 +268,14 @@ def simplify_surface(
         (tolerance, margin) are per axis, in voxels.
     min_angle : float
         Angle bound of the new triangles, in degrees (item 3).
+    restore : int
+        Passes that move free vertices along their normal to give each label back the volume
+        its exact surface encloses (`restore_hpatch`), each move certified like any other.
     """
     from . import _simplify_kernels as K
 
     tri, pid, uniq = _patches(surf)
+    target = label_volumes(surf.coords, tri, pid, uniq, None)  # voxels³, the exact surface's
     n = len(surf.points)
     vtype, fa, fb = _classify(tri, pid, n)
     cnb, vchain, vcpos, chain_start, chain_pts, vtype = _chains(vtype, fa, fb, surf.points)
@@ -321,20 +372,30 @@ def simplify_surface(
         run("flip_pass")
         ver += 1
         run("collapse_pass", ver, False)
+    # the moves round the staircase off, and thin parts shrink towards their voxel centres:
+    # give each label back the volume of the exact surface, where the checks allow
+    for _ in range(restore):
+        hp = restore_hpatch(pos[:n], tri, pid, alive, uniq, target, len(target))
+        if not np.any(hp):
+            break
+        run("restore_pass", hp * UNIT, np.zeros(n, bool))
+        run("flip_pass")
     simplify_surface.stats = stats
     simplify_surface.times = times
-    t2 = tri
-    p2 = pid[alive]
-    used = np.zeros(n, bool)
-    used[t2[alive].ravel()] = True
+    return _surface_of(pos[:n], tri, pid, alive, uniq, vtype, surf.shape)
+
+
+def _surface_of(pos, tri, pid, alive, uniq, vtype, shape) -> Surface:
+    """The `Surface` of the triangles still alive, its vertices renumbered."""
+    used = np.zeros(len(pos), bool)
+    used[tri[alive].ravel()] = True
     remap = np.cumsum(used) - 1
-    t2 = t2[alive]
     return Surface(
-        points=pos[:n][used],
-        triangles=remap[t2],
-        patch=p2,
+        points=pos[used],
+        triangles=remap[tri[alive]],
+        patch=pid[alive],
         patch_labels=uniq[:, :2].astype(np.int32),
         patch_side=uniq[:, 2].astype(np.int8),
         vertex_type=vtype[used],
-        shape=surf.shape,
+        shape=shape,
     )

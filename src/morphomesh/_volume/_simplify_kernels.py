@@ -1187,13 +1187,6 @@ def move_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
             pos[SCR, 2] = int(round(pos[u, 2] + damp * (sz / cnt - pos[u, 2])))
             if pos[SCR, 0] == pos[u, 0] and pos[SCR, 1] == pos[u, 1] and pos[SCR, 2] == pos[u, 2]:
                 break
-            for k in range(3):
-                posf[SCR, k] = pos[SCR, k]
-            for s in range(ns):
-                t = star[s]
-                for k in range(3):
-                    newt[s, k] = SCR if tri[t, k] == u else tri[t, k]
-                newid[s] = t
             ncl = 0
             if vtype[u] == CURVE:
                 closers[0, 0] = cnb[u, 0]
@@ -1203,42 +1196,113 @@ def move_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats):
                 closers[1, 1] = cnb[u, 1]
                 closers[1, 2] = SCR
                 ncl = 2
-            m = check(
-                u,
-                SCR,
-                -1,
-                star,
-                ns,
-                newt,
-                newid,
-                ns,
-                closers,
-                ncl,
-                False,
-                False,
-                mesh,
-                curves,
-                lists,
-                grid,
-                cov,
-                ref,
-                par,
-                work,
-                ctr,
-                stats,
-            )
-            if m < 0:
-                continue
-            if ctr[C_NENT] + 512 * ns >= grid[5].shape[0]:
+            done = _try_move(
+                u, SCR, star, ns, newt, newid, closers, ncl,
+                mesh, curves, lists, grid, cov, ref, par, work, ctr, stats,
+            )  # fmt: skip
+            if done < 0:
                 return False
-            for k in range(3):
-                pos[u, k] = pos[SCR, k]
-                posf[u, k] = pos[SCR, k]
+            if done:
+                break
+    return True
+
+
+@njit(cache=True)
+def _try_move(u, SCR, star, ns, newt, newid, closers, ncl, mesh, curves, lists, grid, cov, ref,
+              par, work, ctr, stats):  # fmt: skip
+    """Move vertex u to the position written in pos[SCR] if every check holds (the star's
+    triangles are marked in tmark by the caller; `closers` close a curve vertex's sweep):
+    1 moved, 0 refused, -1 the grid is full (the pass stops and is run again)."""
+    pos, posf, tri, tpatch, alive, valive, vtype = mesh
+    tmark, seen, cand, ibuf, itri = work
+    for k in range(3):
+        posf[SCR, k] = pos[SCR, k]
+    for s in range(ns):
+        t = star[s]
+        for k in range(3):
+            newt[s, k] = SCR if tri[t, k] == u else tri[t, k]
+        newid[s] = t
+    m = check(
+        u, SCR, -1, star, ns, newt, newid, ns, closers, ncl, False, False,
+        mesh, curves, lists, grid, cov, ref, par, work, ctr, stats,
+    )  # fmt: skip
+    if m < 0:
+        return 0
+    if ctr[C_NENT] + 512 * ns >= grid[5].shape[0]:
+        return -1
+    for k in range(3):
+        pos[u, k] = pos[SCR, k]
+        posf[u, k] = pos[SCR, k]
+    for s in range(ns):
+        grid_insert(star[s], tri, pos, grid, ctr)
+    _commit_covers(star, ns, cov, ibuf, itri, m)
+    stats[S_MOVE] += 1
+    return 1
+
+
+@njit(cache=True)
+def restore_pass(mesh, curves, lists, grid, cov, ref, par, work, ctr, stats, hpatch, done):
+    """Every free vertex along the normal of its star by ``hpatch[patch]`` units (towards the
+    higher label, which the patch's triangles face), if it passes the checks: the volume moved
+    from one label to the other is hpatch times the star's area, so one pass moves about
+    hpatch times the patch's area (`_simplify.restore_hpatch` chooses hpatch). A vertex moves
+    once (`done`: a pass cut short by a full grid and run again passes over the moved ones)."""
+    pos, posf, tri, tpatch, alive, valive, vtype = mesh
+    head, tail, nxt = lists
+    tmark, seen, cand, ibuf, itri = work
+    N = valive.shape[0]
+    SCR = N
+    star = np.empty(4096, np.int64)
+    newt = np.empty((4096, 3), np.int64)
+    newid = np.empty(4096, np.int64)
+    closers = np.empty((2, 3), np.int64)
+    for u in range(N):
+        if not valive[u] or vtype[u] != FREE or done[u]:
+            continue
+        ns = gather_star(u, head, tail, nxt, alive, tri, star)
+        if ns == 0 or ns > 2000:
+            continue
+        h = hpatch[tpatch[star[0]]]
+        if h == 0.0:
+            continue
+        cx = 0.0
+        cy = 0.0
+        cz = 0.0
+        for s in range(ns):
+            t = star[s]
+            a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
+            ex = float(pos[b, 0] - pos[a, 0])
+            ey = float(pos[b, 1] - pos[a, 1])
+            ez = float(pos[b, 2] - pos[a, 2])
+            fx = float(pos[c, 0] - pos[a, 0])
+            fy = float(pos[c, 1] - pos[a, 1])
+            fz = float(pos[c, 2] - pos[a, 2])
+            cx += ey * fz - ez * fy
+            cy += ez * fx - ex * fz
+            cz += ex * fy - ey * fx
+        norm = np.sqrt(cx * cx + cy * cy + cz * cz)
+        if norm == 0.0:
+            continue
+        for damp in (1.0, 0.5, 0.25):
+            ctr[C_STAMP] += 1
+            stamp = ctr[C_STAMP]
             for s in range(ns):
-                grid_insert(star[s], tri, pos, grid, ctr)
-            _commit_covers(star, ns, cov, ibuf, itri, m)
-            stats[S_MOVE] += 1
-            break
+                tmark[star[s]] = stamp
+            step = damp * h / norm
+            pos[SCR, 0] = int(round(pos[u, 0] + step * cx))
+            pos[SCR, 1] = int(round(pos[u, 1] + step * cy))
+            pos[SCR, 2] = int(round(pos[u, 2] + step * cz))
+            if pos[SCR, 0] == pos[u, 0] and pos[SCR, 1] == pos[u, 1] and pos[SCR, 2] == pos[u, 2]:
+                break
+            moved = _try_move(
+                u, SCR, star, ns, newt, newid, closers, 0,
+                mesh, curves, lists, grid, cov, ref, par, work, ctr, stats,
+            )  # fmt: skip
+            if moved < 0:
+                return False
+            if moved:
+                done[u] = True
+                break
     return True
 
 

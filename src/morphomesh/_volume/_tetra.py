@@ -33,7 +33,22 @@ def tetrahedralize(
     if interior is not None and len(interior):
         pts = np.concatenate([pts, np.asarray(interior, np.float64)])
     tg = tetgen.TetGen(pts, np.asarray(triangles, np.int32))
-    nodes, tets, _, _ = tg.tetrahedralize(switches=f"pq{radius_edge:g}/{min_dihedral:g}YO9/7Q")
+    # the switches pq<ratio>/<angle>YO9/7o/150Q as keywords (a switches string makes the wheel
+    # print to C stdout): quality with no Steiner point on the surface, strongest optimisation
+    # aiming at dihedral angles under 150° (TetGen's default 165°: measured on an MRI-like
+    # block, nuclei and a torus, the smallest angle 1.1-1.7° -> 2.1-2.6° and half to a third
+    # of the tetrahedra under 5°, the count the same), quiet
+    nodes, tets, _, _ = tg.tetrahedralize(
+        plc=True,
+        quality=True,
+        nobisect=True,
+        minratio=float(radius_edge),
+        mindihedral=float(min_dihedral),
+        opt_max_flip_level=9,
+        opt_scheme=7,
+        optmaxdihedral=150.0,
+        quiet=True,
+    )
     if not np.array_equal(nodes[: len(pts)], pts):
         raise RuntimeError("TetGen moved an input point")
     return nodes, np.asarray(tets, np.int64)

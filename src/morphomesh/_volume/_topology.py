@@ -44,38 +44,51 @@ def _vertex_contrib(cells: np.ndarray) -> float:
     return v - e / 2 + f / 4 - c / 8
 
 
+# the 4 x 4 x 4 refined cells around a corner, as index tables: each cell's voxel in the
+# 2 x 2 x 2 block, how many of its coordinates are half-slabs (3: the corner cube, 2: an edge
+# prism), and for an edge prism the slot of its edge in `_rule._EDGES` order (2 axis + side)
+_CELL = np.array(list(itertools.product(range(4), repeat=3)), np.int64)
+_VOXFLAT = ((_CELL >= 2) * np.array([4, 2, 1])).sum(axis=1)
+_SLAB = (_CELL == 1) | (_CELL == 2)
+_NSLAB = _SLAB.sum(axis=1)
+_EDGE_AXIS = np.argmin(_SLAB, axis=1)
+_EDGE_SLOT = 2 * _EDGE_AXIS + (_CELL[np.arange(64), _EDGE_AXIS] >= 2)
+
+
 def _local_grid(block: np.ndarray, corner_cells, edge_labels) -> np.ndarray:
     """The 4 × 4 × 4 refined cells around a corner: per axis the core and the half-slab of the
     lower voxel, then the half-slab and the core of the upper one."""
-    g = np.empty((4, 4, 4), np.int64)
-    for idx in itertools.product(range(4), repeat=3):
-        vox = tuple(int(t >= 2) for t in idx)
-        slab = [t in (1, 2) for t in idx]
-        n = sum(slab)
-        lab = block[vox]
-        if lab >= 0:
-            if n == 3 and corner_cells is not None:
-                lab = corner_cells[vox[0] * 4 + vox[1] * 2 + vox[2]]
-            elif n == 2:
-                a = slab.index(False)
-                s = int(idx[a] >= 2)
-                e = edge_labels[2 * a + s]
-                if e >= 0:
-                    lab = e
-        g[idx] = lab
-    return g
+    vox = np.asarray(block, np.int64).ravel()[_VOXFLAT]
+    lab = vox
+    if corner_cells is not None:
+        lab = np.where((_NSLAB == 3) & (vox >= 0), np.asarray(corner_cells)[_VOXFLAT], lab)
+    e = np.asarray(edge_labels, np.int64)[_EDGE_SLOT]
+    lab = np.where((_NSLAB == 2) & (vox >= 0) & (e >= 0), e, lab)
+    return lab.reshape(4, 4, 4)
+
+
+def _vertex_table() -> np.ndarray:
+    """`_vertex_contrib` of each 8-bit pattern of a vertex's eight cells (bit 7 - (4x + 2y + z)
+    for cell (x, y, z))."""
+    out = np.zeros(256)
+    for p in range(256):
+        cells = np.array([(p >> (7 - c)) & 1 for c in range(8)], bool).reshape(2, 2, 2)
+        out[p] = _vertex_contrib(cells)
+    return out
+
+
+_VERTEX = _vertex_table()
 
 
 def _cluster_contrib(g: np.ndarray, lab: int) -> float:
     """Sum of the vertex contributions of label `lab` over the 27 vertices inside the local
     grid (the cluster of the corner)."""
-    m = g == lab
-    total = 0.0
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                total += _vertex_contrib(m[i : i + 2, j : j + 2, k : k + 2])
-    return total
+    m = (g == lab).astype(np.int64)
+    pat = np.zeros((3, 3, 3), np.int64)
+    for c in range(8):
+        x, y, z = c >> 2, (c >> 1) & 1, c & 1
+        pat |= m[x : x + 3, y : y + 3, z : z + 3] << (7 - c)
+    return float(_VERTEX[pat].sum())
 
 
 def _plain_table() -> np.ndarray:
