@@ -1,10 +1,11 @@
+import dataclasses
 import os
 
 import numpy as np
 import pytest
 
 import morphomesh
-from morphomesh.io import read_mesh, to_meshio, write_mesh
+from morphomesh.io import mesh_files, read_mesh, to_meshio, write_mesh
 
 FORMATS = [
     (".msh", {}),
@@ -50,9 +51,35 @@ def test_round_trip(tmp_path, mesh, suffix, kw):
     ea, sa = _edges_by_side(mesh)
     eb, sb = _edges_by_side(back)
     assert np.allclose(ea, eb) and np.array_equal(sa, sb)
-    assert sorted(os.listdir(tmp_path)) == sorted(
-        [path.name] + ([path.with_suffix(".h5").name] if suffix == ".xdmf" else [])
-    )
+    extra = ["out.h5", "out_facets.xdmf", "out_facets.h5"] if suffix == ".xdmf" else []
+    assert sorted(os.listdir(tmp_path)) == sorted([path.name, *extra])
+    assert [p.name for p in mesh_files(path)] == [path.name, *extra]
+
+
+@pytest.mark.parametrize("suffix, kw", FORMATS)
+@pytest.mark.parametrize("stem", [" lead", "two  spaces ", "\tt"])
+def test_names_with_spaces_are_kept_exactly(tmp_path, mesh, suffix, kw, stem):
+    """The file and its sidecar keep the exact name (a leading space included), and read_mesh
+    finds the sidecar the writer wrote."""
+    path = tmp_path / f"{stem}{suffix}"
+    write_mesh(path, mesh, **kw)
+    sidecars = {f"{stem}.h5", f"{stem}_facets.xdmf", f"{stem}_facets.h5"}
+    expect = {path.name} | (sidecars if suffix == ".xdmf" else set())
+    assert set(os.listdir(tmp_path)) == expect
+    order = [path.name] + ([f"{stem}.h5", f"{stem}_facets.xdmf", f"{stem}_facets.h5"]
+                           if suffix == ".xdmf" else [])  # fmt: skip
+    assert [p.name for p in morphomesh.io.mesh_files(path)] == order
+    back = read_mesh(path)
+    assert np.array_equal(_by_centroid(back)[1], _by_centroid(mesh)[1])
+
+
+def test_xdmf_refuses_a_colon_in_its_name(tmp_path, mesh):
+    """An XDMF file names its HDF5 data FILE:/DATASET: a ':' in the name cannot be read."""
+    pytest.importorskip("h5py")
+    with pytest.raises(ValueError, match="cannot hold a ':'"):
+        write_mesh(tmp_path / "a:b.xdmf", mesh)
+    assert os.listdir(tmp_path) == []
+    write_mesh(tmp_path / "a:b.msh", mesh)  # one file, nothing to name
 
 
 def test_physical_coordinates_groups_and_areas(mesh):
@@ -187,6 +214,28 @@ def test_labelled_round_trip_keeps_the_label_values(tmp_path, labelled, suffix):
     assert back.n_triangles == mesh.n_triangles
     assert sorted(np.unique(back.phase).tolist()) == [-3, 0, 7, 65535]
     assert np.array_equal(np.sort(back.phase), np.sort(mesh.phase))
+
+
+def test_medit_references_are_the_label_values(tmp_path, labelled):
+    """Medit keeps each triangle's label value as its reference and reads it back; a label no
+    reference can hold (negative, or past 32 bits) is refused, naming it."""
+    lab, mesh = labelled
+    with pytest.raises(ValueError, match=r"Medit.*0 to 2147483647; label -3 is not"):
+        write_mesh(tmp_path / "l.mesh", mesh)
+    assert not (tmp_path / "l.mesh").exists()
+    for shift in (3, 2**31 - 1 - 65535):  # labels 0, 3, 10, 65538; up to 2**31 - 1
+        shifted = dataclasses.replace(mesh, phase=mesh.phase + shift)
+        path = write_mesh(tmp_path / f"s{shift}.mesh", shifted)
+        text = path.read_text().split("Triangles\n")[1:]
+        refs = {int(line.split()[-1]) for block in text for line in block.splitlines()[1:]
+                if len(line.split()) == 4}  # fmt: skip
+        assert refs == set(np.unique(shifted.phase).tolist())
+        back = read_mesh(path)
+        assert np.array_equal(np.sort(back.phase), np.sort(shifted.phase))
+        assert np.array_equal(_by_centroid(back)[1], _by_centroid(shifted)[1])
+    too_big = dataclasses.replace(mesh, phase=mesh.phase + 2**31 - 65535)
+    with pytest.raises(ValueError, match="label 2147483648 is not"):
+        write_mesh(tmp_path / "big.mesh", too_big)
 
 
 def test_labelled_groups_per_label_and_interface_pair(tmp_path, labelled):
@@ -329,18 +378,30 @@ def test_files_of_morphomesh_0_1_still_read(tmp_path, mesh):
 
 
 def test_xdmf_has_a_triangle_grid_and_a_facet_grid(tmp_path, mesh):
-    """What dolfinx reads: no mixed topology; the tags are each grid's first attribute."""
+    """What dolfinx and meshio read: one grid per file (the cells in NAME.xdmf, the facets in
+    NAME_facets.xdmf, each with its own .h5), no mixed topology, the tags each grid's first
+    attribute, the names as meshio's field data."""
     pytest.importorskip("h5py")
     import xml.etree.ElementTree as ET
 
+    import meshio
+
     path = write_mesh(tmp_path / "a.xdmf", mesh, phase_names={0: "matrix", 1: "particles"})
-    grids = ET.parse(path).getroot().find("Domain").findall("Grid")
-    assert [g.get("Name") for g in grids] == ["mesh", "facet_tags"]
-    kinds = [g.find("Topology").get("TopologyType") for g in grids]
-    assert kinds == ["Triangle", "PolyLine"]
-    assert [g.find("Attribute").get("Name") for g in grids] == ["cell_tags", "facet_tags"]
-    assert all(g.find("Geometry").get("GeometryType") == "XY" for g in grids)
-    info = {i.get("Name"): int(i.get("Value")) for g in grids for i in g.findall("Information")}
+    info = {}
+    for file, name, kind, tags in (
+        (path, "mesh", "Triangle", "cell_tags"),
+        (tmp_path / "a_facets.xdmf", "facet_tags", "Polyline", "facet_tags"),
+    ):
+        grids = ET.parse(file).getroot().find("Domain").findall("Grid")
+        assert [g.get("Name") for g in grids] == [name]
+        g = grids[0]
+        assert g.find("Topology").get("TopologyType") == kind
+        assert g.find("Attribute").get("Name") == tags
+        assert g.find("Geometry").get("GeometryType") == "XY"
+        assert file.with_suffix(".h5").name in g.find("Topology").find("DataItem").text
+        m = meshio.read(file)  # meshio reads one grid a file
+        info.update({k: int(v[0]) for k, v in m.field_data.items()})
+        assert tags in m.cell_data
     assert info == {
         "matrix": 1, "particles": 2, "interface": 200,
         "top": 100, "right": 101, "bottom": 102, "left": 103,
@@ -358,3 +419,16 @@ def test_gmsh22_is_meshios_bytes(tmp_path, sample):
     m = to_meshio(mesh, pixel_size=0.37, phase_names=names, file_format="gmsh")
     m.write(tmp_path / "meshio.msh", file_format="gmsh22", binary=False)
     assert (tmp_path / "fast.msh").read_bytes() == (tmp_path / "meshio.msh").read_bytes()
+
+
+@pytest.mark.parametrize("suffix, kw", FORMATS)
+def test_read_back_order_is_by_label_then_the_meshs(tmp_path, suffix, kw):
+    """read_mesh's documented order: triangles grouped by label value, each group in the
+    mesh's order (a per-triangle array a lines up as a[np.argsort(phase, kind="stable")])."""
+    m = morphomesh.mesh_labels(morphomesh.load_sample("phases")[:90, :110], seed=0).mesh
+    back = read_mesh(write_mesh(tmp_path / f"m{suffix}", m, **kw))
+    order = np.argsort(m.phase, kind="stable")
+    assert np.allclose(back.points[back.triangles].mean(1), m.points[m.triangles].mean(1)[order])
+    assert np.array_equal(back.phase, m.phase[order])
+    if kw.get("gmsh_version") != "4.1":  # Gmsh 4.1 lists the nodes entity by entity
+        assert np.allclose(back.points, m.points)

@@ -195,11 +195,23 @@ def test_vtu_field_data_and_xdmf_dataset(tmp_path, mesh):
     if not H5:
         return
     path = write_mesh(tmp_path / "a.xdmf", mesh, pixel_size=S)
-    item = ET.parse(path).getroot().find("Domain").find("DataItem")
-    assert item.get("Name") == "periodic_pairs" and item.get("Format") == "XML"
-    assert item.get("Dimensions") == f"{len(mesh.periodic_pairs)} 2"
-    values = np.array(item.text.split(), dtype=np.int64).reshape(-1, 2)
-    assert np.array_equal(values, mesh.periodic_pairs)
+    # each vertex's partner across the left/right and bottom/top sides (-1: none), as node
+    # attributes of the cells' grid, which meshio reads as point data
+    grid = ET.parse(path).getroot().find("Domain").find("Grid")
+    partner = {
+        a.get("Name"): np.array(a.find("DataItem").text.split(), dtype=np.int64)
+        for a in grid.findall("Attribute")
+        if a.get("Center") == "Node"
+    }
+    assert set(partner) == {"periodic_x", "periodic_y"}
+    pairs = [np.c_[np.flatnonzero(p >= 0), p[p >= 0]] for p in partner.values()]
+    assert {tuple(q) for q in np.concatenate(pairs).tolist()} == {
+        tuple(q) for q in mesh.periodic_pairs.tolist()
+    }
+    assert np.array_equal(read_mesh(path, pixel_size=S).periodic_pairs, mesh.periodic_pairs)
+    import meshio
+
+    assert set(meshio.read(path).point_data) == {"periodic_x", "periodic_y"}
 
 
 # --- Abaqus ----------------------------------------------------------------------------------

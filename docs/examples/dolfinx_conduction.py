@@ -23,11 +23,12 @@ CONDUCTIVITY = {1: 1.0, 2: 10.0}  # cell tag -> k
 
 def read(path):
     """The mesh, its cell tags and its facet tags, from a .xdmf or a .msh file."""
-    if path.endswith(".xdmf"):
+    if path.endswith(".xdmf"):  # the cells in NAME.xdmf, the facets in NAME_facets.xdmf
         with io.XDMFFile(MPI.COMM_WORLD, path, "r") as f:
             domain = f.read_mesh(name="mesh")
-            domain.topology.create_connectivity(1, 2)
             cell_tags = f.read_meshtags(domain, name="mesh")
+        domain.topology.create_connectivity(1, 2)
+        with io.XDMFFile(MPI.COMM_WORLD, path[: -len(".xdmf")] + "_facets.xdmf", "r") as f:
             facet_tags = f.read_meshtags(domain, name="facet_tags")
         return domain, cell_tags, facet_tags
     import gmsh

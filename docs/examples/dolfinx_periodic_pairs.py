@@ -3,8 +3,9 @@
     python3 docs/examples/dolfinx_periodic_pairs.py mesh.xdmf    # or mesh.msh (Gmsh 4.1)
 
 dolfinx renumbers the nodes it reads: ``domain.geometry.input_global_indices[i]`` is the index
-in the file of its geometry node i. The pairs (file indices: the ``DataItem`` named
-``periodic_pairs`` of an .xdmf, the ``$Periodic`` links of a Gmsh 4.1 file) become pairs of
+in the file of its geometry node i. The pairs (file indices: the node attributes
+``periodic_x``/``periodic_y`` of an .xdmf, each node's partner or -1, the ``$Periodic`` links
+of a Gmsh 4.1 file) become pairs of
 geometry nodes, the left (bottom) node first; a periodic constraint (dolfinx_mpc's
 ``create_periodic_constraint``, or your own elimination) ties the degrees of freedom at them.
 Prints how many pairs there are and how far each right (top) node is from its partner moved by
@@ -26,8 +27,12 @@ def read(path):
 
         with io.XDMFFile(MPI.COMM_WORLD, path, "r") as f:
             domain = f.read_mesh(name="mesh")
-        item = ET.parse(path).getroot().find("Domain/DataItem[@Name='periodic_pairs']")
-        return domain, np.array(item.text.split(), dtype=np.int64).reshape(-1, 2)
+        pairs = []
+        for name in ("periodic_x", "periodic_y"):  # each node's partner, -1 for none
+            item = ET.parse(path).getroot().find(f"Domain/Grid/Attribute[@Name='{name}']/DataItem")
+            partner = np.array(item.text.split(), dtype=np.int64)
+            pairs.append(np.c_[np.flatnonzero(partner >= 0), partner[partner >= 0]])
+        return domain, np.concatenate(pairs)
     import gmsh
     from dolfinx.io import gmshio
 

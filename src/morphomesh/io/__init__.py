@@ -17,7 +17,8 @@ solver can use for materials and boundary conditions (`_names`):
 ``.inp`` Abaqus: nodes, the triangles with one element set per phase, and per edge set a node
          set and an element-based surface (an interface's on the side of its first label,
          ``<name>_B`` on the other side); no line elements; plane stress ``CPS3`` by default
-``.mesh``Medit: references = phase + 1 on triangles, edge set id on edges
+``.mesh``Medit: references = the label value on triangles (0 to 2**31 - 1, else a
+         ValueError), edge set tag on edges
 ======== ==================================================================================
 
 A periodic mesh (``Mesh.periodic_pairs``) carries its vertex pairs in every format but Medit:

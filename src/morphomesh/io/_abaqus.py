@@ -1,6 +1,8 @@
 """Abaqus (and CalculiX) input files: nodes, triangles with one element set per phase, node
 sets and element-based surfaces per edge set, partner-ordered node sets and, on request,
-``*EQUATION`` constraints of a periodic mesh; and reading them back."""
+``*EQUATION`` constraints of a periodic mesh; for a volume, ``C3D4`` tetrahedra with an
+element set per label and a node set and element-based surfaces per face set; and reading them
+back."""
 
 from __future__ import annotations
 
@@ -10,23 +12,38 @@ from pathlib import Path
 
 import numpy as np
 
-from .._mesh import Mesh
+from .._mesh import Mesh, VolumeMesh
 from ._frame import check_pixel_size, mesh_from_sets, physical_xy
 from ._names import edge_set_index, label_value, named_phases
 from ._pairs import periodic_links
+from ._tetra import (
+    ABAQUS_FACES,
+    VolumeFile,
+    face_elements,
+    side_codes,
+    volume_file,
+    volume_from_file,
+)
 
 __all__ = [
+    "TETRAHEDRA",
     "TRIANGLES",
     "abaqus_float",
     "abaqus_mesh",
+    "abaqus_volume",
     "read",
     "read_abaqus",
     "write_abaqus",
+    "write_abaqus_volume",
     "writer",
 ]
 
 #: The triangle element types written (``abaqus_element``).
 TRIANGLES = ("CPS3", "CPE3", "CAX3", "DC2D3", "S3", "STRI3")
+
+#: The tetrahedron element types written for a `VolumeMesh` (``abaqus_element``; C3D4 the
+#: default, DC3D4 for heat transfer in Abaqus: CalculiX runs heat transfer on C3D4).
+TETRAHEDRA = ("C3D4", "DC3D4")
 
 #: Abaqus and CalculiX read at most 20 characters of a number (and 16 entries of a set line:
 #: 8 keep lines short).
@@ -40,6 +57,7 @@ _ABAQUS_NODES = (
     {t: 3 for t in TRIANGLES}
     | {t: 3 for t in ("S3R", "S3RS", "CPS3T", "CPE3T", "CAX3T", "DS3", "M3D3", "R3D3")}
     | {t: 2 for t in ("T2D2", "T2D2H", "T3D2", "T3D2H", "B21", "B21H", "B31", "B31H")}
+    | {t: 4 for t in ("C3D4", "DC3D4", "C3D4H", "C3D4T")}
 )
 
 
@@ -101,25 +119,42 @@ def _adjacent_faces(mesh: Mesh, edge_idx: np.ndarray, side_phase) -> tuple:
     return pick // 3, pick % 3
 
 
-def writer(mesh: Mesh, options):
-    """The `MeshFormat` writer of ``.inp`` files (see `write_abaqus`): the pixel size, the
-    names and the periodic pairs checked before any file exists."""
+def writer(mesh: Mesh | VolumeMesh, options):
+    """The `MeshFormat` writer of ``.inp`` files (see `write_abaqus`, `write_abaqus_volume`):
+    the pixel or voxel size, the names and the periodic pairs checked before any file
+    exists."""
+    if isinstance(mesh, VolumeMesh):
+        vf = volume_file(mesh, options.voxel_size, options.phase_names)
+        surfaces = _volume_surfaces(vf)
+        _check_volume_names(vf, surfaces)
+        element = options.element(mesh)
+
+        def write_volume(tmp: Path, path: Path) -> None:
+            write_abaqus_volume(tmp, vf, element, surfaces)
+
+        return write_volume
     check_pixel_size(options.pixel_size)
     named_phases(mesh, options.phase_names)
     periodic_links(mesh)
 
     def write(tmp: Path, path: Path) -> None:
         write_abaqus(
-            tmp, mesh, options.pixel_size, options.phase_names, options.abaqus_element,
+            tmp, mesh, options.pixel_size, options.phase_names, options.element(mesh),
             options.periodic_constraints,
         )  # fmt: skip
 
     return write
 
 
-def read(path: Path, s: float, label_of: dict) -> Mesh:
-    """The mesh of an Abaqus file (see `abaqus_mesh`)."""
-    return mesh_from_sets(path, s, *abaqus_mesh(path, label_of))
+def read(path: Path, s: float, label_of: dict, voxel_size=None) -> Mesh | VolumeMesh:
+    """The mesh of an Abaqus file (see `abaqus_mesh`), a `VolumeMesh` if it holds
+    tetrahedra (`voxel_size` (dz, dy, dx), default s along every axis)."""
+    parsed = read_abaqus(path)
+    if any(_ABAQUS_NODES[t] == 4 for t in parsed[3].values()):
+        xyz, tet, phase, faces, set_names = abaqus_volume(path, label_of, parsed)
+        vs = voxel_size if voxel_size is not None else (s, s, s)
+        return volume_from_file(path, vs, xyz, tet, phase, faces, side_codes(set_names))
+    return mesh_from_sets(path, s, *abaqus_mesh(path, label_of, parsed))
 
 
 def _abaqus_lines(values, fmt=str) -> list[str]:
@@ -222,12 +257,24 @@ def _numbered(mesh: Mesh, names: dict, sets: list):
     return elem_id, surfaces
 
 
+def check_abaqus_phase_names(phase_names: dict | None) -> None:
+    """Raise ValueError unless every name in `phase_names` (label -> name) is an Abaqus name
+    and they differ whatever their case: what `write_abaqus` checks of them, without a mesh
+    (the command line checks it before it meshes)."""
+    names = [str(nm) for nm in (phase_names or {}).values()]
+    _check_identifiers(names, names)
+
+
 def _check_abaqus_names(names: dict, sets: list, surfaces: list) -> None:
     """Raise ValueError unless every set and surface name is an Abaqus name, and the element
     sets differ whatever their case."""
     elsets = [names[p] for p in sorted(names)]
     elsets += [f"{sn}_S{k + 1}" for sn, faces in surfaces for k in range(3) if len(faces[k])]
     every = elsets + [nm for nm, _, _ in sets] + [sn for sn, _ in surfaces]
+    _check_identifiers(every, elsets)
+
+
+def _check_identifiers(every: list, elsets: list) -> None:
     bad = [nm for nm in every if not _ABAQUS_NAME.match(nm)]
     if bad:
         raise ValueError(
@@ -320,6 +367,126 @@ def _abaqus_periodic(links, xy: np.ndarray, constraints: str | None) -> list[str
     return out
 
 
+def _volume_surfaces(vf: VolumeFile) -> list:
+    """The element-based surfaces of a volume: [(surface name, face set name, (K,) element
+    numbers, (K,) face numbers 1..4)], each interface on the side of its first label, then
+    ``<name>_B`` on the side of the second, each box side on the inside; faces in the mesh's
+    order."""
+    t, k = face_elements(vf.tetrahedra, vf.faces, len(vf.xyz))
+    out = []
+    for name, _, idx, pair in vf.sets:
+        tt, kk = t[idx], k[idx]
+        if pair is None:
+            if (tt[:, 1] >= 0).any():
+                raise ValueError(f"a face of the box side {name} lies between two tetrahedra")
+            out.append((name, name, tt[:, 0] + 1, kk[:, 0] + 1))
+            continue
+        ph = np.where(tt >= 0, vf.phase[np.maximum(tt, 0)], np.iinfo(np.int64).min)
+        for sname, label in ((name, pair[0]), (f"{name}_B", pair[1])):
+            on = ph == label
+            if not on.any(axis=1).all():
+                raise ValueError(f"a face of {name} has no tetrahedron of label {label}")
+            col = np.argmax(on, axis=1)
+            rows = np.arange(len(idx))
+            out.append((sname, name, tt[rows, col] + 1, kk[rows, col] + 1))
+    return out
+
+
+def _check_volume_names(vf: VolumeFile, surfaces: list) -> None:
+    """Raise ValueError unless every set and surface name of a volume is an Abaqus name, each
+    kind distinct whatever the case."""
+    elsets = [name for _, name in vf.labels.values()]
+    nsets = [name for name, *_ in vf.sets]
+    snames = [sname for sname, *_ in surfaces]
+    bad = [nm for nm in elsets + nsets + snames if not _ABAQUS_NAME.match(nm)]
+    if bad:
+        raise ValueError(
+            f"Abaqus names must start with a letter and hold up to 80 letters, digits or "
+            f"underscores; {bad[0]!r} does not (choose other phase_names)"
+        )
+    for what, group in (("element sets", elsets), ("surfaces", snames)):
+        folded = [nm.upper() for nm in group]
+        if len(set(folded)) != len(folded):
+            dup = sorted({nm for nm in group if folded.count(nm.upper()) > 1})
+            raise ValueError(f"Abaqus names ignore case: {what} {dup} would be the same")
+
+
+def write_abaqus_volume(path: Path, vf: VolumeFile, element: str, surfaces: list) -> None:
+    """Abaqus input of a volume that CalculiX runs as written (plus materials, sections and a
+    step): the nodes (x, y, z), the tetrahedra (``C3D4``, numbered 1..M in the mesh's order,
+    each positively oriented), an element set per label, and per face set (each interface
+    between labels a < b, each box side) a node set and an element-based surface of the
+    tetrahedron faces on it (``S1`` = nodes 1-2-3, ``S2`` = 1-4-2, ``S3`` = 2-4-3,
+    ``S4`` = 3-4-1): an interface's on the side of a, ``<name>_B`` on the side of b."""
+    from .._version import __version__
+
+    dz, dy, dx = vf.voxel_size
+    out = [
+        "*HEADING",
+        f"morphomesh {__version__}: {len(vf.xyz)} nodes, {len(vf.tetrahedra)} {element} "
+        f"tetrahedra, voxel size (dz, dy, dx) = ({dz!r}, {dy!r}, {dx!r})",
+        "** Labels: one element set each (give each a *SOLID SECTION).",
+        "** Box sides and interfaces: a node set and an element-based surface each; the",
+        "** surface of an interface lies on its first label's side, <name>_B on the other.",
+        "*NODE",
+    ]
+    out += [
+        f"{i}, {abaqus_float(x)}, {abaqus_float(y)}, {abaqus_float(z)}"
+        for i, (x, y, z) in enumerate(vf.xyz.tolist(), 1)
+    ]
+    out.append(f"*ELEMENT, TYPE={element}")
+    rows = np.c_[np.arange(1, len(vf.tetrahedra) + 1), vf.tetrahedra + 1]
+    out += [", ".join(map(str, r)) for r in rows.tolist()]
+    for p, (_, name) in vf.labels.items():
+        out.append(f"*ELSET, ELSET={name}")
+        out += _abaqus_lines((np.flatnonzero(vf.phase == p) + 1).tolist())
+    for name, _, idx, _ in vf.sets:
+        out.append(f"*NSET, NSET={name}")
+        out += _abaqus_lines((np.unique(vf.faces[idx]) + 1).tolist())
+    for sname, _, elems, faces in surfaces:
+        out.append(f"*SURFACE, NAME={sname}, TYPE=ELEMENT")
+        out += [f"{e}, S{k}" for e, k in zip(elems.tolist(), faces.tolist(), strict=True)]
+    path.write_text("\n".join(out) + "\n")
+
+
+def abaqus_volume(path: Path, label_of: dict, parsed=None):
+    """(xyz, tetrahedra, phase, faces, face set name of each face) of an Abaqus file of
+    tetrahedra: the labels from the element sets named after them, the faces from the
+    element-based surfaces (an interface's ``<name>_B`` is the same faces, passed over), each
+    triangle in the node order of its element face."""
+    node_id, xyz, elements, etype, elsets, surfaces, spelled, _ = parsed or read_abaqus(path)
+    tet_ids = sorted(e for e, t in etype.items() if _ABAQUS_NODES[t] == 4)
+    used = {n for e in tet_ids for n in elements[e]}
+    keep = [k for k, n in enumerate(node_id) if n in used]
+    node_id, xyz = [node_id[k] for k in keep], xyz[keep]
+    index = {n: i for i, n in enumerate(node_id)}
+    upper_label = {str(k).upper(): v for k, v in label_of.items()}
+    phase_of = {}
+    for name, ids in elsets.items():
+        v = upper_label.get(name, label_value(spelled[name]))
+        if v is not None:
+            phase_of.update((e, int(v)) for e in ids if e in etype and _ABAQUS_NODES[etype[e]] == 4)
+    if len(phase_of) != len(tet_ids):
+        raise ValueError(
+            f"{path}: {len(tet_ids) - len(phase_of)} tetrahedra are in no label element set; "
+            "pass the phase_names it was written with"
+        )
+    tet = np.array([[index[n] for n in elements[e]] for e in tet_ids], np.int64).reshape(-1, 4)
+    phase = np.array([phase_of[e] for e in tet_ids], np.int64)
+    row = {e: i for i, e in enumerate(tet_ids)}
+    faces, set_names = [], []
+    for name, members in surfaces.items():
+        if name.endswith("_B") and name[:-2] in surfaces:
+            continue  # the other side of an interface: the same faces
+        for e, k in members:
+            if e not in row:
+                raise ValueError(f"{path}: surface {spelled[name]} names element {e}, no C3D4")
+            faces.append(tet[row[e], ABAQUS_FACES[k - 1]])
+            set_names.append(spelled[name])
+    faces = np.array(faces, np.int64).reshape(-1, 3)
+    return xyz, tet, phase, faces, set_names
+
+
 def _abaqus_params(line: str) -> tuple[str, dict]:
     head, *rest = line[1:].split(",")
     params = {}
@@ -332,7 +499,8 @@ def _abaqus_params(line: str) -> tuple[str, dict]:
 def read_abaqus(path: Path):
     """Nodes, elements, element sets and element-based surfaces of an Abaqus input file.
 
-    Returns (node numbers, xy, elements {number: node numbers}, element type {number: type},
+    Returns (node numbers, (n, 3) coordinates (z = 0 for 2D nodes), elements {number: node
+    numbers}, element type {number: type},
     element sets {NAME: [numbers]}, surfaces {NAME: [(element, face 1-3)]}, the names as
     written {NAME: name}, node sets {NAME: [node numbers in the file's order]}). Names are
     compared upper-case, as Abaqus does.
@@ -377,7 +545,8 @@ def read_abaqus(path: Path):
             fields = [v.strip() for v in line.split(",") if v.strip()]
             if mode == "NODE":
                 node_id.append(int(fields[0]))
-                xy.append([float(v) for v in fields[1:3]])
+                c = [float(v) for v in fields[1:4]]
+                xy.append(c + [0.0] * (3 - len(c)))
             elif mode == "ELEMENT":
                 v = [int(x) for x in fields]
                 n = _ABAQUS_NODES[current]
@@ -401,8 +570,8 @@ def read_abaqus(path: Path):
             elif mode == "SURFACE":
                 ref, face = fields[0], fields[1].upper() if len(fields) > 1 else ""
                 k = int(face[1:]) if face[:1] == "S" and face[1:].isdigit() else 0
-                if not 1 <= k <= 3:
-                    raise ValueError(f"{path}:{lineno}: face {face!r} of a triangle not read")
+                if not 1 <= k <= 4:
+                    raise ValueError(f"{path}:{lineno}: face {face!r} of an element not read")
                 ids = [int(ref)] if ref.isdigit() else elsets.get(ref.upper())
                 if ids is None:
                     raise ValueError(f"{path}:{lineno}: unknown element set {ref}")
@@ -413,13 +582,14 @@ def read_abaqus(path: Path):
     return node_id, xy, elements, etype, elsets, surfaces, spelled, nsets
 
 
-def abaqus_mesh(path: Path, label_of: dict):
+def abaqus_mesh(path: Path, label_of: dict, parsed=None):
     """(xy, triangles, phase, edges, edge set name of each edge, periodic pairs or None) of an
     Abaqus file: the phases from the element sets named after them, the edge sets from the
     surfaces (and from line elements, which files written before 0.2 have), the periodic pairs
     from the partner-ordered node sets. Nodes of no element (the reference nodes of periodic
     constraints) are left out."""
-    node_id, xy, elements, etype, elsets, surfaces, spelled, nsets = read_abaqus(path)
+    node_id, xy, elements, etype, elsets, surfaces, spelled, nsets = parsed or read_abaqus(path)
+    xy = xy[:, :2]
     used = {n for nodes in elements.values() for n in nodes}
     if len(used) < len(node_id):  # the reference nodes of periodic constraints, say
         keep = [k for k, n in enumerate(node_id) if n in used]
@@ -448,6 +618,8 @@ def abaqus_mesh(path: Path, label_of: dict):
             continue  # the other side of an interface: the same edges
         for e, k in faces:
             nodes = elements[e]
+            if k > 3:
+                raise ValueError(f"{path}: surface {spelled[name]} has face S{k} of a triangle")
             edges.append((index[nodes[k - 1]], index[nodes[k % 3]]))
             set_names.append(spelled[name])
     for name, ids in elsets.items():  # line elements (files of morphomesh 0.1)

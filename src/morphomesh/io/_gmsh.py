@@ -8,15 +8,19 @@ from pathlib import Path
 
 import numpy as np
 
-from .._mesh import Mesh
+from .._mesh import Mesh, VolumeMesh
 from ._parts import parts_for
+from ._tetra import volume_file
 
-__all__ = ["msh_node_tags", "write_gmsh22", "writer"]
+__all__ = ["msh_node_tags", "volume_parts", "write_gmsh22", "writer"]
 
 
-def writer(mesh: Mesh, options):
+def writer(mesh: Mesh | VolumeMesh, options):
     """The `MeshFormat` writer of ``.msh`` files (Gmsh ``options.gmsh_version``, ASCII)."""
-    parts = parts_for(mesh, options, "gmsh")
+    if isinstance(mesh, VolumeMesh):
+        parts = volume_parts(mesh, options)
+    else:
+        parts = parts_for(mesh, options, "gmsh")
     fmt = "gmsh22" if options.gmsh_version == "2.2" else "gmsh"
 
     def write(tmp: Path, path: Path) -> None:
@@ -29,7 +33,56 @@ def writer(mesh: Mesh, options):
     return write
 
 
-_GMSH_TYPES = {"triangle": 2, "line": 1}
+_GMSH_TYPES = {"tetra": 4, "triangle": 2, "line": 1}
+
+
+def volume_parts(mesh: VolumeMesh, options) -> dict:
+    """The arguments of `meshio.Mesh` for the Gmsh file of a volume: the tetrahedra (type 4)
+    with their label's tag (a physical volume per label), then the surface triangles (type
+    2) with their face set's tag (a physical surface per interface and per box side), names
+    in ``$PhysicalNames``. Gmsh 2.2 keeps the mesh's order (one block each, a tag per
+    element); 4.1, one entity per tag, has a block per label and per face set (meshio writes
+    it, every node in the entity of lowest dimension that holds it)."""
+    vf = volume_file(mesh, options.voxel_size, options.phase_names)
+    field_data = vf.field_data()
+    if options.gmsh_version == "2.2":
+        cells = [("tetra", vf.tetrahedra), ("triangle", vf.faces)]
+        tags = [vf.cell_tag, vf.face_tag]
+        point_data = {}
+    else:
+        cells, tags = [], []
+        for p, (tag, _) in vf.labels.items():
+            sel = vf.phase == p
+            cells.append(("tetra", vf.tetrahedra[sel]))
+            tags.append(np.full(int(sel.sum()), tag))
+        for _, tag, idx, _ in vf.sets:
+            cells.append(("triangle", vf.faces[idx]))
+            tags.append(np.full(len(idx), tag))
+        dim_tags = np.zeros((len(vf.xyz), 2), dtype=int)
+        for dim in (3, 2):
+            for (kind, data), t in zip(cells, tags, strict=True):
+                if (kind == "tetra") == (dim == 3) and len(data):
+                    dim_tags[data.ravel()] = (dim, t[0])
+        # meshio lists an entity in $Entities only if a node lies in it: a label with no
+        # interior node (every node on its surface) gets one of its nodes, else Gmsh stops at
+        # "Unknown entity ... of dimension 3"
+        for (kind, data), t in zip(cells, tags, strict=True):
+            if kind == "tetra" and len(data):
+                mine = (dim_tags[:, 0] == 3) & (dim_tags[:, 1] == t[0])
+                if not mine.any():
+                    dim_tags[data[0, 0]] = (3, t[0])
+        point_data = {"gmsh:dim_tags": dim_tags}
+    keep = [k for k, (_, data) in enumerate(cells) if len(data)]
+    return dict(
+        points=vf.xyz,
+        cells=[cells[k] for k in keep],
+        point_data=point_data,
+        cell_data={
+            "gmsh:physical": [tags[k] for k in keep],
+            "gmsh:geometrical": [tags[k].copy() for k in keep],
+        },
+        field_data=field_data,
+    )
 
 
 _GMSH22_PARTS = {"points", "cells", "point_data", "cell_data", "field_data", "cell_sets",

@@ -9,13 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .._mesh import Mesh, periodic_pairs_of
+from .._mesh import Mesh, VolumeMesh, periodic_pairs_of
 from ._frame import mesh_from_physical
 from ._gmsh import msh_node_tags
-from ._names import label_value, set_base
+from ._names import VOLUME_SIDE_NAMES, label_value, set_base
 from ._parts import meshio_parts, parts_for
+from ._tetra import side_codes, volume_file, volume_from_file
 
-__all__ = ["read_meshio", "to_meshio", "writer"]
+__all__ = ["read_medit", "read_meshio", "to_meshio", "writer"]
 
 
 def to_meshio(
@@ -30,11 +31,12 @@ def to_meshio(
 
     Triangles come in one block per label, then one line block per edge set. Tags (Gmsh
     physical tags, Medit references) are k + 1 for the k-th label by value (phase + 1 for a
-    binary mesh), 100 + side for the image sides (0 top, 1 right, 2 bottom, 3 left) and
-    200 + k for the k-th interface (1000 + side and 2000 + k from 100 labels on, and so on);
-    cell data ``phase`` (the label value) and ``side`` say the same for formats without
-    names. Labels are named from `phase_names` (a mapping label -> name), else
-    ``complement``/``object`` for a binary mesh and ``label_<value>`` otherwise.
+    binary mesh; Medit: the label value itself, 0 to 2**31 - 1), 100 + side for the image
+    sides (0 top, 1 right, 2 bottom, 3 left) and 200 + k for the k-th interface (1000 + side
+    and 2000 + k from 100 labels on, and so on); cell data ``phase`` (the label value) and
+    ``side`` say the same for formats without names. Labels are named from `phase_names` (a
+    mapping label -> name), else ``complement``/``object`` for a binary mesh and
+    ``label_<value>`` otherwise.
 
     A periodic mesh (``mesh.periodic_pairs``) gets ``gmsh_periodic`` for Gmsh (the ``right``
     curve a periodic copy of ``left``, translated by W·s along x; ``top`` of ``bottom``, by
@@ -57,7 +59,9 @@ def to_meshio(
 def writer(file_format: str):
     """The `MeshFormat` writer of `file_format` (``vtu`` or ``medit``) through meshio."""
 
-    def prepare(mesh: Mesh, options):
+    def prepare(mesh: Mesh | VolumeMesh, options):
+        if isinstance(mesh, VolumeMesh):
+            return _volume_vtu(mesh, options)
         parts = parts_for(mesh, options, file_format)
 
         def write(tmp: Path, path: Path) -> None:
@@ -71,6 +75,29 @@ def writer(file_format: str):
         return write
 
     return prepare
+
+
+def _volume_vtu(mesh: VolumeMesh, options):
+    """The writer of the VTU file of a volume: the tetrahedra (in the mesh's order, each
+    positively oriented), then the surface triangles; cell data ``phase`` (the label value,
+    -1 on triangles), ``tag`` (the label's or face set's tag, as in Gmsh) and ``side`` (the
+    box side 0..5 of a triangle, -1 on an interface, -2 on tetrahedra)."""
+    vf = volume_file(mesh, options.voxel_size, options.phase_names)
+    m, f = len(vf.tetrahedra), len(vf.faces)
+    cells = [("tetra", vf.tetrahedra)] + ([("triangle", vf.faces)] if f else [])
+    data = {
+        "phase": [vf.phase, np.full(f, -1, np.int64)],
+        "tag": [vf.cell_tag, vf.face_tag],
+        "side": [np.full(m, -2, np.int64), vf.face_code],
+    }
+    cell_data = {k: v[: len(cells)] for k, v in data.items()}
+
+    def write(tmp: Path, path: Path) -> None:
+        import meshio
+
+        meshio.Mesh(vf.xyz, cells, cell_data=cell_data).write(tmp, file_format="vtu")
+
+    return write
 
 
 def _add_vtu_field_data(path: Path, name: str, values: np.ndarray) -> None:
@@ -89,11 +116,25 @@ def _add_vtu_field_data(path: Path, name: str, values: np.ndarray) -> None:
     path.write_text(text.replace(grid, f"{grid}\n{array}", 1))
 
 
-def read_meshio(path: Path, s: float, label_of: dict) -> Mesh:
-    """Gmsh, VTU, Medit and XDMF files of morphomesh 0.1, through meshio."""
+def read_medit(path: Path, s: float, label_of: dict, voxel_size=None) -> Mesh:
+    """A Medit file: each triangle's reference is its label value."""
+    return read_meshio(path, s, label_of, voxel_size, refs_are_labels=True)
+
+
+def read_meshio(
+    path: Path, s: float, label_of: dict, voxel_size=None, *, refs_are_labels: bool = False
+) -> Mesh | VolumeMesh:
+    """Gmsh, VTU, Medit and XDMF files of morphomesh 0.1, through meshio; a `VolumeMesh` for
+    a file of tetrahedra (`voxel_size` (dz, dy, dx), default s along every axis).
+
+    `refs_are_labels`: the triangles' tags are their label values (Medit), not k + 1 for the
+    k-th label."""
     import meshio
 
     m = meshio.read(path)
+    if any(b.type == "tetra" for b in m.cells):
+        vs = voxel_size if voxel_size is not None else (s, s, s)
+        return _read_volume(path, m, vs, label_of)
     xy = m.points[:, :2]
     tags = (
         m.cell_data.get("gmsh:physical") or m.cell_data.get("medit:ref") or m.cell_data.get("tag")
@@ -109,8 +150,8 @@ def read_meshio(path: Path, s: float, label_of: dict) -> Mesh:
             if v is not None:
                 value_of_tag[int(data[0])] = int(v)
     phase_cd = m.cell_data.get("phase")
-    n_named = len([1 for b in m.cells if b.type == "triangle"])
-    base = set_base(n_named)
+    tri_tags = [np.asarray(tags[k]).ravel() for k, b in enumerate(m.cells) if b.type == "triangle"]
+    base = set_base(len(np.unique(np.concatenate(tri_tags))) if tri_tags else 0)
     tris, phase, edges, sides = [], [], [], []
     for k, block in enumerate(m.cells):
         tag = np.asarray(tags[k]).ravel().astype(np.int64)  # readers may merge blocks
@@ -118,6 +159,8 @@ def read_meshio(path: Path, s: float, label_of: dict) -> Mesh:
             tris.append(block.data)
             if phase_cd is not None:
                 phase.append(np.asarray(phase_cd[k]).ravel().astype(np.int64))
+            elif refs_are_labels:
+                phase.append(tag)
             elif value_of_tag:
                 phase.append(np.vectorize(lambda t: value_of_tag.get(int(t), int(t) - 1))(tag))
             else:
@@ -145,3 +188,47 @@ def read_meshio(path: Path, s: float, label_of: dict) -> Mesh:
         if (pairs < 0).any():
             raise ValueError(f"{path}: $Periodic names nodes that are not in $Nodes")
     return mesh_from_physical(path, s, xy, tri, phase, e, side, pairs)
+
+
+def _read_volume(path: Path, m, voxel_size, label_of: dict) -> VolumeMesh:
+    """The `VolumeMesh` of a meshio mesh of tetrahedra and surface triangles: the labels from
+    cell data ``phase`` (VTU) or from the physical volumes' names (Gmsh), the face sets from
+    cell data ``side`` or from the physical surfaces' names."""
+    tags = m.cell_data.get("gmsh:physical") or m.cell_data.get("tag")
+    phase_cd, side_cd = m.cell_data.get("phase"), m.cell_data.get("side")
+    name_of = {  # (dimension, tag) -> name
+        (int(np.ravel(d)[1]), int(np.ravel(d)[0])): name
+        for name, d in (m.field_data or {}).items()
+        if len(np.ravel(d)) >= 2
+    }
+    tets, phase, faces, codes = [], [], [], []
+    for k, block in enumerate(m.cells):
+        tag = None if tags is None else np.asarray(tags[k]).ravel().astype(np.int64)
+        if block.type == "tetra":
+            tets.append(block.data)
+            if phase_cd is not None:
+                phase.append(np.asarray(phase_cd[k]).ravel().astype(np.int64))
+                continue
+            if tag is None:
+                raise ValueError(f"{path}: its tetrahedra carry no label (no tags, no phase)")
+            value = {}
+            for t in np.unique(tag).tolist():
+                name = name_of.get((3, t))
+                v = None if name is None else label_of.get(name, label_value(name))
+                value[t] = int(v) if v is not None else t - 1
+            phase.append(np.array([value[t] for t in tag.tolist()], np.int64))
+        elif block.type == "triangle":
+            faces.append(block.data)
+            if side_cd is not None:
+                codes.append(np.asarray(side_cd[k]).ravel().astype(np.int64))
+            elif tag is not None:
+                names = [name_of.get((2, t), "") for t in tag.tolist()]
+                codes.append(side_codes(names))
+            else:
+                raise ValueError(f"{path}: its triangles carry no face set (no tags, no side)")
+    face_arr = np.concatenate(faces) if faces else np.zeros((0, 3), np.int64)
+    code = np.concatenate(codes) if codes else np.zeros(0, np.int64)
+    code = np.where((code >= 0) & (code < len(VOLUME_SIDE_NAMES)), code, -1)
+    return volume_from_file(
+        path, voxel_size, m.points, np.concatenate(tets), np.concatenate(phase), face_arr, code
+    )

@@ -1,19 +1,24 @@
 """The names and tags in the files: of each phase (label) and of each edge set (every
-interface between two labels, every side of the image)."""
+interface between two labels, every side of the image) or, for a volume, of each face set
+(every interface, every side of the box)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .._mesh import BORDER, INTERFACE, SIDE_NAMES, Mesh
+from .._mesh import BORDER, INTERFACE, SIDE_NAMES, Mesh, VolumeMesh
 
 __all__ = [
+    "VOLUME_SIDE_NAMES",
+    "check_sidecar_name",
     "edge_set_index",
     "edge_sets",
+    "face_set_index",
     "label_name",
     "label_value",
     "named_phases",
     "set_base",
+    "sidecar_reference",
     "tag_of_set",
 ]
 
@@ -57,13 +62,45 @@ def edge_sets(mesh: Mesh, names: dict[int, str], custom: bool = False):
     return [(name, mesh.edges[idx]) for name, idx, _ in edge_set_index(mesh, names, custom)]
 
 
+#: The names of the six sides of a volume's box in the files, by side code of
+#: ``VolumeMesh.face_side`` (``BOX_SIDE_NAMES``: plane low, plane high, row low, row high, col
+#: low, col high), after the files' frame x = col, y = R − row, z = plane: ``bottom`` z = 0
+#: (plane 0), ``top`` the last plane, ``back`` y = R·dy (row 0), ``front`` y = 0 (the last
+#: row), ``left`` x = 0 (column 0), ``right`` the last column: x to the right, z up, y away
+#: from the viewer.
+VOLUME_SIDE_NAMES = ("bottom", "top", "back", "front", "left", "right")
+
+
 def edge_set_index(mesh: Mesh, names: dict[int, str], custom: bool = False):
     """(name, edge indices, (a, b)) of every edge set, in the order of `edge_sets`; (a, b)
     are the two labels of an interface (a < b), None for a side of the image."""
+    out = _interfaces(mesh.edge_kind, mesh.edge_phase, names, custom)
+    for code in (3, 1, 2, 0):  # left, right, bottom, top
+        sel = np.flatnonzero((mesh.edge_kind == BORDER) & (mesh.edge_side == code))
+        if len(sel):
+            out.append((SIDE_NAMES[code], sel, None))
+    return out
+
+
+def face_set_index(mesh: VolumeMesh, names: dict[int, str], custom: bool = False):
+    """(name, face indices, (a, b)) of every face set of a volume mesh: each interface between
+    labels a < b (named as `edge_set_index` names them), then each side of the box in the
+    order of `VOLUME_SIDE_NAMES` (pair None); face indices in increasing order."""
+    out = _interfaces(mesh.face_kind, mesh.face_phase, names, custom)
+    for code, name in enumerate(VOLUME_SIDE_NAMES):
+        sel = np.flatnonzero((mesh.face_kind == BORDER) & (mesh.face_side == code))
+        if len(sel):
+            out.append((name, sel, None))
+    return out
+
+
+def _interfaces(kind, pair_phase, names: dict[int, str], custom: bool):
+    """(name, indices, (a, b)) of each interface: the elements of `kind` INTERFACE grouped by
+    their two labels (`pair_phase`, sorted), pairs in increasing order."""
     out = []
-    iface = mesh.edge_kind == INTERFACE
+    iface = kind == INTERFACE
     if iface.any():
-        pp = np.sort(mesh.edge_phase[iface], axis=1)
+        pp = np.sort(pair_phase[iface], axis=1)
         keys, inv = np.unique(pp, axis=0, return_inverse=True)
         inv = inv.ravel()
         order = np.argsort(inv, kind="stable")
@@ -81,10 +118,6 @@ def edge_set_index(mesh: Mesh, names: dict[int, str], custom: bool = False):
                     (str(v) if v >= 0 else f"m{-v}") for v in (int(a), int(b))
                 )
             out.append((label, sel, (int(a), int(b))))
-    for code in (3, 1, 2, 0):  # left, right, bottom, top
-        sel = np.flatnonzero((mesh.edge_kind == BORDER) & (mesh.edge_side == code))
-        if len(sel):
-            out.append((SIDE_NAMES[code], sel, None))
     return out
 
 
@@ -94,6 +127,28 @@ def set_base(n_labels: int) -> int:
     return 100 if n_labels < 100 else 10 ** (len(str(n_labels)) + 1)
 
 
-def tag_of_set(name: str, k: int, base: int = 100) -> int:
-    """Physical tag (and Medit reference) of an edge set: base + side, or 2·base + k."""
-    return base + SIDE_NAMES.index(name) if name in SIDE_NAMES else 2 * base + k
+def tag_of_set(name: str, k: int, base: int = 100, sides=SIDE_NAMES) -> int:
+    """Physical tag (and Medit reference) of an edge set: base + side, or 2·base + k (`sides`:
+    `VOLUME_SIDE_NAMES` for the face sets of a volume)."""
+    return base + sides.index(name) if name in sides else 2 * base + k
+
+
+def sidecar_reference(name: str) -> str:
+    """How a file names the sidecar `name` beside it (the ``.h5`` of an ``.xdmf``): `name`
+    itself, or ``./name`` when it begins or ends with white space, which the readers of an
+    XDMF ``DataItem`` (morphomesh's, meshio's, dolfinx's) strip from its text."""
+    return f"./{name}" if name != name.strip() else name
+
+
+def check_sidecar_name(path) -> None:
+    """Raise ValueError if the sidecar file `path` cannot be named from its file: a ``:``
+    separates the file from the dataset in an XDMF ``DataItem`` (``a.h5:/mesh/geometry``),
+    and no reader takes one in the file's name."""
+    from pathlib import Path
+
+    name = Path(path).name
+    if ":" in name:
+        raise ValueError(
+            f"{name}: an XDMF file names its HDF5 data as FILE:/DATASET, so the name of {path} "
+            "cannot hold a ':' (choose another name)"
+        )

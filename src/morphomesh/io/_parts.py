@@ -11,7 +11,23 @@ from ._frame import check_pixel_size, physical_xy
 from ._names import edge_sets, named_phases, set_base, tag_of_set
 from ._pairs import periodic_links
 
-__all__ = ["meshio_parts", "parts_for"]
+__all__ = ["MEDIT_MAX_REF", "check_medit_labels", "meshio_parts", "parts_for"]
+
+#: The largest Medit reference: references are 32-bit integers (libMeshb's ``int``).
+MEDIT_MAX_REF = 2**31 - 1
+
+
+def check_medit_labels(names) -> None:
+    """Raise ValueError unless every label value can be a Medit reference: an integer from 0
+    to `MEDIT_MAX_REF` (Medit's references are 32-bit, and the tools that read the format take
+    them for non-negative region numbers)."""
+    bad = [p for p in sorted(names) if not 0 <= p <= MEDIT_MAX_REF]
+    if bad:
+        raise ValueError(
+            f"Medit (.mesh) writes each triangle's label value as its reference, an integer "
+            f"from 0 to {MEDIT_MAX_REF}; label {bad[0]} is not (use another format, or "
+            "relabel the image)"
+        )
 
 
 def parts_for(mesh: Mesh, options, file_format: str) -> dict:
@@ -32,12 +48,15 @@ def meshio_parts(mesh: Mesh, *, pixel_size, phase_names, gmsh_version, file_form
     names = named_phases(mesh, phase_names)
     sets = edge_sets(mesh, names, custom=bool(phase_names))
     base = set_base(len(names))
+    if file_format == "medit":
+        check_medit_labels(names)
     blocks, tags, phase_cd, side_cd = [], [], [], []
     field_data = {}
     for k, (p, name) in enumerate(sorted(names.items())):
         tri = mesh.triangles[mesh.phase == p]
         blocks.append(("triangle", tri))
-        tags.append(k + 1)  # the k-th label (by value) gets tag k + 1: 0/1 -> 1/2
+        # the k-th label (by value) gets tag k + 1: 0/1 -> 1/2; Medit's reference is the value
+        tags.append(p if file_format == "medit" else k + 1)
         phase_cd.append(np.full(len(tri), p))
         side_cd.append(np.full(len(tri), -2))
         field_data[name] = np.array([k + 1, 2])

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..errors import UserError
 
-__all__ = ["image_to_mask", "read_image", "read_pixels"]
+__all__ = ["image_to_mask", "read_image", "read_pixels", "volume_to_mask"]
 
 
 _TIFF_MAGIC = (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
@@ -110,13 +110,19 @@ def _one_channel(img, path: str, *, labels: bool, threshold):
     return colour.astype(np.float64) @ weights if C >= 3 else colour[..., 0].astype(np.float64)
 
 
-def read_image(path: str, threshold: str | None, labels: bool = False, *, keep_pixels=False):
+def read_image(
+    path: str, threshold: str | None, labels: bool = False, *, keep_pixels=False, volume=False
+):
     """A 2D mask from a PNG or TIFF file (binary, or grey thresholded), or with `labels` the
     label image itself. With `keep_pixels`, returns ``(array, grey)``: also the 2D image as
-    read (for drawing)."""
+    read (for drawing). With `volume`, a 3D TIFF stack (P, R, C) is read as a volume (a 2D
+    image stays 2D)."""
     img, colour = read_pixels(path)
     if colour:
         img = _one_channel(img, path, labels=labels, threshold=threshold)
+    if volume and img.ndim == 3:
+        out = volume_to_mask(img, threshold, path, labels=labels)
+        return (out, img) if keep_pixels else out
     if img.ndim != 2:
         raise UserError(
             f"{path} has shape {img.shape}: a 2D image is needed (a 3D stack: mesh its planes "
@@ -159,5 +165,32 @@ def image_to_mask(img, threshold: str | None, label: str, *, labels: bool = Fals
         )
     try:
         return as_mask(img, name=label, threshold=threshold)
+    except (ValueError, TypeError) as exc:
+        raise UserError(str(exc).replace("threshold must", "--threshold must")) from None
+
+
+def volume_to_mask(img, threshold: str | None, label: str, *, labels: bool = False):
+    """X (or, with `labels`, the labels) of a 3D stack, as `image_to_mask` does for a plane."""
+    import numpy as np
+
+    from .._validate import as_labels, as_mask, not_a_mask_reason, two_valued
+
+    img = np.asarray(img)
+    if labels:
+        if threshold is not None:
+            raise UserError("give --labels or --threshold, not both")
+        try:
+            return as_labels(img, name=label, ndim=3)
+        except (ValueError, TypeError) as exc:
+            raise UserError(str(exc)) from None
+    if threshold is None and img.dtype != bool and img.size and not two_valued(img):
+        if img.dtype.kind == "f" and not np.all(np.isfinite(img)):
+            raise UserError(f"{label} holds NaN or infinite values")
+        raise UserError(
+            f"{label} is a stack of {not_a_mask_reason(img)}, not a mask: use --labels to mesh "
+            "every label as its own region, or --threshold VALUE|otsu"
+        )
+    try:
+        return as_mask(img, name=label, threshold=threshold, ndim=3)
     except (ValueError, TypeError) as exc:
         raise UserError(str(exc).replace("threshold must", "--threshold must")) from None
