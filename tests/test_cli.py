@@ -113,7 +113,11 @@ def test_bad_inputs_exit_2_with_one_line(tmp_path):
 
     tifffile.imwrite(tmp_path / "stack.tif", np.zeros((3, 20, 20), np.uint8))
     cases = [
-        ((str(tmp_path / "stack.tif"),), "2D image is needed"),
+        (
+            (str(tmp_path / "stack.tif"), "--overlay", str(tmp_path / "o.png")),
+            "--overlay draws a 2D image",
+        ),
+        ((str(tmp_path / "stack.tif"), "--voxel-size", "1,2"), "three numbers"),
         ((str(tmp_path / "missing.png"),), "no such image"),
         (("--sample", "article", "-o", str(tmp_path / "a.stl")), "unknown mesh format"),
         (("--sample", "article", "-o", str(tmp_path / "no" / "a.msh")), "does not exist"),
@@ -282,7 +286,8 @@ def test_parameters_reach_the_mesh_and_are_checked_first(tmp_path):
         (("--thin-radius", "0"), "--thin-radius must be > 0"),
         (("--smoothing", "-1"), "--smoothing must be between 0 and 100"),
         (("--connectivity", "3"), "invalid choice"),
-        (("--abaqus-element", "C3D4"), "--abaqus-element must be one of CPS3"),
+        (("--abaqus-element", "C3D8"), "--abaqus-element must be one of CPS3"),
+        (("--abaqus-element", "C3D4"), "--abaqus-element C3D4 is a tetrahedron"),
         (("--no-report", "--report", "r.json"), "--no-report"),
         (("--labels", "--threshold", "3"), "not both"),
         (("--overlay-scale", "0"), "--overlay-scale"),
@@ -326,6 +331,8 @@ def test_xdmf_says_it_wrote_the_h5(tmp_path):
     assert out.returncode == 0, out.stderr
     assert f"wrote {tmp_path / 'm.h5'}" in out.stdout and "HDF5" in out.stdout
     assert f"wrote {tmp_path / 'm.xdmf'}" in out.stdout
+    for name in ("m_facets.xdmf", "m_facets.h5"):
+        assert f"wrote {tmp_path / name} (the " in out.stdout and "facets" in out.stdout
 
 
 # --- start-up ----------------------------------------------------------------------------------
@@ -434,6 +441,42 @@ def test_nothing_is_written_unless_everything_is(tmp_path, monkeypatch, capsys):
     assert not list(tmp_path.iterdir())  # neither the mesh, its .h5, nor the report
 
 
+@pytest.mark.parametrize(
+    "command, names, out, words",
+    [
+        ([], "0=x,0=y", "m.msh", "label 0 is named twice ('x' and 'y')"),
+        ([], "0=x, 00=y", "m.msh", "label 0 is named twice"),
+        ([], "1a,2b", "m.inp", "for .inp: Abaqus names must start with a letter; '1a'"),
+        ([], "0=Mat,1=mat", "m.inp", "Abaqus names ignore case"),
+        (["batch"], "0=x,0=y", "outdir", "label 0 is named twice"),
+        (["batch", "--format", ".inp"], "1a,2b", "outdir", "'1a' does not"),
+    ],
+)
+def test_phase_names_are_checked_before_any_work(
+    tmp_path, monkeypatch, capsys, command, names, out, words
+):
+    """A label named twice, or names the output format cannot hold, exit 2 before the image
+    is read or meshed."""
+    import morphomesh._pipeline as pipeline
+    import morphomesh.batch as batch
+    from morphomesh.cli import main
+
+    def meshed(*a, **k):
+        raise AssertionError("meshed before the arguments were checked")
+
+    for module, name in ((pipeline, "mesh_image"), (pipeline, "mesh_labels"),
+                         (batch, "batch_mesh")):  # fmt: skip
+        monkeypatch.setattr(module, name, meshed)
+    where = ["-o", str(tmp_path / out)]
+    source = [str(tmp_path / "none.png")] if command else ["--sample", "article"]
+    rc = main([*command, "-q", *source, *where, "--phase-names", names])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    for w in words.split("; "):
+        assert w in err
+    assert not list(tmp_path.iterdir())
+
+
 def test_files_follow_the_umask_through_the_command(tmp_path):
     import os
     import stat
@@ -450,7 +493,8 @@ def test_files_follow_the_umask_through_the_command(tmp_path):
         )  # fmt: skip
         assert out.returncode == 0, out.stderr
         modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in d.iterdir()}
-        assert modes == dict.fromkeys(["m.xdmf", "m.h5", "r.json", "o.svg"], mode), modes
+        names = ["m.xdmf", "m.h5", "m_facets.xdmf", "m_facets.h5", "r.json", "o.svg"]
+        assert modes == dict.fromkeys(names, mode), modes
 
 
 def test_an_output_symlink_stays_a_link(tmp_path):

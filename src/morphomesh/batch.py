@@ -38,6 +38,24 @@ SUMMARY_FIELDS = (
     "seconds",
 )
 
+#: The columns of ``summary.csv`` for stacks meshed as volumes (``volumes=True``).
+VOLUME_SUMMARY_FIELDS = (
+    "name",
+    "source",
+    "ok",
+    "error",
+    "mesh",
+    "report",
+    "tetrahedra",
+    "tetrahedra_per_voxel",
+    "hausdorff_surface",
+    "hausdorff_centres",
+    "labels",
+    "topology_kept",
+    "min_dihedral_p5",
+    "seconds",
+)
+
 
 @dataclass(frozen=True)
 class BatchItem:
@@ -48,8 +66,9 @@ class BatchItem:
     name: str
 
 
-def expand_inputs(inputs) -> list[BatchItem]:
-    """Files, folders (their PNG and TIFF files) and glob patterns, with stacks split in planes.
+def expand_inputs(inputs, volumes: bool = False) -> list[BatchItem]:
+    """Files, folders (their PNG and TIFF files) and glob patterns, with stacks split in planes
+    (kept whole with `volumes`).
 
     Raises
     ------
@@ -72,7 +91,7 @@ def expand_inputs(inputs) -> list[BatchItem]:
     items: list[BatchItem] = []
     seen: set[str] = set()
     for f in files:
-        n_planes = _n_planes(f)
+        n_planes = 1 if volumes else _n_planes(f)
         for k in range(n_planes) if n_planes > 1 else [None]:
             name = f.stem if k is None else f"{f.stem}_z{k:03d}"
             while name in seen:
@@ -94,11 +113,11 @@ def _n_planes(path: Path) -> int:
     return 1
 
 
-def _read(item: BatchItem, threshold, labels: bool = False):
+def _read(item: BatchItem, threshold, labels: bool = False, volume: bool = False):
     from .io.images import image_to_mask, read_image
 
     if item.plane is None:
-        return read_image(item.path, threshold, labels=labels)
+        return read_image(item.path, threshold, labels=labels, volume=volume)
     import tifffile
 
     plane = tifffile.imread(item.path)[item.plane]
@@ -115,9 +134,11 @@ def _mesh_one(
     params,
     write: dict | None = None,
     report: bool = True,
+    voxel_size=None,
 ) -> dict:
     """One task: never raises, returns a summary row. `threshold` is (threshold, labels);
-    `write` holds `write_mesh`'s other options."""
+    `write` holds `write_mesh`'s other options; `voxel_size` (a tuple) meshes a stack as a
+    volume (None: stacks were split in planes)."""
     from ._pipeline import mesh_image, mesh_labels
     from .io import atomic_group
 
@@ -133,7 +154,11 @@ def _mesh_one(
         "error": "",
     }
     try:
-        mask = _read(item, threshold, labels)
+        volume = voxel_size is not None
+        mask = _read(item, threshold, labels, volume=volume)
+        if volume and mask.ndim == 3:
+            return _mesh_volume(item, mask, outdir, suffix, labels, voxel_size, phase_names,
+                                params, write, report, row, t0)  # fmt: skip
         res = (mesh_labels if labels else mesh_image)(mask, report=report, **params)
         out = Path(outdir) / f"{item.name}{suffix}"
         rep_path = Path(outdir) / f"{item.name}.json"
@@ -168,6 +193,45 @@ def _mesh_one(
     return row
 
 
+def _mesh_volume(item, vol, outdir, suffix, labels, voxel_size, phase_names, params, write,
+                 report, row, t0) -> dict:  # fmt: skip
+    """`_mesh_one` for a stack meshed as a volume: its summary row (raises on failure)."""
+    from ._pipeline import mesh_image, mesh_labels
+    from .io import atomic_group
+
+    res = (mesh_labels if labels else mesh_image)(
+        vol, report=report, voxel_size=voxel_size, **params
+    )
+    out = Path(outdir) / f"{item.name}{suffix}"
+    rep_path = Path(outdir) / f"{item.name}.json"
+    options = {"gmsh_version": write.get("gmsh_version", "2.2")}
+    if write.get("abaqus_element") in ("C3D4", "DC3D4"):
+        options["abaqus_element"] = write["abaqus_element"]
+    with atomic_group():  # the mesh and its report together, or neither
+        write_mesh(out, res.mesh, voxel_size=voxel_size, phase_names=phase_names, **options)
+        if report:
+            atomic_write_text(rep_path, res.report.to_json(indent=2))
+    rep = res.report
+    row.update(ok=True, mesh=str(out), tetrahedra=res.mesh.n_tetrahedra)
+    if rep is not None:
+        row.update(
+            ok=bool(rep.ok),
+            report=str(rep_path),
+            tetrahedra_per_voxel=round(rep.n_tetrahedra / max(rep.n_voxels, 1), 6),
+            hausdorff_surface=round(rep.hausdorff_surface, 4),
+            hausdorff_centres=round(rep.hausdorff_centres, 4),
+            labels=len(rep.volumes),
+            topology_kept=bool(rep.topology_ok),
+            min_dihedral_p5=round(rep.p5_dihedral, 2),
+        )
+        if not rep.ok:
+            row["error"] = "fidelity checks failed: " + ", ".join(
+                k for k, v in rep.checks.items() if not v
+            )
+    row["seconds"] = round(time.perf_counter() - t0, 3)
+    return row
+
+
 def batch_mesh(
     inputs,
     outdir,
@@ -183,6 +247,8 @@ def batch_mesh(
     abaqus_element: str = "CPS3",
     report: bool = True,
     progress=None,
+    volumes: bool = False,
+    voxel_size=None,
     **params,
 ) -> list[dict]:
     """Mesh every image of `inputs` into `outdir`, in parallel with dask.
@@ -213,6 +279,11 @@ def batch_mesh(
         has the mesh sizes only.
     progress : callable, optional
         Called as ``progress(done, total)`` as tasks finish.
+    volumes : bool
+        Mesh each 3D TIFF stack as one volume (tetrahedra) instead of plane by plane; the
+        summary then has the volume report's columns (`VOLUME_SUMMARY_FIELDS`).
+    voxel_size : (3,) tuple of float, optional
+        (dz, dy, dx) of the stacks, with `volumes` (default 1, 1, 1).
     **params
         `MeshParams` fields.
 
@@ -231,9 +302,19 @@ def batch_mesh(
     import dask  # noqa: F401 (every path needs it: without it, fail before any work)
 
     items, out = _checked(
-        inputs, outdir, suffix, threshold, labels, pixel_size, params, gmsh_version, abaqus_element
-    )
+        inputs, outdir, suffix, threshold, labels, pixel_size, params, gmsh_version, abaqus_element,
+        volumes,
+    )  # fmt: skip
     write = {"gmsh_version": gmsh_version, "abaqus_element": abaqus_element}
+    if volumes:
+        from ._volume._pipeline import check_voxel_size
+
+        voxel_size = check_voxel_size(voxel_size)
+        if suffix == ".mesh":
+            raise ValueError("volumes are not written as Medit .mesh files; use .msh, .inp, "
+                             ".xdmf or .vtu")  # fmt: skip
+    elif voxel_size is not None:
+        raise ValueError("voxel_size is for volumes=True (stacks meshed as volumes)")
     args = (
         str(out),
         suffix,
@@ -243,23 +324,26 @@ def batch_mesh(
         params,
         write,
         bool(report),
+        voxel_size if volumes else None,
     )
     if scheduler:
         rows = _on_cluster(scheduler, items, args, progress)
     else:
         rows = _in_processes(workers, items, args, progress)
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=SUMMARY_FIELDS, extrasaction="ignore")
+    fields = VOLUME_SUMMARY_FIELDS if volumes else SUMMARY_FIELDS
+    writer = csv.DictWriter(buf, fieldnames=fields, extrasaction="ignore")
     writer.writeheader()
     for row in rows:
-        writer.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
+        writer.writerow({k: row.get(k, "") for k in fields})
     atomic_write_text(out / "summary.csv", buf.getvalue())
     return rows
 
 
 def _checked(
-    inputs, outdir, suffix, threshold, labels, pixel_size, params, gmsh_version, abaqus_element
-):
+    inputs, outdir, suffix, threshold, labels, pixel_size, params, gmsh_version, abaqus_element,
+    volumes=False,
+):  # fmt: skip
     """Every argument, checked now rather than in every task: the items to mesh and the output
     folder (created; the temporary files of killed runs in it removed)."""
     if suffix not in FORMATS:
@@ -273,10 +357,11 @@ def _checked(
         raise TypeError(f"unknown parameter(s) {unknown}; see MeshParams")
     MeshParams(**params)
     check_pixel_size(pixel_size)
-    check_element_and_version(gmsh_version, abaqus_element)
+    volume_element = volumes and abaqus_element in ("C3D4", "DC3D4")
+    check_element_and_version(gmsh_version, None if volume_element else abaqus_element)
     if labels and threshold is not None:
         raise ValueError("give labels=True or a threshold, not both")
-    items = expand_inputs(inputs)
+    items = expand_inputs(inputs, volumes=volumes)
     out = Path(outdir)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -15,6 +15,7 @@ from ._parser import (
     common_options,
     mesh_params,
     parse_phase_names,
+    parse_voxel_size,
 )
 
 __all__ = ["batch_parser", "run_batch"]
@@ -34,6 +35,12 @@ def batch_parser() -> argparse.ArgumentParser:
     ap.add_argument("--format", default=".msh", choices=sorted(FORMATS), help="mesh format")
     ap.add_argument("--scheduler", help="address of a dask.distributed scheduler")
     ap.add_argument("--workers", type=int, help="local processes (default: the cores)")
+    ap.add_argument(
+        "--volumes",
+        action="store_true",
+        help="mesh each 3D TIFF stack as one volume (tetrahedra; --voxel-size DZ,DY,DX) "
+        "instead of plane by plane",
+    )
     common_options(ap)
     return ap
 
@@ -42,10 +49,31 @@ def run_batch(argv) -> int:
     """Run ``morphomesh batch`` with the arguments `argv`: the exit status (0, or 1 if an image
     failed)."""
     args = batch_parser().parse_args(argv)
-    phase_names = parse_phase_names(args)
+    phase_names = parse_phase_names(args, args.format)
     params = mesh_params(args)
     check_pixel_size(args.pixel_size, "--pixel-size")
     check_writer_options(args)
+    from ..io._abaqus import TETRAHEDRA, TRIANGLES
+
+    voxel_size = parse_voxel_size(args.voxel_size)
+    if args.volumes:
+        if args.abaqus_element is not None and args.abaqus_element not in TETRAHEDRA:
+            raise UserError(
+                f"--abaqus-element must be one of {', '.join(TETRAHEDRA)} with --volumes, got "
+                f"{args.abaqus_element!r}"
+            )
+        if args.format == ".mesh":
+            raise UserError("--volumes: volumes are not written as Medit .mesh files")
+        if getattr(args, "periodic", False):
+            raise UserError("--periodic is for 2D images, not with --volumes")
+    else:
+        if args.abaqus_element is not None and args.abaqus_element not in TRIANGLES:
+            raise UserError(
+                f"--abaqus-element must be one of {', '.join(TRIANGLES)} (batch meshes 2D "
+                f"images and the planes of stacks), got {args.abaqus_element!r}"
+            )
+        if voxel_size is not None:
+            raise UserError("--voxel-size is for stacks meshed as volumes: add --volumes")
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")
     if args.labels and args.threshold is not None:
@@ -70,9 +98,11 @@ def run_batch(argv) -> int:
         pixel_size=args.pixel_size,
         phase_names=phase_names,
         gmsh_version=args.gmsh_version,
-        abaqus_element=args.abaqus_element,
+        abaqus_element=args.abaqus_element or "CPS3",
         report=not args.no_report,
         progress=show,
+        volumes=args.volumes,
+        voxel_size=voxel_size if args.volumes else None,
         **params,
     )
     bad = [r for r in rows if not r["ok"]]

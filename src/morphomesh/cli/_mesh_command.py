@@ -20,6 +20,7 @@ from ._parser import (
     common_options,
     mesh_params,
     parse_phase_names,
+    parse_voxel_size,
     progress_bar,
 )
 
@@ -72,6 +73,13 @@ def mesh_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument(
         "--json", action="store_true", help="print the report as JSON (other lines on stderr)"
+    )
+    ap.add_argument(
+        "--planes",
+        action="store_true",
+        help="mesh a 3D stack's planes one by one as 2D images into the folder -o OUTDIR (one "
+        "mesh and report each, and summary.csv: 'morphomesh batch'); without it a stack is "
+        "meshed as one volume",
     )
     common_options(ap)
     return ap
@@ -148,8 +156,11 @@ def run_mesh(args) -> int:
     t = time.perf_counter()
     array, grey, label, as_label_image = _read_input(args, image_path)
     steps["read"] = time.perf_counter() - t
+    volume = _check_dimension(args, array, label)
     progress = None if args.quiet else progress_bar(sys.stderr)
     mesh = mesh_labels if as_label_image else mesh_image
+    if volume:
+        params["voxel_size"] = args.voxel_size
     result = mesh(array, progress=progress, report=not args.no_report, **params)
     steps.update((k, v) for k, v in result.timings.items() if k != "total")
     written = _write_files(
@@ -187,8 +198,50 @@ def _check_arguments(args) -> tuple[float, dict | None]:
     ):
         raise UserError(f"--overlay-scale must be a finite number > 0, got {args.overlay_scale}")
     pixel_size = check_pixel_size(args.pixel_size, "--pixel-size")
+    args.voxel_size = parse_voxel_size(args.voxel_size)
     check_writer_options(args)
-    return pixel_size, parse_phase_names(args)
+    suffix = Path(args.output).suffix if args.output else ".msh"  # default: IMAGE.msh
+    return pixel_size, parse_phase_names(args, suffix)
+
+
+def _check_dimension(args, array, label: str) -> bool:
+    """Whether the input is a volume (a 3D stack); the options of the other kind refused."""
+    from ..io._abaqus import TETRAHEDRA, TRIANGLES
+
+    element = args.abaqus_element
+    if array.ndim != 3:
+        if args.voxel_size is not None:
+            raise UserError(
+                f"--voxel-size is for a 3D stack; {label} is a 2D image (give --pixel-size)"
+            )
+        if element is not None and element not in TRIANGLES:
+            raise UserError(
+                f"--abaqus-element {element} is a tetrahedron; {label} is a 2D image: use one "
+                f"of {', '.join(TRIANGLES)}"
+            )
+        return False
+    if element is not None and element not in TETRAHEDRA:
+        raise UserError(
+            f"--abaqus-element {element} is a triangle; {label} is a 3D stack: use one of "
+            f"{', '.join(TETRAHEDRA)}"
+        )
+    if args.output and Path(args.output).suffix.lower() == ".mesh":
+        raise UserError(
+            f"-o {args.output}: volumes are not written as Medit .mesh files; use .msh, .inp, "
+            ".xdmf or .vtu"
+        )
+    if args.overlay is not None:
+        raise UserError(
+            f"--overlay draws a 2D image; {label} is a 3D stack: open the mesh in ParaView or "
+            "in the napari plugin"
+        )
+    if getattr(args, "periodic", False):
+        raise UserError(f"--periodic is for a 2D image; {label} is a 3D stack")
+    if args.pixel_size != 1.0:
+        raise UserError(
+            f"{label} is a 3D stack: give its voxel size as --voxel-size DZ,DY,DX, not --pixel-size"
+        )
+    return True
 
 
 def _read_input(args, image_path: Path | None):
@@ -197,7 +250,9 @@ def _read_input(args, image_path: Path | None):
     if image_path is not None:
         from ..io.images import read_image
 
-        array, grey = read_image(args.image, args.threshold, labels=args.labels, keep_pixels=True)
+        array, grey = read_image(
+            args.image, args.threshold, labels=args.labels, keep_pixels=True, volume=True
+        )
         return array, grey, args.image, args.labels
     from ..samples import LABEL_SAMPLES, SAMPLES, load_sample
 
@@ -220,7 +275,11 @@ def _write_files(args, result, array, grey, as_label_image, pixel_size, phase_na
             write_mesh(
                 args.output,
                 result.mesh,
-                pixel_size=pixel_size,
+                **(
+                    {"voxel_size": args.voxel_size}
+                    if array.ndim == 3
+                    else {"pixel_size": pixel_size}
+                ),
                 phase_names=phase_names,
                 gmsh_version=args.gmsh_version,
                 abaqus_element=args.abaqus_element,
@@ -250,16 +309,26 @@ def _print_result(label: str, array, result) -> None:
     from .._pipeline import STAGES
 
     rep = result.report
-    H, W = array.shape
-    print(f"{label}: {H} x {W} px")
+    m = result.mesh
+    if array.ndim == 3:
+        from .._volume import VOLUME_STAGES
+
+        P, H, W = array.shape
+        print(f"{label}: {P} x {H} x {W} voxels")
+        stages = VOLUME_STAGES
+    else:
+        H, W = array.shape
+        print(f"{label}: {H} x {W} px")
+        stages = STAGES
     if rep is not None:
         print(rep.summary())
+    elif array.ndim == 3:
+        print(f"{m.n_tetrahedra} tetrahedra, {m.n_points} points; report skipped (--no-report)")
     else:
-        m = result.mesh
         print(f"{m.n_triangles} triangles, {m.n_points} points; report skipped (--no-report)")
         if m.periodic_pairs is not None:
             print(f"periodic: {len(m.periodic_pairs)} side vertex pairs (not checked)")
-    times = ", ".join(f"{k} {result.timings[k]:.2f}s" for k in STAGES if k in result.timings)
+    times = ", ".join(f"{k} {result.timings[k]:.2f}s" for k in stages if k in result.timings)
     print(f"time: {result.timings['total']:.2f} s ({times})")
 
 
@@ -273,7 +342,9 @@ def _say_written(say, args, written, destinations, default_output: bool) -> None
             "--overlay": " (overlay)",
         }.get(opt, "")
         if opt.startswith("-o ("):
-            note = f" (the HDF5 data of {args.output}: keep the two files together)"
+            what_file = "facets (the face or edge sets)" if "_facets" in p.name else "cells"
+            data = "HDF5 data" if p.suffix == ".h5" else "XDMF"
+            note = f" (the {data} of the {what_file} of {args.output}: keep the files together)"
         elif opt == "-o" and default_output:
             note = " (no -o given: beside the image)"
         say(f"wrote {p}{note}")

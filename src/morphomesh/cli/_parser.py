@@ -4,6 +4,7 @@ every command, and their checks (each a `UserError` naming the option)."""
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 from ..errors import UserError
@@ -37,6 +38,8 @@ PARAM_HELP = {
     "tolerance": "largest distance of a boundary segment to the pixel boundary (0.75 to 1.5 px)",
     "k_max": "largest geodesic / Euclidean length ratio of a contour segment (>= 1)",
     "min_angle": "smallest triangle angle asked of the triangulator (degrees, 0 for none)",
+    "max_edge": "with --coarsen, the longest new edge in units of the interior spacing "
+    "(default 2; inf for no cap: fewer, larger triangles)",
     "max_depth": "skeleton end points deeper than this are not remarkable (px)",
     "avoid_factor": "interior points keep this times their spacing from the boundary",
     "connectivity": "2: X 8-connected and its complement 4-connected; 1: the opposite",
@@ -91,9 +94,7 @@ class Help(argparse.RawDescriptionHelpFormatter):
 
             return f"{text} ({', '.join(FORMATS)})"
         if action.dest == "abaqus_element":  # the types write_mesh knows
-            from ..io._abaqus import TRIANGLES
-
-            return f"{text}; one of {', '.join(TRIANGLES)} (default %(default)s)"
+            return text
         default = action.default
         if default not in (None, False, argparse.SUPPRESS) and "default" not in text:
             text += " (default %(default)s)"
@@ -149,19 +150,28 @@ def common_options(ap: argparse.ArgumentParser, periodic: bool = True) -> None:
         "--pixel-size", type=float, default=1.0, metavar="S", help="pixel size in your unit"
     )
     out.add_argument(
+        "--voxel-size",
+        default=None,
+        metavar="DZ,DY,DX",
+        help="for a 3D stack (meshed as a volume): the voxel size along planes, rows and "
+        "columns in your unit, e.g. 2,0.5,0.5; the volume is meshed in physical space",
+    )
+    out.add_argument(
         "--phase-names",
         default=None,
         metavar="NAMES",
         help="names in the file: 'A,B' for phases 0 and 1 of a binary image (default "
-        "complement,object), or VALUE=NAME,... for labels (default label_VALUE)",
+        "complement,object), or VALUE=NAME,... for labels, each once (default label_VALUE); "
+        "checked before meshing, for .inp as Abaqus names",
     )
     out.add_argument("--gmsh-version", default="2.2", choices=["2.2", "4.1"], help="for .msh")
     out.add_argument(
         "--abaqus-element",
-        default="CPS3",
+        default=None,
         metavar="TYPE",
-        help="triangle element type of .inp files: CPS3 plane stress, CPE3 plane strain, CAX3 "
-        "axisymmetric, S3/STRI3 shells",
+        help="element type of .inp files: triangles CPS3 plane stress (default), CPE3 plane "
+        "strain, CAX3 axisymmetric, S3/STRI3 shells; tetrahedra (a 3D stack) C3D4 (default), "
+        "DC3D4",
     )
     out.add_argument(
         "--no-report",
@@ -217,16 +227,38 @@ def mesh_params(args) -> dict:
 
 
 def check_writer_options(args) -> None:
-    from ..io._abaqus import TRIANGLES
+    from ..io._abaqus import TETRAHEDRA, TRIANGLES
 
-    if args.abaqus_element not in TRIANGLES:
+    known = TRIANGLES + TETRAHEDRA
+    if args.abaqus_element is not None and args.abaqus_element not in known:
         raise UserError(
-            f"--abaqus-element must be one of {', '.join(TRIANGLES)}, got {args.abaqus_element!r}"
+            f"--abaqus-element must be one of {', '.join(known)}, got {args.abaqus_element!r}"
         )
 
 
-def parse_phase_names(args) -> dict | None:
-    """``--phase-names a,b`` (binary: Xᶜ, X) or ``VALUE=NAME,...`` (labels)."""
+def parse_voxel_size(text: str | None) -> tuple[float, float, float] | None:
+    """``--voxel-size``: DZ,DY,DX (or one number for cubic voxels) as three positive finite
+    floats, None when not given."""
+    if text is None:
+        return None
+    parts = [t.strip() for t in str(text).split(",")]
+    try:
+        values = [float(t) for t in parts]
+    except ValueError:
+        raise UserError(f"--voxel-size must be DZ,DY,DX (numbers), got {text!r}") from None
+    if len(values) == 1:
+        values *= 3
+    if len(values) != 3:
+        raise UserError(f"--voxel-size must be three numbers DZ,DY,DX, got {len(values)}: {text!r}")
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise UserError(f"--voxel-size must be positive and finite, got {text!r}")
+    return tuple(values)
+
+
+def parse_phase_names(args, suffix: str | None = None) -> dict | None:
+    """``--phase-names a,b`` (binary: Xᶜ, X) or ``VALUE=NAME,...`` (labels), checked now: each
+    label once, the names distinct words, and names the format of `suffix` (the mesh file's)
+    can hold (Abaqus: identifiers)."""
     if args.phase_names is None:
         return None
     items = [n.strip() for n in args.phase_names.split(",")]
@@ -235,9 +267,15 @@ def parse_phase_names(args) -> dict | None:
         for n in items:
             k, v = n.split("=", 1)
             try:
-                out[int(k)] = v.strip()
+                value = int(k)
             except ValueError:
                 raise UserError(f"--phase-names: {k!r} is not a label value") from None
+            if value in out:
+                raise UserError(
+                    f"--phase-names: label {value} is named twice ({out[value]!r} and "
+                    f"{v.strip()!r}); give each label one name"
+                )
+            out[value] = v.strip()
     elif len(items) != 2:
         raise UserError(
             f"--phase-names takes two names (binary) or VALUE=NAME pairs, got {args.phase_names!r}"
@@ -249,4 +287,11 @@ def parse_phase_names(args) -> dict | None:
             raise UserError(f"--phase-names: {v!r} must be a non-empty word with no spaces")
     if len(set(out.values())) != len(out):
         raise UserError(f"--phase-names: the names must differ, got {args.phase_names!r}")
+    if suffix is not None and suffix.lower() == ".inp":
+        from ..io._abaqus import check_abaqus_phase_names
+
+        try:
+            check_abaqus_phase_names(out)
+        except ValueError as exc:
+            raise UserError(f"--phase-names for {suffix}: {exc}") from None
     return out
