@@ -179,6 +179,7 @@ def test_mesh_widget_runs_off_the_gui_thread(viewer_with_sample, qtbot):
         assert type(lyr).__name__ == kind
         _check_meta(lyr, layer)
     assert "Hausdorff" in widget._report.value and "topology kept" in widget._report.value
+    assert widget._report_box.expanded  # the report's section opens when a run ends
     assert widget._progress.value == 100
     assert set(stages) <= set(morphomesh.STAGES) and len(stages) >= 1
     n_layers = len(viewer.layers)
@@ -375,3 +376,111 @@ def test_the_stage_chain_meshes_periodic_layers_as_the_pipeline_does():
     assert np.array_equal(mesh.triangles, res.mesh.triangles)
     assert np.array_equal(mesh.periodic_pairs, res.mesh.periodic_pairs)
     assert morphomesh.fidelity_report(mesh, m).ok
+
+
+def test_a_3d_labels_layer_is_meshed_as_a_volume(make_napari_viewer, qtbot, tmp_path):
+    """A stack in a Labels layer: Mesh segmentation meshes it as a volume in a worker thread,
+    the layer's scale as the voxel size; the interfaces (Surface) and interior points come over
+    the stack in 3D, the mesh layer saves as a volume file."""
+    pytest.importorskip("tetgen")
+    viewer = make_napari_viewer()
+    v = np.zeros((10, 14, 14), np.int32)
+    v[2:8, 3:11, 3:11] = 1
+    v[4:6, 5:9, 5:9] = 2
+    layer = viewer.add_labels(v, name="stack", scale=(2.0, 1.0, 1.0))
+    dock, widget = viewer.window.add_plugin_dock_widget("morphomesh", "Mesh segmentation")
+    widget._layer.value = layer
+    assert widget.run() is not None
+    qtbot.waitUntil(lambda: not widget.running, timeout=300_000)
+    res = widget.result
+    assert isinstance(res.mesh, morphomesh.VolumeMesh), widget._report.value
+    assert res.report.ok and res.mesh.voxel_size == (2.0, 1.0, 1.0)
+    assert set(np.unique(res.mesh.phase)) == {0, 1, 2}
+    surf = viewer.layers["stack mesh"]
+    assert surf.data[0].shape[1] == 3 and tuple(surf.scale) == (2.0, 1.0, 1.0)
+    assert len(surf.data[1]) == int((res.mesh.face_kind == 0).sum())
+    assert viewer.dims.ndisplay == 3
+    assert "tetrahedra" in widget._report.value
+    # the layer's own colours: a triangle between 1 and 2 takes label 2's
+    t = int(np.flatnonzero(surf.data[2] == 2)[0])
+    assert np.allclose(surf.vertex_colors[t], layer.get_color(2))
+    out = tmp_path / "v.msh"
+    assert surf.save(str(out), plugin="morphomesh")
+    back = morphomesh.read_mesh(out, voxel_size=(2.0, 1.0, 1.0))
+    assert back.n_tetrahedra == res.mesh.n_tetrahedra
+    # the stage widgets stay 2D, and say where a stack goes
+    with pytest.raises(ValueError, match="Mesh segmentation"):
+        w.contour_widget()(layer)
+
+
+def _settle(qtbot):
+    """Let Qt lay the window out (the docks' sizes, the canvas's)."""
+    from qtpy.QtWidgets import QApplication
+
+    for _ in range(3):
+        QApplication.processEvents()
+        qtbot.wait(20)
+
+
+def test_the_window_keeps_its_canvas(make_napari_viewer, qtbot):
+    """Issue 22 §5: the docks scroll and fold. In a 1280x800 window the Mesh segmentation dock
+    asks for at most 450 px of height (651 px before), its content folded shows whole in that
+    much, and the canvas keeps at least 40 % of the window (a long layer name does not widen
+    the dock); opening a section scrolls the dock, it does not grow the window. Opening the
+    stage docks one after another grows the window neither wider nor taller (1280x1687
+    before)."""
+    long_name = "a segmentation with a long name, as layers have"
+    viewer = make_napari_viewer(show=True)
+    viewer.add_labels(np.zeros((60, 60), np.uint8), name=long_name)
+    window = viewer.window._qt_window
+    window.resize(1280, 800)
+    _settle(qtbot)
+    dock, widget = viewer.window.add_plugin_dock_widget("morphomesh", "Mesh segmentation")
+    _settle(qtbot)
+    canvas = viewer.window._qt_viewer.canvas.native
+
+    def fits():
+        assert (window.width(), window.height()) == (1280, 800)
+        assert dock.minimumSizeHint().height() <= 450
+        assert canvas.width() * canvas.height() >= 0.4 * 1280 * 800, canvas.size()
+
+    fits()
+    assert dock.widget() is widget.root_native_widget  # the scroll area is docked
+    assert widget.inner.minimumSizeHint().height() <= 450  # folded, no scrolling needed
+    seed = widget._params["seed"].native
+    assert not widget._advanced.expanded and not seed.isVisible()
+    assert not widget._report_box.expanded
+    widget._advanced.header.native.click()
+    widget._report_box.header.native.click()
+    _settle(qtbot)
+    assert widget._advanced.expanded and widget._report_box.expanded and seed.isVisible()
+    assert widget.inner.minimumSizeHint().height() > 450  # now it scrolls
+    fits()
+    assert widget.inner.minimumSizeHint().width() <= dock.widget().viewport().width()
+    widget._advanced.header.native.click()
+    assert not widget._advanced.expanded and not seed.isVisible()
+
+    viewer = make_napari_viewer(show=True)
+    viewer.add_labels(np.zeros((60, 60), np.uint8), name=long_name)
+    window = viewer.window._qt_window
+    window.resize(1280, 800)
+    _settle(qtbot)
+    for name in WIDGETS[1:]:
+        dock, stage = viewer.window.add_plugin_dock_widget("morphomesh", name)
+        _settle(qtbot)
+        assert dock.widget() is stage.root_native_widget, name
+        assert (window.width(), window.height()) == (1280, 800), name
+
+
+def test_the_mesh_dock_loads_the_kernels_beside_the_session(make_napari_viewer):
+    """Opening Mesh segmentation loads the compiled kernels in a thread (a session is long), so
+    small images get them too; nothing to wait for in the GUI thread."""
+    pytest.importorskip("numba")
+    from morphomesh import _kernels
+
+    viewer = make_napari_viewer()
+    widget = w.MeshWidget(viewer)
+    if widget._kernel_loader is not None:  # None: loaded already in this process
+        assert widget._kernel_loader.daemon
+        widget._kernel_loader.join(300)
+    assert _kernels._TRIED and _kernels.kernels(work=10) is not None

@@ -18,6 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .._mesh import VolumeMesh
 from .._skeleton import KIND_NAMES, RemarkablePoints
 from .._validate import as_labels, as_mask
 
@@ -39,7 +40,7 @@ def layer_meta(layer) -> dict:
     return {"scale": scale, "translate": translate}
 
 
-def mask_from_layer(layer, *, threshold: float | None = None) -> np.ndarray:
+def mask_from_layer(layer, *, threshold: float | None = None, volume: bool = False) -> np.ndarray:
     """X from a Labels layer (label > 0) or an Image layer (binary, or grey with a threshold).
 
     Parameters
@@ -60,26 +61,40 @@ def mask_from_layer(layer, *, threshold: float | None = None) -> np.ndarray:
             "or an Image layer with a threshold"
         )
     data = np.asarray(layer.data)
-    if data.ndim != 2:
-        raise ValueError(
-            f"layer '{layer.name}' has {data.ndim} dimensions (shape {data.shape}); morphomesh "
-            "meshes 2D images: pick one plane first"
-        )
     if getattr(layer, "rgb", False):
         raise ValueError(f"layer '{layer.name}' is an RGB image: convert it to grey first")
+    if data.ndim != 2 and not (volume and data.ndim == 3):
+        hint = (
+            "morphomesh meshes 2D images and 3D volumes (Mesh segmentation)"
+            if volume
+            else "the stage widgets mesh 2D images: pick one plane, or mesh the stack as a "
+            "volume with Mesh segmentation"
+        )
+        raise ValueError(
+            f"layer '{layer.name}' has {data.ndim} dimensions (shape {data.shape}); {hint}"
+        )
+    ndim = data.ndim
     if kind == "Labels" or data.dtype == bool:  # told: a Labels layer's mask is label > 0
         return as_mask(
-            data, name=f"layer '{layer.name}'", threshold=0 if kind == "Labels" else None
+            data,
+            name=f"layer '{layer.name}'",
+            threshold=0 if kind == "Labels" else None,
+            ndim=ndim,
         )
     values = np.unique(data)
     if values.size <= 2 and np.all(np.isin(values, (0, 1))):
         return data > 0
     return as_mask(
-        data, name=f"layer '{layer.name}'", threshold="otsu" if threshold is None else threshold
+        data,
+        name=f"layer '{layer.name}'",
+        threshold="otsu" if threshold is None else threshold,
+        ndim=ndim,
     )
 
 
-def segmentation_from_layer(layer, *, mode: str = EACH_LABEL, threshold: float | None = None):
+def segmentation_from_layer(
+    layer, *, mode: str = EACH_LABEL, threshold: float | None = None, volume: bool = False
+):
     """The array to mesh and whether it is a label image.
 
     A Labels layer is labels: with `mode` ``"each label"`` (the default) every label is its own
@@ -94,9 +109,62 @@ def segmentation_from_layer(layer, *, mode: str = EACH_LABEL, threshold: float |
     if mode not in (EACH_LABEL, FOREGROUND):
         raise ValueError(f"mode must be {EACH_LABEL!r} or {FOREGROUND!r}, got {mode!r}")
     if type(layer).__name__ == "Labels" and mode == EACH_LABEL:
-        mask_from_layer(layer)  # the same checks (2D, kind) and messages
-        return as_labels(np.asarray(layer.data), name=f"layer '{layer.name}'"), True
-    return mask_from_layer(layer, threshold=threshold), False
+        mask_from_layer(layer, volume=volume)  # the same checks (2D, kind) and messages
+        data = np.asarray(layer.data)
+        return as_labels(data, name=f"layer '{layer.name}'", ndim=data.ndim), True
+    return mask_from_layer(layer, threshold=threshold, volume=volume), False
+
+
+def voxel_size_of(layer) -> tuple[float, float, float]:
+    """(dz, dy, dx): a 3D layer's scale, the size of its voxels in world units."""
+    return tuple(float(v) for v in np.asarray(layer.scale)[-3:])
+
+
+def volume_surface_tuple(mesh, base: str, meta: dict, colours=None):
+    """A `VolumeMesh`'s interfaces as a Surface layer (voxel coordinates (plane, row, col)):
+    each triangle in the colour of the label on its higher-value side, the values that label.
+    The `VolumeMesh` is in the metadata (``morphomesh_mesh``), for the writer."""
+    inner = np.flatnonzero(np.asarray(mesh.face_kind) == 0)
+    tri = mesh.faces[inner]
+    top = np.asarray(mesh.face_phase)[inner].max(axis=1)
+    T = len(tri)
+    verts = mesh.points[tri].reshape(-1, 3)
+    faces = np.arange(3 * T, dtype=np.int64).reshape(T, 3)
+    values = np.repeat(top.astype(np.float64), 3)
+    rgba = np.repeat(_value_colours(top, colours), 3, axis=0).reshape(-1, 4)
+    return (
+        (verts, faces, values),
+        _meta(
+            base,
+            "mesh",
+            meta,
+            vertex_colors=rgba,
+            wireframe={"visible": True, "color": "black", "width": 0.5},
+            opacity=0.9,
+            metadata={"morphomesh_mesh": mesh},
+        ),
+        "surface",
+    )
+
+
+def volume_tuples(result, base: str, layer, colours=None) -> list:
+    """The layers of a volume's mesh in the stack's world frame (its scale and translate): the
+    interfaces (`volume_surface_tuple`) and the interior points."""
+    meta = {
+        "scale": tuple(float(v) for v in np.asarray(layer.scale)[-3:]),
+        "translate": tuple(float(v) for v in np.asarray(layer.translate)[-3:]),
+    }
+    out = [volume_surface_tuple(result.mesh, base, meta, colours)]
+    interior = getattr(result.interior, "points", None)
+    if interior is not None and len(interior):
+        out.append(
+            (
+                np.asarray(interior, np.float64),
+                _meta(base, "interior points", meta, size=0.6, face_color="#2a9d8f"),
+                "points",
+            )
+        )
+    return out
 
 
 def label_colours(layer, values) -> np.ndarray:
@@ -269,7 +337,12 @@ def interior_tuple(interior, base: str, meta: dict, chain: dict | None = None):
 def _phase_colours(mesh, colours) -> np.ndarray:
     """(T, 4) RGBA per triangle: from `colours` (label value -> RGBA, e.g. a Labels layer's)
     or the binary phase colours, or a fixed cycle for many labels."""
-    values, idx = np.unique(mesh.phase, return_inverse=True)
+    return _value_colours(mesh.phase, colours)
+
+
+def _value_colours(labels, colours) -> np.ndarray:
+    """(K, 4) RGBA of each of the label values `labels` (see `_phase_colours`)."""
+    values, idx = np.unique(np.asarray(labels), return_inverse=True)
     idx = idx.ravel()
     if colours is not None:
         table = np.array([colours[int(v)] for v in values], dtype=float).reshape(-1, 4)
@@ -320,6 +393,9 @@ def mesh_from_layer_data(data, meta: dict):
             f"layer '{meta.get('name', '')}' is not a morphomesh mesh layer (it holds no phases "
             "or edge sets); mesh a segmentation first"
         )
+    if isinstance(mesh, VolumeMesh):  # the voxel size is the layer's scale (dz, dy, dx)
+        scale = np.asarray(meta.get("scale", (1.0, 1.0, 1.0)), dtype=float)[-3:]
+        return mesh, tuple(float(v) for v in scale)
     scale = np.asarray(meta.get("scale", (1.0, 1.0)), dtype=float)[-2:]
     if not np.isclose(scale[0], scale[1]):
         raise ValueError(f"the layer's pixels are not square (scale {tuple(scale)})")

@@ -79,10 +79,14 @@ def form_value(field: str, value):
     return bool(value) if field == "periodic" else value
 
 
-def read_layer(layer: Layer, otsu: bool, threshold: float, mode: str = cv.EACH_LABEL):
+def read_layer(
+    layer: Layer, otsu: bool, threshold: float, mode: str = cv.EACH_LABEL, volume: bool = False
+):
     if layer is None:
         raise ValueError("choose a segmentation layer (Labels) or an Image layer")
-    return cv.segmentation_from_layer(layer, mode=mode, threshold=None if otsu else threshold)
+    return cv.segmentation_from_layer(
+        layer, mode=mode, threshold=None if otsu else threshold, volume=volume
+    )
 
 
 def segmentation_info(layer: Layer, data, mode: str, otsu: bool, threshold: float) -> dict:

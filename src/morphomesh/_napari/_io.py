@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._mesh import VolumeMesh
 from ..io import FORMATS, read_mesh, write_mesh
 from . import _convert as cv
 
@@ -24,11 +25,15 @@ def read_mesh_layer(path):
     if isinstance(path, list | tuple):
         path = path[0]
     mesh = read_mesh(path)
+    if isinstance(mesh, VolumeMesh):  # in the file's units (voxel size 1 read back)
+        return [cv.volume_surface_tuple(mesh, Path(path).stem, {})]
     return [cv.mesh_surface_tuple(mesh, Path(path).stem, {})]
 
 
 def write_mesh_layer(path: str, data, meta: dict) -> list[str]:
     """npe2 writer for a morphomesh mesh layer: the format from the suffix, the pixel size
     from the layer's scale."""
-    mesh, pixel_size = cv.mesh_from_layer_data(data, meta)
-    return [str(write_mesh(path, mesh, pixel_size=pixel_size))]
+    mesh, size = cv.mesh_from_layer_data(data, meta)
+    if isinstance(mesh, VolumeMesh):
+        return [str(write_mesh(path, mesh, voxel_size=size))]
+    return [str(write_mesh(path, mesh, pixel_size=size))]

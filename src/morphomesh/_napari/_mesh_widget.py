@@ -5,6 +5,7 @@ run time.
 """
 
 import napari
+import numpy as np
 from magicgui.widgets import (
     CheckBox,
     ComboBox,
@@ -21,6 +22,7 @@ from napari.utils.notifications import show_error, show_info
 
 from .. import MeshParams, mesh_image_steps, mesh_labels_steps
 from . import _convert as cv
+from ._dock import Collapsible, ScrolledContainer, compact
 from ._forms import (
     CONNECTIVITY,
     MODES,
@@ -32,7 +34,7 @@ from ._forms import (
 )
 
 
-class MeshWidget(Container):
+class MeshWidget(ScrolledContainer):
     """The whole pipeline in one widget, run off the GUI thread with a progress bar per stage.
 
     Adds every stage's layer over the input and shows the fidelity report (Hausdorff
@@ -40,29 +42,31 @@ class MeshWidget(Container):
     notification naming the stage. The remarkable points, PSLG and interior points layers carry
     the chain metadata, so the stage widgets can take over from them (edit the interior points,
     triangulate again).
+
+    The dock scrolls and folds, so that the viewer keeps its canvas: the rarely changed
+    parameters (`ADVANCED_FIELDS`, the connectivity rule, the triangulator, coarsening, the
+    triangles as shapes) are under "advanced", closed; the report is in a section of its own,
+    opened when a run ends.
     """
 
+    #: The `MeshParams` fields shown at once; the others are under "advanced".
+    MAIN_FIELDS = ("spacing", "interior_spacing", "tolerance", "min_angle")
+    ADVANCED_FIELDS = ("thin_radius", "thin_factor", "smoothing", "seed", "max_edge")
+
     def __init__(self, napari_viewer: napari.viewer.Viewer):
-        super().__init__(labels=True)
+        super().__init__(labels=False)
         viewer = napari_viewer
         self._viewer = viewer
+        # a napari session lives long: the compiled kernels load beside it (in a thread, used
+        # once ready), so that every image, small ones included, gets them; same meshes
+        from .._kernels import load_kernels
+
+        self._kernel_loader = load_kernels(background=True)
         self.worker = None
         self.result = None
         self.running = False
         self._layer = create_widget(annotation=Layer, label="segmentation")
-        self._params = {
-            name: _form(name)
-            for name in (
-                "spacing",
-                "interior_spacing",
-                "thin_radius",
-                "thin_factor",
-                "tolerance",
-                "min_angle",
-                "smoothing",
-                "seed",
-            )
-        }
+        self._params = {name: _form(name) for name in self.MAIN_FIELDS + self.ADVANCED_FIELDS}
         self._connectivity = _form("connectivity")
         self._triangulator = _form("triangulator")
         self._periodic = _form("periodic")
@@ -82,24 +86,33 @@ class MeshWidget(Container):
         self._stage = Label(value="", label="stage")
         self._report = TextEdit(value="", label="report")
         self._report.native.setReadOnly(True)
-        self.extend(
+        self._report.native.setMinimumHeight(120)
+        compact([self._layer, self._mode, self._connectivity, self._triangulator])
+        self._advanced = Collapsible(
+            "advanced",
             [
-                self._layer,
-                *self._params.values(),
+                *(self._params[k] for k in self.ADVANCED_FIELDS),
                 self._connectivity,
                 self._triangulator,
-                self._periodic,
                 self._coarsen,
-                self._mode,
-                self._otsu,
-                self._threshold,
                 self._shapes,
-                self._button,
-                self._progress,
-                self._stage,
-                self._report,
+            ],
+            tooltip="the parameters rarely changed: thin zones, smoothing, seed, "
+            "connectivity, triangulator, coarsening, the triangles as shapes",
+        )
+        self._report_box = Collapsible(
+            "report", [self._report], labels=False, tooltip="the fidelity report of the last run"
+        )
+        self.extend(
+            [
+                _box([self._layer, self._mode, self._otsu, self._threshold]),
+                _box([*(self._params[k] for k in self.MAIN_FIELDS), self._periodic]),
+                self._advanced,
+                _box([self._button, self._progress, self._stage]),
+                self._report_box,
             ]
         )
+        self.fit_width()
         self._button.changed.connect(self.run)
         self._layer.changed.connect(self._on_layer)
         self._on_layer()
@@ -127,9 +140,14 @@ class MeshWidget(Container):
         layer = self._layer.value
         try:
             data, is_labels = read_layer(
-                layer, self._otsu.value, self._threshold.value, self._mode.value
+                layer, self._otsu.value, self._threshold.value, self._mode.value, volume=True
             )
             params = self.params()
+            extra = {}
+            if np.ndim(data) == 3:  # a stack: meshed as a volume, its voxels the layer's scale
+                if params.periodic:
+                    raise ValueError("periodic (RVE) is for 2D images, not for a 3D stack")
+                extra["voxel_size"] = cv.voxel_size_of(layer)
         except (ValueError, TypeError) as exc:
             self._fail(exc)
             return None
@@ -147,6 +165,7 @@ class MeshWidget(Container):
             mesh_labels_steps if is_labels else mesh_image_steps,
             data,
             params=params,
+            **extra,
             _connect={
                 "yielded": self._on_progress,
                 "returned": self._on_done,
@@ -163,6 +182,9 @@ class MeshWidget(Container):
 
     def _on_done(self, result):
         self.result = result
+        if result.labels.ndim == 3:
+            self._on_volume(result)
+            return
         replace_layers(
             self._viewer,
             cv.result_tuples(
@@ -177,19 +199,49 @@ class MeshWidget(Container):
         self._progress.value = 100
         self._stage.value = "done"
         self._report.value = result.report.summary()
+        self._report_box.expanded = True
         show_info(
             f"morphomesh: {result.mesh.n_triangles} triangles; "
             f"{'all checks pass' if result.report.ok else 'some checks FAILED'}"
         )
 
+    def _on_volume(self, result):
+        """A volume's mesh: its interfaces (Surface) and interior points over the stack, the
+        viewer in 3D."""
+        replace_layers(
+            self._viewer,
+            cv.volume_tuples(
+                result,
+                self._base,
+                self._layer_obj,
+                colours=layer_colours(self._layer_obj, result.mesh.phase),
+            ),
+        )
+        self._viewer.dims.ndisplay = 3
+        self._progress.value = 100
+        self._stage.value = "done"
+        rep = result.report
+        self._report.value = rep.summary() if rep is not None else ""
+        self._report_box.expanded = True
+        verdict = "" if rep is None else "; all checks pass" if rep.ok else "; some checks FAILED"
+        show_info(f"morphomesh: {result.mesh.n_tetrahedra} tetrahedra{verdict}")
+
     def _fail(self, exc):
         self._stage.value = "failed"
         self._report.value = f"{type(exc).__name__}: {exc}"
+        self._report_box.expanded = True
         show_error(f"morphomesh: {exc}")
 
     def _on_finished(self):
         self._button.enabled = True
         self.running = False
+
+
+def _box(widgets) -> Container:
+    """A labelled group of the dock's widgets, with no margins of its own."""
+    box = Container(labels=True, widgets=widgets)
+    box.margins = (0, 0, 0, 0)
+    return box
 
 
 def _form(name: str):

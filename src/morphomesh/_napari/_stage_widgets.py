@@ -27,7 +27,6 @@ from typing import NamedTuple
 
 import napari
 import numpy as np
-from magicgui import magic_factory
 from magicgui.widgets import Label
 from napari.layers import Layer, Points, Shapes
 from napari.qt.threading import GeneratorWorker, WorkerBase, create_worker
@@ -36,6 +35,7 @@ from napari.utils.notifications import show_error, show_info, show_warning
 from .._params import MeshParams
 from . import _chain
 from . import _convert as cv
+from ._dock import ScrolledFunctionGui
 from ._forms import (
     MODES,
     field_arg,
@@ -142,6 +142,7 @@ def _init_chained_stage(widget, inputs: tuple, stage: str) -> None:
     segmentation they were made from chosen when that layer is in the viewer."""
     _init_stage(widget)
     summary = Label(value="", name="upstream", label="upstream", gui_only=True)
+    summary.native.setWordWrap(True)  # a long summary does not widen the dock
     sources = [getattr(widget, name) for name in inputs]
     widget.insert(max(widget.index(s) for s in sources) + 1, summary)
 
@@ -204,10 +205,11 @@ class _Segmentation(NamedTuple):
 
 
 def _stage_widget(name: str, stage: str, button: str, summary: str, args, run, chained=None):
-    """A stage widget: the magicgui factory of a function named `name` of `args` (`Arg`s) and
-    the viewer. Called, it reads its layers on the GUI thread through ``run(**values)``, which
-    returns a `_chain` stage generator, and starts a worker that runs it with a progress bar
-    (`_worker`).
+    """A stage widget: the factory of the magicgui form (a `ScrolledFunctionGui`, which napari
+    docks with its scroll area; keyword arguments are magicgui's, or a parameter's options) of
+    a function named `name` of `args` (`Arg`s) and the viewer. Called, the form reads its
+    layers on the GUI thread through ``run(**values)``, which returns a `_chain` stage
+    generator, and starts a worker that runs it with a progress bar (`_worker`).
 
     With `chained` (the names of the inputs made by earlier stages) the arguments are as given;
     without, the widget is a segmentation stage: its first argument is the segmentation layer,
@@ -253,7 +255,20 @@ def _stage_widget(name: str, stage: str, button: str, summary: str, args, run, c
             _init_chained_stage(w, chained, stage)
 
     gui = {a.name: a.gui for a in args if a.gui}
-    return magic_factory(widget, call_button=button, widget_init=init, **gui)
+
+    def factory(**kwargs) -> ScrolledFunctionGui:
+        # docked with its scroll area, its combo boxes compact: opening the stage docks one
+        # after another grows the window neither wider nor taller
+        options = {k: dict(v) for k, v in gui.items()}
+        for k in [k for k in kwargs if k in signature.parameters]:
+            options[k] = {**options.get(k, {}), **kwargs.pop(k)}
+        made = ScrolledFunctionGui(widget, call_button=button, param_options=options, **kwargs)
+        init(made)
+        return made
+
+    factory.__name__ = factory.__qualname__ = name
+    factory.__doc__ = widget.__doc__
+    return factory
 
 
 def _docstring(summary: str, args) -> str:
