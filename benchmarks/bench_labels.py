@@ -255,6 +255,28 @@ def run_binary(name: str, mask: np.ndarray, repeat: int) -> dict:
     }
 
 
+def _cold_three_phase() -> float | None:
+    """The three-phase image meshed once in a new process under the default rule (no
+    `load_kernels`): the second call's time, after a first that pays the imports."""
+    import subprocess
+
+    code = (
+        "import sys, time; sys.path.insert(0, sys.argv[1])\n"
+        "import morphomesh; from bench_labels import three_phase\n"
+        "lab = three_phase(); morphomesh.mesh_labels(lab[:64, :64], report=False)\n"
+        "t = time.perf_counter(); morphomesh.mesh_labels(lab, report=False)\n"
+        "print(time.perf_counter() - t)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, os.path.dirname(os.path.abspath(__file__))],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    try:
+        return float(out.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        return None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs per image; the best is shown")
@@ -303,6 +325,15 @@ def main(argv=None) -> int:
             f"{r['total'] / b['time']:>6.2f}"
         )
     print("goals: triangle ratio <= 0.25, p5 >= 28 deg, time ratio <= 1.5")
+    cold = _cold_three_phase()
+    if cold is not None:
+        r = rows[0]
+        print(
+            f"cold (a new process, the default rule: numpy for an image under 2^21 px, no "
+            f"preload) {cold:.2f} s against in session (load_kernels) {r['total']:.2f} s: "
+            f"{cold / r['base']['time']:.2f}x and {r['total'] / r['base']['time']:.2f}x the "
+            "baseline"
+        )
     print(
         "baseline split: "
         + "; ".join(

@@ -13,7 +13,8 @@ the issue's yardstick for the point process ("default / PSLG-only" should be at 
 "coarsened /" is the same with `coarsen=True`), with
 the Steiner points each refinement adds (vertices beyond the PSLG's and the interior points).
 Both run as refined (the default) and coarsened (`coarsen=True`: the vertices the bound does
-not need removed). The images: the packaged samples and scikit-image's real photographs
+not need removed); a last table coarsens with no cap on the new edges (``max_edge=inf``). The
+images: the packaged samples and scikit-image's real photographs
 (coins, cell: Otsu), the horse silhouette and binary blobs.
 """
 
@@ -84,6 +85,17 @@ def main(argv=None) -> int:
                 "min": float(ang.min()),
                 "ok": rep.ok,
             }
+        # coarsened with no cap on the new edges (max_edge=inf)
+        q = morphomesh.MeshParams(
+            **{**p.to_dict(), "triangulator": "triangle", "coarsen": True, "max_edge": np.inf}
+        )
+        mesh = triangulation_stage(res.pslg, res.interior, q, lo)
+        rep = morphomesh.fidelity_report(mesh, res.labels if labelled else img)
+        row["triangle+c_inf"] = {
+            "triangles": mesh.n_triangles,
+            "p5": float(np.percentile(mesh.angles().min(1), 5)),
+            "ok": rep.ok,
+        }
         # CDT's own refinement, before its Steiner points are taken back (the default does that)
         raw = triangulate_pslg(
             res.pslg, res.interior, min_angle=p.min_angle, default_phase=lo,
@@ -137,6 +149,17 @@ def main(argv=None) -> int:
             f"{r['name']:>11} {r['pslg_vertices']:>7} {r['interior']:>8} {a['triangles']:>8} "
             f"{a['steiner']:>8} {c['triangles']:>9} {s['triangles']:>9} {s['steiner']:>8} "
             f"{a['triangles'] / s['triangles']:>9.3f} {c['triangles'] / s['triangles']:>11.3f}"
+        )
+    print()
+    print("Coarsened with no cap on the new edges (max_edge=inf) against the PSLG alone")
+    print(
+        f"{'image':>11} {'coarsened':>9} {'no cap':>8} {'p5':>5} {'ok':>3} {'no cap/PSLG-only':>17}"
+    )
+    for r in rows:
+        c, u, s = r["triangle+c"], r["triangle+c_inf"], r["pslg_only"]
+        print(
+            f"{r['name']:>11} {c['triangles']:>9} {u['triangles']:>8} {u['p5']:>5.1f} "
+            f"{str(u['ok'])[0]:>3} {u['triangles'] / s['triangles']:>17.3f}"
         )
     return 0
 

@@ -13,6 +13,7 @@ nav:
   - Getting started: getting-started.md
   - The method: method.md
   - Labelled images: labels.md
+  - Volumes: volumes.md
   - Parameters: parameters.md
   - Formats and solvers: formats.md
   - Representative volume elements: homogenization.md

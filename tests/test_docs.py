@@ -53,3 +53,17 @@ def test_periodic_figure_script_runs(tmp_path):
     png = tmp_path / "periodic.png"
     assert png.exists() and png.stat().st_size < 300_000
     assert "502 triangles" in out.stdout  # the figure's numbers, quoted on its page
+
+
+def test_volume_figure_script_runs(tmp_path):
+    pytest.importorskip("matplotlib")
+    pytest.importorskip("tetgen")
+    env = dict(os.environ, MORPHOMESH_FIGURES_OUT=str(tmp_path))
+    script = DOCS / "figures" / "make_volume_figure.py"
+    out = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=600
+    )
+    assert out.returncode == 0, out.stderr
+    png = tmp_path / "volume.png"
+    assert png.exists() and png.stat().st_size < 300_000
+    assert "report ok: True" in out.stdout
