@@ -78,7 +78,8 @@ def test_remarkable_points_are_vertices():
 
 def test_segments_respect_k_and_spacing():
     x = disc((80, 80), (40.2, 39.7), 30)
-    loops, g = _pslg(x, spacing=8, k_max=3)
+    # the chords as chosen, on the contour's corners (exact_areas moves them by <= 1/4 px)
+    loops, g = _pslg(x, spacing=8, k_max=3, exact_areas=False)
     v = g.vertices
     s = g.interface_segments
     L = np.hypot(*(v[s[:, 1]] - v[s[:, 0]]).T)

@@ -93,6 +93,12 @@ class MeshParams:
         itself makes) by default; larger gives fewer, larger triangles where the quality bound
         allows them, ``float("inf")`` no cap at all. The boundary, the angle bound and every
         fidelity figure are the same whatever its value.
+    exact_areas : bool
+        Move the interface vertices, each by at most a quarter of a pixel and within every
+        fidelity bound, so that each label's mesh area equals its pixel count (chords that cut
+        the corners of a staircase otherwise leave a label up to about 1 % short on 1-px lines,
+        a few per cent on small labels). On by default; off keeps every vertex on the
+        inter-pixel boundary's corners and edge midpoints. A periodic tile keeps its chords.
     """
 
     spacing: float = field(default=10.0, metadata=_spin(1.0, 1000.0, 0.5))
@@ -111,6 +117,7 @@ class MeshParams:
     periodic: bool = False
     coarsen: bool = False
     max_edge: float = field(default=2.0, metadata=_spin(0.5, 1000.0, 0.5))
+    exact_areas: bool = True
 
     def __post_init__(self):
         for name in (

@@ -518,6 +518,7 @@ def mesh_labels(
     periodic: bool = False,
     coarsen: bool = False,
     max_edge: float = 2.0,
+    exact_areas: bool = True,
     params: MeshParams | None = None,
     progress: Callable[[str, float], None] | None = None,
     report: bool = True,
@@ -592,6 +593,12 @@ def mesh_labels(
         itself makes) by default; larger gives fewer, larger triangles where the quality bound
         allows them, ``float("inf")`` no cap at all. The boundary, the angle bound and every
         fidelity figure are the same whatever its value.
+    exact_areas : bool
+        Move the interface vertices, each by at most a quarter of a pixel and within every
+        fidelity bound, so that each label's mesh area equals its pixel count (chords that cut
+        the corners of a staircase otherwise leave a label up to about 1 % short on 1-px lines,
+        a few per cent on small labels). On by default; off keeps every vertex on the
+        inter-pixel boundary's corners and edge midpoints. A periodic tile keeps its chords.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.
@@ -652,6 +659,7 @@ def mesh_image(
     periodic: bool = False,
     coarsen: bool = False,
     max_edge: float = 2.0,
+    exact_areas: bool = True,
     params: MeshParams | None = None,
     progress: Callable[[str, float], None] | None = None,
     report: bool = True,
@@ -724,6 +732,12 @@ def mesh_image(
         itself makes) by default; larger gives fewer, larger triangles where the quality bound
         allows them, ``float("inf")`` no cap at all. The boundary, the angle bound and every
         fidelity figure are the same whatever its value.
+    exact_areas : bool
+        Move the interface vertices, each by at most a quarter of a pixel and within every
+        fidelity bound, so that each label's mesh area equals its pixel count (chords that cut
+        the corners of a staircase otherwise leave a label up to about 1 % short on 1-px lines,
+        a few per cent on small labels). On by default; off keeps every vertex on the
+        inter-pixel boundary's corners and edge midpoints. A periodic tile keeps its chords.
     params : MeshParams, optional
         All parameters at once, as a base: a keyword above given a value other than its
         default overrides it. `MeshParams` documents each and holds the checks.

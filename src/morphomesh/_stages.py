@@ -84,7 +84,7 @@ def pslg_stage(graph, remarkable, thin: ThinZones, p: MeshParams, seams=None) ->
     """Stage 'pslg': the chains simplified, remarkable points fixed (article §2.6)."""
     return _build_pslg(
         graph, remarkable, thin.contour, float(p.spacing), float(p.thin_factor),
-        float(p.tolerance), float(p.k_max), None, 60, seams,
+        float(p.tolerance), float(p.k_max), None, 60, seams, bool(p.exact_areas),
     )  # fmt: skip
 
 

@@ -35,6 +35,8 @@ SUMMARY_FIELDS = (
     "labels",
     "topology_kept",
     "min_angle_p5",
+    "area_error_max",
+    "areas_exact",
     "seconds",
 )
 
@@ -182,6 +184,8 @@ def _mesh_one(
             labels=rep.n_labels,
             topology_kept=bool(rep.topology["match"]),
             min_angle_p5=round(rep.min_angle["p5"], 2),
+            area_error_max=round(rep.worst_area_error, 4),
+            areas_exact=not rep.areas_off,
         )
         if not rep.ok:
             row["error"] = "fidelity checks failed: " + ", ".join(

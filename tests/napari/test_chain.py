@@ -250,7 +250,7 @@ def test_deleted_remarkable_point_leaves_the_pslg(make_napari_viewer, qtbot):
     edited = pslg_of(viewer, "seg")
     assert not _has_vertex(edited, p)
     assert np.array_equal(edited.vertices, without(k).vertices)
-    assert len(edited.vertices) < len(ref.pslg.vertices)
+    # (the vertex count may stay: restoring the areas can split a chord the deletion lengthened)
     assert viewer.layers["seg PSLG"].metadata["morphomesh"]["edited"] == ["remarkable points"]
 
 

@@ -513,7 +513,7 @@ CHAIN_KEY = "morphomesh"
 #: The `MeshParams` fields each chained stage sets; the others come from its input layers.
 STAGE_FIELDS = {
     "remarkable points": ("connectivity", "max_depth", "periodic"),
-    "pslg": ("spacing", "thin_radius", "thin_factor", "tolerance", "k_max"),
+    "pslg": ("spacing", "thin_radius", "thin_factor", "tolerance", "k_max", "exact_areas"),
     "interior points": ("interior_spacing", "avoid_factor", "seed"),
     "triangulation": ("min_angle", "smoothing", "triangulator", "coarsen"),
 }

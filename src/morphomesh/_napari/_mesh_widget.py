@@ -71,6 +71,7 @@ class MeshWidget(ScrolledContainer):
         self._triangulator = _form("triangulator")
         self._periodic = _form("periodic")
         self._coarsen = _form("coarsen")
+        self._exact_areas = _form("exact_areas")
         self._mode = ComboBox(
             choices=MODES,
             value=cv.EACH_LABEL,
@@ -95,10 +96,11 @@ class MeshWidget(ScrolledContainer):
                 self._connectivity,
                 self._triangulator,
                 self._coarsen,
+                self._exact_areas,
                 self._shapes,
             ],
             tooltip="the parameters rarely changed: thin zones, smoothing, seed, "
-            "connectivity, triangulator, coarsening, the triangles as shapes",
+            "connectivity, triangulator, coarsening, exact areas, the triangles as shapes",
         )
         self._report_box = Collapsible(
             "report", [self._report], labels=False, tooltip="the fidelity report of the last run"
@@ -131,6 +133,7 @@ class MeshWidget(ScrolledContainer):
         values["triangulator"] = self._triangulator.value
         values["periodic"] = bool(self._periodic.value)
         values["coarsen"] = bool(self._coarsen.value)
+        values["exact_areas"] = bool(self._exact_areas.value)
         return MeshParams(**values)
 
     def run(self, *_):

@@ -35,6 +35,7 @@ from .._graph import BoundaryGraph
 from .._mesh import INTERFACE
 from .._skeleton import RemarkablePoints
 from .._validate import check_positive
+from ._areas import restore_areas
 from ._border import _assemble, _border_vertices, _on_rectangle
 from ._candidates import _MAX_SECTION, _dense_points  # noqa: F401  (_MAX_SECTION: the tests)
 from ._checks import (
@@ -144,6 +145,7 @@ def build_pslg(
     border_spacing: float | None = None,
     max_repairs: int = 60,
     seams: tuple | None = None,
+    exact_areas: bool = True,
 ) -> PSLG:
     """Build the PSLG of the interface between X and Xᶜ and of the image rectangle.
 
@@ -180,6 +182,12 @@ def build_pslg(
         Lines (row and column coordinates of pixel corners) that no segment may cross: the
         chains meet them only at vertices. `periodic_pslg` uses it to cut a periodic tile out
         of the graph of its wrapped image.
+    exact_areas : bool
+        Move the free interface vertices (not junctions, remarkable points or points on the
+        rectangle) by at most 1/4 px, within every bound above, and shorten chords where that
+        is not enough, so that each label's polygon area is its pixel count n within
+        0.001·n + 0.5 px² (see `_areas`; not with `seams`). ``stats['areas']`` says what it
+        did.
 
     Returns
     -------
@@ -193,7 +201,9 @@ def build_pslg(
     """
     lam, f, tol, k_max = _checked(spacing, thin_factor, tolerance, k_max)
     bsp = None if border_spacing is None else check_positive(border_spacing, "border_spacing")
-    return _build_pslg(graph, remarkable, thin_contour, lam, f, tol, k_max, bsp, max_repairs, seams)
+    return _build_pslg(
+        graph, remarkable, thin_contour, lam, f, tol, k_max, bsp, max_repairs, seams, exact_areas
+    )
 
 
 def _checked(spacing, thin_factor, tolerance, k_max) -> tuple[float, float, float, float]:
@@ -212,7 +222,8 @@ def _checked(spacing, thin_factor, tolerance, k_max) -> tuple[float, float, floa
 
 
 def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: float, k_max: float,
-                border_spacing: float | None, max_repairs: int, seams) -> PSLG:  # fmt: skip
+                border_spacing: float | None, max_repairs: int, seams,
+                exact_areas: bool = True) -> PSLG:  # fmt: skip
     """`build_pslg` on checked arguments (floats; the pipeline checks them once, in
     `MeshParams`): the candidates, their valid chords, the border's points, then the chords
     chosen and checked (`_chosen_chords`)."""
@@ -238,7 +249,31 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
         valid = np.zeros((0, 2), bool)
     border = _border_vertices(shape, ends, bsp)
     kept, i, j, assembled = _chosen_chords(d, valid, graph, tol, border, shape, max_repairs, stats)
+    if exact_areas and seams is None and len(i):
+        T = valid.shape[1]
+        for _ in range(_AREA_ROUNDS):
+            moved, off = restore_areas(d, i, j, assembled, graph, tol, stats)
+            # a label the moves could not bring to its pixel count gets shorter chords (more
+            # vertices, each with more room), chosen and checked as before
+            split = off & (j - i >= 2)
+            if not split.any():
+                break
+            cnt = j[split] - i[split]
+            first = np.repeat(np.cumsum(cnt) - cnt, cnt)
+            rows = np.repeat(i[split], cnt) + np.arange(cnt.sum()) - first
+            half = np.repeat(np.maximum(cnt // 2, 1), cnt)
+            valid[rows] &= np.arange(T)[None, :] <= half[:, None]
+            kept, i, j, assembled = _chosen_chords(
+                d, valid, graph, tol, border, shape, max_repairs, stats
+            )
+        else:
+            moved, off = restore_areas(d, i, j, assembled, graph, tol, stats)
+        assembled = moved
     return _pslg_of(graph, d, kept, i, assembled, shape, stats)
+
+
+#: Rounds of shorter chords for the labels whose area the moves alone cannot make exact.
+_AREA_ROUNDS = 4
 
 
 def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, stats):

@@ -199,6 +199,14 @@ def common_options(ap: argparse.ArgumentParser, periodic: bool = True) -> None:
         "fewer triangles with Triangle, 1-6 %% with CDT; the boundary the same set of points; "
         "slower)",
     )
+    par.add_argument(
+        "--no-exact-areas",
+        dest="exact_areas",
+        action="store_false",
+        help="keep every boundary vertex on a pixel corner or edge midpoint (by default the "
+        "interface vertices move by at most 1/4 px so that each label's mesh area equals its "
+        "pixel count)",
+    )
     other = ap.add_argument_group("other")
     other.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     other.add_argument("-v", "--verbose", action="store_true", help="print the time of every step")
@@ -212,6 +220,8 @@ def mesh_params(args) -> dict:
         params["periodic"] = True
     if getattr(args, "coarsen", False):
         params["coarsen"] = True
+    if getattr(args, "exact_areas", True) is False:
+        params["exact_areas"] = False
     from .._pipeline import MeshParams
 
     try:

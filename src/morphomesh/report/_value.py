@@ -42,6 +42,17 @@ class FidelityReport:
         """All the checks pass (Hausdorff, topology, conformity, pixel agreement)."""
         return all(self.checks.values())
 
+    @property
+    def areas_off(self) -> list:
+        """The labels whose mesh area differs from their pixel count n by more than
+        0.001·n + 0.5 px² (what ``exact_areas`` keeps; `area` holds every label's figures)."""
+        return [k for k, a in self.area.items() if abs(a["mesh"] - a["pixels"]) > _area_bound(a)]
+
+    @property
+    def worst_area_error(self) -> float:
+        """The largest |mesh area − pixel count| over the labels, in px²."""
+        return max((abs(a["mesh"] - a["pixels"]) for a in self.area.values()), default=0.0)
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d["ok"] = self.ok
@@ -102,6 +113,7 @@ class FidelityReport:
                 f"adjacency {'kept' if a['match'] else 'CHANGED'} ({a['image_pairs']} pairs); "
                 f"junctions {j['image']} (mesh {j['mesh']}, within {j['max_distance']:.2f} px)"
             )
+        lines.append(self._area_line())
         lines += [
             f"conformity {'exact' if self.conformity['ok'] else 'BROKEN'}"
             + (
@@ -120,6 +132,28 @@ class FidelityReport:
             ),
         ]
         return "\n".join(lines)
+
+    def _area_line(self) -> str:
+        """The summary's line on the labels' areas against their pixel counts."""
+        if not self.area:
+            return "areas: no label"
+        k = max(self.area, key=lambda k: abs(self.area[k]["mesh"] - self.area[k]["pixels"]))
+        a = self.area[k]
+        worst = (
+            f"label {k}: {a['mesh']:.2f} against {a['pixels']} px², "
+            f"{100 * a['relative_error']:+.3f} %"
+        )
+        off = self.areas_off
+        if not off:
+            return f"areas: every label within 0.001·n + 0.5 px² of its n pixels (worst {worst})"
+        return (
+            f"areas: {len(off)} labels off their pixel count by more than 0.001·n + 0.5 px² "
+            f"(worst {worst})"
+        )
+
+
+def _area_bound(a: dict) -> float:
+    return 0.001 * a["pixels"] + 0.5
 
 
 def _below_bound(m: dict) -> str:
