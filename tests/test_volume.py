@@ -493,3 +493,59 @@ def test_batch_meshes_stacks_as_volumes(tmp_path):
         batch_mesh([str(tmp_path / "a.tif")], out, voxel_size=(1, 1, 1))
     with pytest.raises(ValueError, match="Medit"):
         batch_mesh([str(tmp_path / "a.tif")], out, suffix=".mesh", volumes=True)
+
+
+def test_voxel_size_from_the_tiff_metadata(tmp_path):
+    """A stack given no --voxel-size takes its OME or ImageJ voxel size (and says so); the
+    option overrides it; a TIFF without one, a PNG, a damaged size: cubes of side 1."""
+    import json
+    import sys
+
+    import tifffile
+
+    from morphomesh.batch import batch_mesh
+    from morphomesh.io.images import read_voxel_size
+
+    v = np.zeros((6, 10, 12), np.uint8)
+    v[1:5, 3:7, 4:9] = 1
+    tifffile.imwrite(tmp_path / "ij.tif", v, imagej=True, resolution=(2.0, 4.0),
+                     metadata={"spacing": 3.0, "unit": "um", "axes": "ZYX"})  # fmt: skip
+    tifffile.imwrite(tmp_path / "ome.tif", v, ome=True,
+                     metadata={"axes": "ZYX", "PhysicalSizeX": 0.5, "PhysicalSizeY": 0.25,
+                               "PhysicalSizeZ": 2.0, "PhysicalSizeXUnit": "µm"})  # fmt: skip
+    tifffile.imwrite(tmp_path / "plain.tif", v, photometric="minisblack")
+    tifffile.imwrite(tmp_path / "zero.tif", v, ome=True,
+                     metadata={"axes": "ZYX", "PhysicalSizeX": 0.0})  # fmt: skip
+    assert read_voxel_size(tmp_path / "ij.tif") == ((3.0, 0.25, 0.5), "um", "ImageJ")
+    assert read_voxel_size(tmp_path / "ome.tif") == ((2.0, 0.25, 0.5), "µm", "OME")
+    assert read_voxel_size(tmp_path / "plain.tif") is None
+    assert read_voxel_size(tmp_path / "zero.tif") is None  # not a voxel size
+
+    def run(*args):
+        return subprocess.run(
+            [sys.executable, "-m", "morphomesh", "-q", *args],
+            capture_output=True, text=True, timeout=600, cwd=tmp_path,
+        )  # fmt: skip
+
+    def extent(path):  # of the points as written, (x, y, z)
+        import meshio
+
+        pts = meshio.read(tmp_path / path).points
+        return tuple(float(v) for v in np.round(pts.max(0) - pts.min(0), 6))
+
+    out = run("ome.tif", "--labels", "-o", "ome.vtu", "--report", "r.json")
+    assert out.returncode == 0, out.stderr
+    assert "voxel size from the TIFF's OME metadata: 2,0.25,0.5 µm" in out.stdout
+    assert json.loads((tmp_path / "r.json").read_text())["ok"]
+    # the physical box: 12 x 0.5 by 10 x 0.25 by 6 x 2, in the file's (x, y, z)
+    assert extent("ome.vtu") == (6.0, 2.5, 12.0)
+    out = run("ij.tif", "--labels", "-o", "ij.vtu", "--voxel-size", "1,1,1")
+    assert out.returncode == 0 and "metadata" not in out.stdout  # the option wins
+    assert extent("ij.vtu") == (12.0, 10.0, 6.0)
+    out = run("plain.tif", "--labels", "-o", "plain.vtu")
+    assert out.returncode == 0 and "metadata" not in out.stdout
+    assert extent("plain.vtu") == (12.0, 10.0, 6.0)
+    rows = batch_mesh([str(tmp_path / "ij.tif"), str(tmp_path / "plain.tif")], tmp_path / "b",
+                      suffix=".vtu", labels=True, workers=1, volumes=True)  # fmt: skip
+    assert [r["voxel_size"] for r in rows] == ["3,0.25,0.5", "1,1,1"], rows
+    assert extent("b/ij.vtu") == (6.0, 2.5, 18.0)

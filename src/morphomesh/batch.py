@@ -40,10 +40,14 @@ SUMMARY_FIELDS = (
     "seconds",
 )
 
+#: `voxel_size` of a volume batch given none: each stack's TIFF metadata says (OME, ImageJ).
+FROM_FILE = "from file"
+
 #: The columns of ``summary.csv`` for stacks meshed as volumes (``volumes=True``).
 VOLUME_SUMMARY_FIELDS = (
     "name",
     "source",
+    "voxel_size",
     "ok",
     "error",
     "mesh",
@@ -203,6 +207,12 @@ def _mesh_volume(item, vol, outdir, suffix, labels, voxel_size, phase_names, par
     from ._pipeline import mesh_image, mesh_labels
     from .io import atomic_group
 
+    if voxel_size == FROM_FILE:  # the stack's own metadata, else cubes of side 1
+        from .io.images import read_voxel_size
+
+        found = read_voxel_size(item.path)
+        voxel_size = found[0] if found is not None else (1.0, 1.0, 1.0)
+    row["voxel_size"] = ",".join(f"{v:g}" for v in voxel_size)
     res = (mesh_labels if labels else mesh_image)(
         vol, report=report, voxel_size=voxel_size, **params
     )
@@ -287,7 +297,9 @@ def batch_mesh(
         Mesh each 3D TIFF stack as one volume (tetrahedra) instead of plane by plane; the
         summary then has the volume report's columns (`VOLUME_SUMMARY_FIELDS`).
     voxel_size : (3,) tuple of float, optional
-        (dz, dy, dx) of the stacks, with `volumes` (default 1, 1, 1).
+        (dz, dy, dx) of the stacks, with `volumes`; by default each stack's own, from its TIFF
+        metadata (OME ``PhysicalSize*``, or ImageJ's ``spacing`` and resolution), else 1, 1, 1
+        (the summary's ``voxel_size`` column says which).
     **params
         `MeshParams` fields.
 
@@ -313,7 +325,7 @@ def batch_mesh(
     if volumes:
         from ._volume._pipeline import check_voxel_size
 
-        voxel_size = check_voxel_size(voxel_size)
+        voxel_size = FROM_FILE if voxel_size is None else check_voxel_size(voxel_size)
         if suffix == ".mesh":
             raise ValueError("volumes are not written as Medit .mesh files; use .msh, .inp, "
                              ".xdmf or .vtu")  # fmt: skip

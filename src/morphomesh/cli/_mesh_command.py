@@ -157,6 +157,8 @@ def run_mesh(args) -> int:
     array, grey, label, as_label_image = _read_input(args, image_path)
     steps["read"] = time.perf_counter() - t
     volume = _check_dimension(args, array, label)
+    if volume and args.voxel_size is None and image_path is not None:
+        _voxel_size_from_file(args, image_path)
     progress = None if args.quiet else progress_bar(sys.stderr)
     mesh = mesh_labels if as_label_image else mesh_image
     if volume:
@@ -202,6 +204,22 @@ def _check_arguments(args) -> tuple[float, dict | None]:
     check_writer_options(args)
     suffix = Path(args.output).suffix if args.output else ".msh"  # default: IMAGE.msh
     return pixel_size, parse_phase_names(args, suffix)
+
+
+def _voxel_size_from_file(args, image_path: Path) -> None:
+    """A stack given no --voxel-size takes the one its TIFF metadata gives (OME or ImageJ), and
+    says so; with none, the voxels are cubes of side 1."""
+    from ..io.images import read_voxel_size
+
+    found = read_voxel_size(image_path)
+    if found is None:
+        return
+    size, unit, source = found
+    args.voxel_size = size
+    print(
+        f"voxel size from the TIFF's {source} metadata: {','.join(f'{v:g}' for v in size)} "
+        f"{unit} (dz,dy,dx; --voxel-size overrides it)"
+    )
 
 
 def _check_dimension(args, array, label: str) -> bool:

@@ -154,7 +154,8 @@ def common_options(ap: argparse.ArgumentParser, periodic: bool = True) -> None:
         default=None,
         metavar="DZ,DY,DX",
         help="for a 3D stack (meshed as a volume): the voxel size along planes, rows and "
-        "columns in your unit, e.g. 2,0.5,0.5; the volume is meshed in physical space",
+        "columns in your unit, e.g. 2,0.5,0.5; the volume is meshed in physical space "
+        "(default: what the TIFF's OME or ImageJ metadata says, else 1,1,1)",
     )
     out.add_argument(
         "--phase-names",

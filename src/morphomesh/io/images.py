@@ -9,10 +9,95 @@ from pathlib import Path
 
 from ..errors import UserError
 
-__all__ = ["image_to_mask", "read_image", "read_pixels", "volume_to_mask"]
+__all__ = ["image_to_mask", "read_image", "read_pixels", "read_voxel_size", "volume_to_mask"]
 
 
 _TIFF_MAGIC = (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
+
+
+def read_voxel_size(path) -> tuple[tuple[float, float, float], str, str] | None:
+    """The voxel size a TIFF stack's metadata gives: ``((dz, dy, dx), unit, source)``, or None
+    when the file is not a TIFF or says nothing (then the caller's default, 1, 1, 1, holds).
+
+    Read from the OME-XML ``Pixels`` element (``PhysicalSizeZ/Y/X`` and ``PhysicalSizeXUnit``)
+    when there is one, else from ImageJ's metadata (``spacing`` for dz, the ``XResolution`` and
+    ``YResolution`` tags, pixels per unit, for dx and dy, and ``unit``). A size that is missing
+    is 1; one that is not a positive finite number makes the whole answer None (a damaged
+    header is not a voxel size).
+    """
+    import math
+
+    p = Path(path)
+    try:
+        with open(p, "rb") as f:
+            if f.read(4) not in _TIFF_MAGIC:
+                return None
+    except OSError:
+        return None
+    import tifffile
+
+    log = logging.getLogger("tifffile")
+    quiet, log.disabled = log.disabled, True
+    try:
+        with tifffile.TiffFile(p) as tf:
+            found = _ome_size(tf.ome_metadata) if tf.is_ome else None
+            if found is None and tf.is_imagej:
+                found = _imagej_size(tf.imagej_metadata or {}, tf.pages[0])
+    except Exception:
+        return None
+    finally:
+        log.disabled = quiet
+    if found is None:
+        return None
+    size, unit, source = found
+    if not all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in size):
+        return None
+    return size, unit, source
+
+
+def _ome_size(xml: str | None):
+    """(dz, dy, dx), unit, 'OME' from an OME-XML header, or None if it gives no size."""
+    import xml.etree.ElementTree as ET
+
+    if not xml:
+        return None
+    try:
+        root = ET.fromstring(xml)
+    except ET.ParseError:
+        return None
+    pixels = next((e for e in root.iter() if e.tag.rsplit("}", 1)[-1] == "Pixels"), None)
+    if pixels is None:
+        return None
+    keys = ("PhysicalSizeZ", "PhysicalSizeY", "PhysicalSizeX")
+    if not any(k in pixels.attrib for k in keys):
+        return None
+    try:
+        size = tuple(float(pixels.attrib.get(k, 1.0)) for k in keys)
+    except ValueError:
+        return None
+    return size, pixels.attrib.get("PhysicalSizeXUnit", "µm"), "OME"
+
+
+def _imagej_size(meta: dict, page):
+    """(dz, dy, dx), unit, 'ImageJ' from ImageJ's metadata and resolution tags, or None."""
+
+    def per_unit(tag):
+        t = page.tags.get(tag)
+        if t is None:
+            return None
+        num, den = t.value if isinstance(t.value, tuple) else (t.value, 1)
+        return float(den) / float(num) if num else float("nan")
+
+    dx, dy = per_unit("XResolution"), per_unit("YResolution")
+    dz = meta.get("spacing")
+    if dz is None and dx in (None, 1.0) and dy in (None, 1.0):
+        return None
+    try:
+        size = (float(dz if dz is not None else 1.0), float(dy or 1.0), float(dx or 1.0))
+    except (TypeError, ValueError):
+        return None
+    unit = str(meta.get("unit", "pixel")).replace("\\u00B5", "µ").replace("micron", "µm")
+    return size, unit, "ImageJ"
 
 
 def read_pixels(path):
