@@ -549,3 +549,26 @@ def test_voxel_size_from_the_tiff_metadata(tmp_path):
                       suffix=".vtu", labels=True, workers=1, volumes=True)  # fmt: skip
     assert [r["voxel_size"] for r in rows] == ["3,0.25,0.5", "1,1,1"], rows
     assert extent("b/ij.vtu") == (6.0, 2.5, 18.0)
+
+
+def test_tetgen_leaves_no_file_behind_when_it_refuses_a_surface(tmp_path, monkeypatch):
+    """TetGen writes _skipped.node/.face into the working directory when the surface
+    intersects itself: the error stays, the files go (a file of that name already there
+    stays)."""
+    pytest.importorskip("tetgen")
+    from morphomesh._volume._tetra import tetrahedralize
+
+    corner = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    pts = np.concatenate([corner, corner + 0.3])  # two tetrahedra that cut each other
+    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    faces = np.concatenate([faces, faces + 4])
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(RuntimeError, match="self-intersections"):
+        tetrahedralize(pts, faces)
+    assert list(tmp_path.iterdir()) == []
+    # files of those names that TetGen does not touch (a surface it accepts) stay
+    for name in ("_skipped.node", "_skipped.face"):
+        (tmp_path / name).write_text("mine")
+    nodes, tets = tetrahedralize(corner, faces[:4])
+    assert len(tets) >= 1
+    assert [(tmp_path / n).read_text() for n in ("_skipped.node", "_skipped.face")] == ["mine"] * 2

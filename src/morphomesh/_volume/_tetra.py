@@ -12,6 +12,9 @@ an error (the surface would not separate the labels).
 
 from __future__ import annotations
 
+import os
+from contextlib import contextmanager, suppress
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -38,20 +41,49 @@ def tetrahedralize(
     # aiming at dihedral angles under 150° (TetGen's default 165°: measured on an MRI-like
     # block, nuclei and a torus, the smallest angle 1.1-1.7° -> 2.1-2.6° and half to a third
     # of the tetrahedra under 5°, the count the same), quiet
-    nodes, tets, _, _ = tg.tetrahedralize(
-        plc=True,
-        quality=True,
-        nobisect=True,
-        minratio=float(radius_edge),
-        mindihedral=float(min_dihedral),
-        opt_max_flip_level=9,
-        opt_scheme=7,
-        optmaxdihedral=150.0,
-        quiet=True,
-    )
+    with _no_skipped_files():
+        nodes, tets, _, _ = tg.tetrahedralize(
+            plc=True,
+            quality=True,
+            nobisect=True,
+            minratio=float(radius_edge),
+            mindihedral=float(min_dihedral),
+            opt_max_flip_level=9,
+            opt_scheme=7,
+            optmaxdihedral=150.0,
+            quiet=True,
+        )
     if not np.array_equal(nodes[: len(pts)], pts):
         raise RuntimeError("TetGen moved an input point")
     return nodes, np.asarray(tets, np.int64)
+
+
+#: What TetGen writes into the working directory when it refuses a surface (the faces it
+#: found intersecting), whatever its quiet switch says.
+_SKIPPED = ("_skipped.node", "_skipped.face")
+
+
+@contextmanager
+def _no_skipped_files():
+    """TetGen's `_SKIPPED` files, if it writes them here, removed again (files of those names
+    that were there before, and not rewritten, are left alone)."""
+    before = {}
+    for name in _SKIPPED:
+        try:
+            before[name] = os.stat(name).st_mtime_ns
+        except OSError:
+            before[name] = None
+    try:
+        yield
+    finally:
+        for name in _SKIPPED:
+            try:
+                now = os.stat(name).st_mtime_ns
+            except OSError:
+                continue
+            if before[name] is None or now != before[name]:
+                with suppress(OSError):
+                    os.remove(name)
 
 
 def label_tetrahedra(nodes, tets, triangles, back, front):
