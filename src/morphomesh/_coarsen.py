@@ -7,9 +7,10 @@ independent set of candidate vertices (no two share a triangle, so their stars a
 triangulates each star polygon without its centre by the triangulation of that polygon that
 maximises the smallest angle (a dynamic programme over its vertices, exact for a polygon of up
 to `MAX_RING` vertices), and removes the vertex when that triangulation keeps every angle at
-least min(the bound, the smallest angle its star had) and draws no new edge longer than the
-vertex's `max_edge`. So no triangle falls under the bound (or under what the refiner itself left
-beside a small input angle), and the mesh is no coarser than the caller allows: `mesh_image`
+least the bound and draws no new edge longer than the vertex's `max_edge`. So coarsening makes
+no triangle under the bound (those the refiner itself left beside small input angles, which the
+report explains, are only ever replaced by better ones), and the mesh is no coarser than the
+caller allows: `mesh_image`
 allows twice the local interior spacing, the longest edge its point process makes.
 
 Candidates are the free vertices (interior points and the refiner's Steiner points off the
@@ -130,14 +131,12 @@ def _round(pts, tri, free, h, max_edge, cos_q, area_cap, seg_nb):
     tried[verts] = True
     if not len(verts):
         return np.zeros(n, bool), np.zeros(T, bool), np.zeros((0, 3), np.int64), tried
-    tt = tri[t_of]
-    c_old = _max_cos3(*(pts[tt[:, q], s] for q in range(3) for s in (0, 1)))
-    worst = np.maximum.reduceat(c_old, start)
     ring, rstart, rlen, is_open = _rings(a, b, verts, start, cnt, n)
     polys = _StarPolygons(ring, rstart, rlen, is_open, seg_nb[verts], cnt)
     best, new_tris, keys = polys.triangulated(pts, ring, max_edge[verts], area_cap)
     # a vertex goes when every polygon of its star is triangulated within the bounds
-    ok = polys.worst(best, len(verts)) <= np.maximum(cos_q, worst)
+    ok = polys.worst(best, len(verts)) <= cos_q  # never under the bound (the report explains
+    # every triangle under it: one coarsening made would not be)
     gone = np.zeros(n, bool)
     gone[verts[ok]] = True
     dead = gone[tri].any(1)
@@ -317,7 +316,7 @@ def coarsen(
     rounds: int | None = None,
     seg_marks: np.ndarray | None = None,
 ):
-    """Remove vertices while every triangle stays at least min(`min_angle`, its star's angle).
+    """Remove vertices while every new triangle is at least `min_angle`.
 
     Parameters
     ----------

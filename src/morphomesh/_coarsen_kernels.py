@@ -156,15 +156,9 @@ def coarsen_round(pts, tri, free, h, max_edge, cos_q, max_area, max_ring, seg_nb
         if lose[v] or k == 0:
             continue
         tried[v] = True
-        worst = -1.0
         ref = ca[s0]
         opening = -1
         for c in range(s0, s0 + k):
-            t = ct[c]
-            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
-            w = _max_cos3_jit(pts[i0, 0], pts[i0, 1], pts[i1, 0], pts[i1, 1], pts[i2, 0],
-                              pts[i2, 1])  # fmt: skip
-            worst = max(worst, w)
             ref = min(ref, ca[c])
             follows = False
             for c2 in range(s0, s0 + k):
@@ -196,7 +190,7 @@ def coarsen_round(pts, tri, free, h, max_edge, cos_q, max_area, max_ring, seg_nb
             if m < 3:  # an open star of one triangle: nothing to triangulate again
                 continue
             _best_triangulations_jit(pts, poly[:, :m], cap, max_area, best, tris[:, : m - 2])
-            if best[0] <= max(cos_q, worst):
+            if best[0] <= cos_q:
                 gone[v] = True
                 n_new = _emit_jit(new, n_new, tris, m - 2)
             continue
@@ -220,7 +214,7 @@ def coarsen_round(pts, tri, free, h, max_edge, cos_q, max_area, max_ring, seg_nb
             half[1, step] = poly[0, (pb + step) % k]
         _best_triangulations_jit(pts, half[0:1, :la], cap, max_area, best, tris[:, : la - 2])
         _best_triangulations_jit(pts, half[1:2, :lb], cap, max_area, best2, tris2[:, : lb - 2])
-        if max(best[0], best2[0]) <= max(cos_q, worst):
+        if max(best[0], best2[0]) <= cos_q:
             gone[v] = True
             n_new = _emit_jit(new, n_new, tris, la - 2)
             n_new = _emit_jit(new, n_new, tris2, lb - 2)

@@ -26,8 +26,12 @@ DEGENERATE_AREA = 1e-6
 
 def measure_quality(mesh: Mesh, bound: float | None = None):
     """Smallest angles, radius ratios and signed areas of the triangles; with the requested
-    quality `bound`, how many triangles are under it and how many of those have their smallest
-    angle between two constrained edges (an angle of the input, which no refinement removes)."""
+    quality `bound`, how many triangles are under it and why: the smallest angle between two
+    constrained edges (an angle of the input, which no refinement removes), a seditious
+    shortest edge (`_seditious`: Triangle's rule near small input angles), or a mesh Triangle
+    made with segments it may not split (``Y`` in ``mesh.info['triangle_switches']``: the
+    periodic fallback, where no bound holds); the rest are unexplained
+    (``below_bound_unexplained``, the first 20 in ``unexplained_triangles``)."""
     # the smallest angle lies opposite the shortest edge: one atan2 per triangle, at that vertex
     T = mesh.n_triangles
     K = kernels(T)
@@ -82,10 +86,72 @@ def measure_quality(mesh: Mesh, bound: float | None = None):
             return fixed[pos] == key if len(fixed) else np.zeros(len(key), bool)
 
         at_input = constrained(v, a) & constrained(v, b)
+        rest = np.flatnonzero(~at_input)
+        seditious = np.zeros(len(under), bool)
+        seditious[rest] = _seditious(mesh, a[rest], b[rest])
+        # Triangle told not to split the segments (`Y`: the periodic fallback) keeps no bound
+        unsplit = np.full(len(under), "Y" in str(mesh.info.get("triangle_switches", "")))
+        unsplit &= ~at_input & ~seditious
         min_angle["bound"] = float(bound)
         min_angle["below_bound"] = int(len(under))
         min_angle["below_bound_at_input_angles"] = int(np.count_nonzero(at_input))
+        min_angle["below_bound_seditious"] = int(np.count_nonzero(seditious))
+        min_angle["below_bound_unsplit_segments"] = int(np.count_nonzero(unsplit))
+        unexplained = under[~(at_input | seditious | unsplit)]
+        min_angle["below_bound_unexplained"] = int(len(unexplained))
+        min_angle["unexplained_triangles"] = [int(x) for x in unexplained[:20]]
     return min_angle, radius_ratio, area_t, ang
+
+
+def _seditious(mesh: Mesh, a, b) -> np.ndarray:
+    """(n,) the edge a–b is *seditious*: both ends are points inside boundary segments (a
+    vertex with two collinear constrained edges), of two segments that meet at a vertex, at
+    the same distance from it (within 0.1 % in squared distance).
+
+    Triangle leaves a bad triangle whose shortest edge is seditious (the rule of Miller, Pav and
+    Walkington that makes refinement end near small input angles: the concentric shells split
+    both segments at the same distances, and splitting the triangle would split them again
+    without end); this tells such triangles from the bound's real misses."""
+    out = np.zeros(len(a), bool)
+    if not len(a):
+        return out
+    P = mesh.points
+    e = np.asarray(mesh.edges, np.int64).reshape(-1, 2)
+    ends = np.concatenate([e, e[:, ::-1]])
+    order = np.argsort(ends[:, 0], kind="stable")
+    nbr = ends[order, 1]
+    start = np.r_[0, np.cumsum(np.bincount(ends[:, 0], minlength=len(P)))]
+
+    def through(x) -> bool:  # a point inside a segment: two collinear constrained edges
+        if start[x + 1] - start[x] != 2:
+            return False
+        u, w = P[nbr[start[x]]] - P[x], P[nbr[start[x] + 1]] - P[x]
+        cr = u[0] * w[1] - u[1] * w[0]
+        return abs(cr) <= 1e-9 * np.hypot(*u) * np.hypot(*w) and float(u @ w) < 0
+
+    def segment_ends(x) -> set:
+        found = set()
+        for first in nbr[start[x] : start[x + 1]]:
+            prev, cur, steps = x, int(first), 0
+            while through(cur) and steps < len(P):
+                two = nbr[start[cur] : start[cur] + 2]
+                prev, cur, steps = cur, int(two[0] if two[1] == prev else two[1]), steps + 1
+            found.add(cur)
+        return found
+
+    for k, (p, q) in enumerate(zip(a.tolist(), b.tolist(), strict=True)):
+        if not (through(p) and through(q)):
+            continue
+        ep, eq = segment_ends(p), segment_ends(q)
+        if ep == eq:  # one segment: Triangle splits it
+            continue
+        for j in ep & eq:
+            d1 = float(((P[p] - P[j]) ** 2).sum())
+            d2 = float(((P[q] - P[j]) ** 2).sum())
+            if 0.999 * d2 < d1 < 1.001 * d2:
+                out[k] = True
+                break
+    return out
 
 
 def check_conformity(mesh: Mesh, area_t, ang, table, forward, known) -> dict:

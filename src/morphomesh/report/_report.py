@@ -133,6 +133,8 @@ def _report(m: MeshSide, found: dict, own: np.ndarray, h: float) -> FidelityRepo
     }
     if found["periodic"] is not None:
         checks["periodic_sides_match"] = found["periodic"]["match"]
+    if "below_bound_unexplained" in m.min_angle:  # a bound was asked for
+        checks["angles_under_bound_explained"] = m.min_angle["below_bound_unexplained"] == 0
     return FidelityReport(
         shape=(H, W),
         n_points=int(mesh.n_points),

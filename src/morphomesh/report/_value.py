@@ -161,14 +161,21 @@ def _below_bound(m: dict) -> str:
     n = m.get("below_bound")
     if not n:
         return ""
-    at = m.get("below_bound_at_input_angles", 0)
-    why = (
-        "all at angles of the input between two boundary segments (junctions, sharp corners)"
-        if at == n
-        else f"{at} at angles of the input between two boundary segments, {n - at} elsewhere "
-        "(the quality bound is not guaranteed next to small input angles)"
-    )
-    return f"; {n} under the requested {m['bound']:g} deg: {why}"
+    parts = [
+        (m.get("below_bound_at_input_angles", 0), "at angles of the input between two boundary "
+         "segments (junctions, sharp corners)"),
+        (m.get("below_bound_seditious", 0), "with a seditious shortest edge (two segments split "
+         "at one distance from the small angle they make: Triangle leaves these to end)"),
+        (m.get("below_bound_unsplit_segments", 0), "in a mesh whose segments Triangle could not "
+         "split (Y: the periodic fallback)"),
+        (m.get("below_bound_unexplained", 0), "UNEXPLAINED"),
+    ]  # fmt: skip
+    if "below_bound_unexplained" not in m:  # a report from before the rule: the two counts
+        at = m.get("below_bound_at_input_angles", 0)
+        parts = [(at, parts[0][1]), (n - at, "elsewhere (the quality bound is not guaranteed "
+                 "next to small input angles)")]  # fmt: skip
+    said = [f"{k} {why}" for k, why in parts if k]
+    return f"; {n} under the requested {m['bound']:g} deg: " + ", ".join(said)
 
 
 def _plain(x):
