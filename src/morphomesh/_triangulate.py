@@ -77,8 +77,9 @@ def triangulate_pslg(
     coarsen_edge : float, optional
         After refinement (and smoothing), remove the free vertices that the quality bound does
         not need (`morphomesh._coarsen`): a vertex goes when its star, triangulated again
-        without it, keeps every new angle at least max(`min_angle`, 10°) and has no new edge longer than `coarsen_edge` (px; divided by `thin_factor` within
-        that distance of an interior point in a thin zone). A refiner's point on an interface
+        without it, keeps every new angle at least max(`min_angle`, 10°) and has no new edge
+        longer than `coarsen_edge` (px; divided by `thin_factor` within that distance of an
+        interior point in a thin zone). A refiner's point on an interface
         segment may go too (its star is then one polygon on each side, and its two pieces of
         the segment merge), and with `coarsen_border` one on the image border; the PSLG's
         vertices stay, so the boundary is the same set of points and its fidelity the same.
