@@ -519,3 +519,79 @@ def test_periodic_mesh_image_laminates_give_the_means_and_bracket(shape, across)
     kin = homogenize(res.mesh, conductivity={0: K1, 1: K2}, boundary="dirichlet").tensor  # P1
     gap = np.linalg.eigvalsh(0.5 * (kin - K + (kin - K).T))
     assert gap.min() > -1e-10 * arithmetic and gap.max() > 1e-3
+
+
+# --- volumes: tetrahedra, kinematic conditions -------------------------------------------------
+
+
+def _voxel_fe(labels, k, voxel=(1.0, 1.0, 1.0)):
+    """The kinematic (Dirichlet) conductivity of a voxel image by trilinear hexahedra, one per
+    voxel: the reference the tetrahedral mesh is checked against (an independent code path)."""
+    import skfem
+    from scipy.sparse.linalg import spsolve
+
+    P, R, C = labels.shape
+    axes = [(np.arange(n + 1) - 0.5) * d for n, d in zip((P, R, C), voxel, strict=True)]
+    m = skfem.MeshHex.init_tensor(*axes)
+    idx = np.rint(m.p[:, m.t].mean(1) / np.asarray(voxel)[:, None]).astype(int)
+    kk = np.vectorize(k.get)(labels[idx[0], idx[1], idx[2]]).astype(float)
+    basis = skfem.Basis(m, skfem.ElementHex1())
+
+    @skfem.BilinearForm
+    def form(u, v, w):
+        return w["k"] * sum(u.grad[i] * v.grad[i] for i in range(3))
+
+    A = form.assemble(basis, k=np.repeat(kk[:, None], basis.X.shape[1], 1)).tocsr()
+    x = basis.doflocs
+    inner = np.setdiff1d(np.arange(basis.N), basis.get_dofs().flatten())
+    U = []
+    for j in range(3):
+        f = np.zeros(basis.N)
+        f[inner] = spsolve(A[inner][:, inner].tocsc(), -(A @ x[j])[inner])
+        U.append(x[j] + f)
+    return np.stack(list(x), 1).T @ (A @ np.stack(U, 1)) / (P * R * C * np.prod(voxel))
+
+
+def _ball(n=16, r=5.2):
+    zz, yy, xx = np.mgrid[:n, :n, :n]
+    return (((zz - 7.5) ** 2 + (yy - 7.3) ** 2 + (xx - 7.6) ** 2) < r**2).astype(np.int64)
+
+
+@pytest.mark.parametrize("voxel", [(1.0, 1.0, 1.0), (2.0, 1.0, 1.0)])
+def test_volume_conductivity_matches_a_voxel_fe_reference(voxel):
+    pytest.importorskip("tetgen")
+    ball = _ball()
+    k = {0: 1.0, 1: 10.0}
+    mesh = morphomesh.mesh_labels(ball, seed=0, report=False, voxel_size=voxel).mesh
+    res = homogenize(mesh, conductivity=k, boundary="dirichlet", element="P2")
+    ref = _voxel_fe(ball, k, voxel)
+    K = res.tensor
+    assert K.shape == (3, 3) and res.info["asymmetry"] < 1e-9
+    # within 3 % of the voxel FE (the mesh's ball is 1.4 % smaller than its voxels)
+    assert np.allclose(np.diag(K), np.diag(ref), rtol=0.03), (np.diag(K), np.diag(ref))
+    frac = res.volume_fractions[1]
+    assert abs(frac - ball.mean()) < 0.02 * ball.mean()
+    voigt, reuss = 1 + 9 * frac, 1 / (1 - frac + frac / 10)
+    assert reuss < np.linalg.eigvalsh(K).min() and np.linalg.eigvalsh(K).max() < voigt
+    if voxel[0] != voxel[1]:  # the long z-voxels: the tensor in physical space differs along z
+        assert K[0, 0] > K[1, 1] * 1.1 and ref[0, 0] > ref[1, 1] * 1.1
+
+
+def test_volume_laminate_along_the_layers_is_the_arithmetic_mean():
+    pytest.importorskip("tetgen")
+    v = np.zeros((10, 12, 12), np.int64)
+    v[:, :, 5:] = 1  # layers across the columns
+    mesh = morphomesh.mesh_labels(v, seed=0, report=False).mesh
+    K = homogenize(mesh, conductivity={0: 1.0, 1: 10.0}, boundary="dirichlet").tensor
+    mean = (5 * 1.0 + 7 * 10.0) / 12
+    assert np.isclose(K[0, 0], mean, rtol=1e-9) and np.isclose(K[1, 1], mean, rtol=1e-9)
+    harmonic = 1 / (5 / 12 + 7 / 120)
+    assert harmonic < K[2, 2] < mean
+    # a homogeneous box: the material's own isotropic stiffness, exactly
+    S = homogenize(mesh, stiffness={0: (2.0, 0.3), 1: (2.0, 0.3)}, boundary="dirichlet")
+    assert S.tensor.shape == (6, 6)
+    assert np.allclose(S.tensor, morphomesh._homogenize.isotropic_voigt(2.0, 0.3), atol=1e-9)
+    with pytest.raises(ValueError, match="boundary='dirichlet'"):
+        homogenize(mesh, conductivity={0: 1.0, 1: 2.0})
+    with pytest.raises(ValueError, match="3×3 tensor"):
+        homogenize(mesh, conductivity={0: np.eye(2), 1: 1.0}, boundary="dirichlet")

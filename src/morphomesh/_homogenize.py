@@ -90,8 +90,12 @@ def homogenize(
 
     Parameters
     ----------
-    mesh : Mesh
-        A mesh of the whole image (``mesh_image(...).mesh`` or ``mesh_labels(...).mesh``).
+    mesh : Mesh or VolumeMesh
+        A mesh of the whole image (``mesh_image(...).mesh`` or ``mesh_labels(...).mesh``). A
+        volume mesh (tetrahedra) takes ``boundary='dirichlet'`` only and gives the 3×3
+        conductivity or the 6×6 stiffness (σ11, σ22, σ33, σ23, σ13, σ12 against ε11, ε22, ε33
+        and the engineering shears γ23, γ13, γ12; (E, nu) for an isotropic phase, or a 6×6
+        matrix), in physical space (the mesh's ``voxel_size``), axes (plane, row, col).
     conductivity : dict, optional
         ``{label: k}`` for every label of ``mesh.phase``; k a positive number or a symmetric
         positive definite 2×2 tensor in the (row, column) frame.
@@ -168,10 +172,16 @@ def homogenize(
         )
     pixel_size = _check_options(mesh, boundary, element, pixel_size)
     labels = np.unique(np.asarray(mesh.phase))
+    dim = 3 if _is_volume(mesh) else 2
+    if dim == 3 and boundary != "dirichlet":
+        raise ValueError(
+            "a volume mesh is a box, not a periodic cell: use boundary='dirichlet' (the "
+            "kinematic, apparent tensor)"
+        )
     if conductivity is not None:
-        kind, props = "conductivity", _conductivities(conductivity, labels)
+        kind, props = "conductivity", _conductivities(conductivity, labels, dim)
     else:
-        kind, props = "stiffness", _stiffnesses(stiffness, labels)
+        kind, props = "stiffness", _stiffnesses(stiffness, labels, dim)
     if boundary == "periodic":
         if periodic_pairs is None:
             periodic_pairs = getattr(mesh, "periodic_pairs", None)
@@ -197,10 +207,15 @@ def _check_options(mesh, boundary: str, element: str, pixel_size) -> float:
         raise ValueError(f"pixel_size must be a positive number, got {pixel_size!r}") from None
     if not (math.isfinite(pixel_size) and pixel_size > 0):
         raise ValueError(f"pixel_size must be a positive number, got {pixel_size!r}")
-    for name in ("points", "triangles", "phase", "shape"):
+    cells = "tetrahedra" if _is_volume(mesh) else "triangles"
+    for name in ("points", cells, "phase", "shape"):
         if not hasattr(mesh, name):
             raise TypeError(f"mesh must be a morphomesh.Mesh (no attribute {name!r})")
     return pixel_size
+
+
+def _is_volume(mesh) -> bool:
+    return hasattr(mesh, "tetrahedra")
 
 
 def _property(table: dict, label, name: str):
@@ -222,7 +237,7 @@ def _spd(value: np.ndarray, label: int, name: str, n: int) -> np.ndarray:
     return 0.5 * (value + value.T)
 
 
-def _conductivities(table, labels) -> dict:
+def _conductivities(table, labels, dim: int = 2) -> dict:
     if not isinstance(table, dict):
         raise TypeError("conductivity must be a dict {label: k}")
     out = {}
@@ -231,12 +246,12 @@ def _conductivities(table, labels) -> dict:
         if k.ndim == 0:
             if not (math.isfinite(k) and k > 0):
                 raise ValueError(f"conductivity of label {label} must be positive, got {k:g}")
-            out[int(label)] = float(k) * np.eye(2)
-        elif k.shape == (2, 2):
-            out[int(label)] = _spd(k, int(label), "conductivity", 2)
+            out[int(label)] = float(k) * np.eye(dim)
+        elif k.shape == (dim, dim):
+            out[int(label)] = _spd(k, int(label), "conductivity", dim)
         else:
             raise ValueError(
-                f"conductivity of label {label} must be a number or a 2×2 tensor, "
+                f"conductivity of label {label} must be a number or a {dim}×{dim} tensor, "
                 f"got shape {k.shape}"
             )
     return out
@@ -250,7 +265,19 @@ def plane_strain_voigt(young: float, poisson: float) -> np.ndarray:
     return np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
 
 
-def _stiffnesses(table, labels) -> dict:
+def isotropic_voigt(young: float, poisson: float) -> np.ndarray:
+    """The 6×6 stiffness (σ11, σ22, σ33, σ23, σ13, σ12 against ε11, ε22, ε33 and the
+    engineering shears γ23, γ13, γ12) of an isotropic material."""
+    lam = young * poisson / ((1 + poisson) * (1 - 2 * poisson))
+    mu = young / (2 * (1 + poisson))
+    c = np.zeros((6, 6))
+    c[:3, :3] = lam
+    c[[0, 1, 2], [0, 1, 2]] = lam + 2 * mu
+    c[[3, 4, 5], [3, 4, 5]] = mu
+    return c
+
+
+def _stiffnesses(table, labels, dim: int = 2) -> dict:
     if not isinstance(table, dict):
         raise TypeError("stiffness must be a dict {label: (E, nu)}")
     out = {}
@@ -266,12 +293,13 @@ def _stiffnesses(table, labels) -> dict:
                 raise ValueError(
                     f"Poisson's ratio of label {label} must be in (-1, 0.5), got {nu:g}"
                 )
-            out[int(label)] = plane_strain_voigt(young, nu)
-        elif c.shape == (3, 3):
-            out[int(label)] = _spd(c, int(label), "stiffness", 3)
+            out[int(label)] = (plane_strain_voigt if dim == 2 else isotropic_voigt)(young, nu)
+        elif c.shape == (3 * (dim - 1), 3 * (dim - 1)):
+            out[int(label)] = _spd(c, int(label), "stiffness", 3 * (dim - 1))
         else:
+            n = 3 * (dim - 1)
             raise ValueError(
-                f"stiffness of label {label} must be (E, nu) or a 3×3 Voigt matrix, "
+                f"stiffness of label {label} must be (E, nu) or a {n}×{n} Voigt matrix, "
                 f"got shape {c.shape}"
             )
     return out
@@ -308,7 +336,10 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
 
     t0 = time.perf_counter()
     points = np.asarray(mesh.points, dtype=float)
-    tris = np.asarray(mesh.triangles, dtype=np.int64)
+    volume = _is_volume(mesh)
+    if volume:  # in physical space: the voxel size shapes the tensor
+        points = points * np.asarray(getattr(mesh, "voxel_size", (1.0, 1.0, 1.0)), float)
+    tris = np.asarray(mesh.tetrahedra if volume else mesh.triangles, dtype=np.int64)
     phase = np.asarray(mesh.phase)
     # the cell problem is solved in pixel units; only the fluctuations carry pixel_size
     basis, a = _assembled(skfem, points, tris, phase, kind, props, element)
@@ -317,7 +348,7 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
     p = _reduction(basis, components, boundary, mesh.shape)
     fluct, n_unknowns, residual = _solve_reduced(a, p, rhs)
 
-    area = _areas(points, tris)
+    area = _volumes(points, tris) if volume else _areas(points, tris)
     cell = area.sum()
     if boundary == "periodic":  # zero mean over the cell, component by component
         weights = skfem.LinearForm(lambda v, w: v if kind == "conductivity" else v[0] + v[1])
@@ -327,11 +358,12 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
     tensor = macro.T @ (a @ (macro + fluct)) / cell
     asym = np.abs(tensor - tensor.T).max() / np.abs(tensor).max()
 
+    dim = points.shape[1]
     if kind == "conductivity":
-        at_points = fluct[basis.nodal_dofs[0]].T  # (2, N)
+        at_points = fluct[basis.nodal_dofs[0]].T  # (dim, N)
     else:
-        at_points = np.stack([fluct[basis.nodal_dofs[c]] for c in range(2)], axis=-1)
-        at_points = np.moveaxis(at_points, 1, 0)  # (3, N, 2)
+        at_points = np.stack([fluct[basis.nodal_dofs[c]] for c in range(dim)], axis=-1)
+        at_points = np.moveaxis(at_points, 1, 0)  # (cases, N, dim)
     fractions = {int(lab): float(area[phase == lab].sum() / cell) for lab in props}
     info = {
         "n_dofs": int(basis.N),
@@ -354,12 +386,17 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
 def _assembled(skfem, points, tris, phase, kind: str, props: dict, element: str):
     """The finite-element basis (P1 or P2, scalar or vector) and the stiffness matrix (CSR)
     of the cell, each triangle with its label's conductivity or stiffness."""
-    fem_mesh = skfem.MeshTri(points.T.copy(), tris.T.copy())
-    scalar = skfem.ElementTriP1() if element == "P1" else skfem.ElementTriP2()
+    dim = points.shape[1]
+    if dim == 3:
+        fem_mesh = skfem.MeshTet(points.T.copy(), tris.T.copy())
+        scalar = skfem.ElementTetP1() if element == "P1" else skfem.ElementTetP2()
+    else:
+        fem_mesh = skfem.MeshTri(points.T.copy(), tris.T.copy())
+        scalar = skfem.ElementTriP1() if element == "P1" else skfem.ElementTriP2()
     elem = scalar if kind == "conductivity" else skfem.ElementVector(scalar)
     basis = skfem.Basis(fem_mesh, elem)
     nq = basis.X.shape[1]
-    n = 2 if kind == "conductivity" else 3
+    n = dim if kind == "conductivity" else 3 * (dim - 1)
     coef = np.empty((n, n, len(tris)))
     for label, value in props.items():
         coef[:, :, phase == label] = value[:, :, None]
@@ -370,17 +407,20 @@ def _assembled(skfem, points, tris, phase, kind: str, props: dict, element: str)
         @skfem.BilinearForm
         def form(u, v, w):
             gu, gv = u.grad, v.grad
-            return sum(w[f"c{i}{j}"] * gu[j] * gv[i] for i in range(2) for j in range(2))
+            return sum(w[f"c{i}{j}"] * gu[j] * gv[i] for i in range(dim) for j in range(dim))
 
     else:
 
         def voigt(g):
-            return (g[0][0], g[1][1], g[0][1] + g[1][0])
+            if dim == 2:
+                return (g[0][0], g[1][1], g[0][1] + g[1][0])
+            return (g[0][0], g[1][1], g[2][2], g[1][2] + g[2][1], g[0][2] + g[2][0],
+                    g[0][1] + g[1][0])  # fmt: skip
 
         @skfem.BilinearForm
         def form(u, v, w):
             eu, ev = voigt(u.grad), voigt(v.grad)
-            return sum(w[f"c{i}{j}"] * eu[j] * ev[i] for i in range(3) for j in range(3))
+            return sum(w[f"c{i}{j}"] * eu[j] * ev[i] for i in range(n) for j in range(n))
 
     return basis, form.assemble(basis, **w).tocsr()
 
@@ -391,8 +431,16 @@ def _macro_fields(basis, kind: str):
     ndof = basis.N
     x = basis.doflocs
     if kind == "conductivity":
-        return np.stack([x[0], x[1]], axis=1), [np.arange(ndof)]  # (ndof, 2)
+        return np.stack(list(x), axis=1), [np.arange(ndof)]  # (ndof, dim)
     components = basis.split_indices()  # component c of the displacement
+    if len(x) == 3:  # ε11, ε22, ε33, then the engineering shears γ23, γ13, γ12
+        macro = np.zeros((ndof, 6))
+        for c in range(3):
+            macro[components[c], c] = x[c, components[c]]
+        for case, (i, j) in zip((3, 4, 5), ((1, 2), (0, 2), (0, 1)), strict=True):
+            macro[components[i], case] = 0.5 * x[j, components[i]]
+            macro[components[j], case] = 0.5 * x[i, components[j]]
+        return macro, components
     macro = np.zeros((ndof, 3))
     r, c = components
     macro[r, 0] = x[0, r]  # ε11 = 1
@@ -444,6 +492,12 @@ def _solve_reduced(a, p, rhs):
     sol_r = lu.solve(np.asarray(b_r))
     residual = np.linalg.norm(a_r @ sol_r - b_r) / max(np.linalg.norm(b_r), 1e-300)
     return p @ sol_r, int(a_r.shape[0]), residual
+
+
+def _volumes(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    p = points[tets]
+    a, b, c = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
+    return np.abs(np.einsum("ij,ij->i", a, np.cross(b, c))) / 6.0
 
 
 def _areas(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
