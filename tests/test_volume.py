@@ -572,3 +572,32 @@ def test_tetgen_leaves_no_file_behind_when_it_refuses_a_surface(tmp_path, monkey
     nodes, tets = tetrahedralize(corner, faces[:4])
     assert len(tets) >= 1
     assert [(tmp_path / n).read_text() for n in ("_skipped.node", "_skipped.face")] == ["mine"] * 2
+
+
+def test_junction_edges_are_where_three_labels_or_a_side_meet():
+    """Two cubes side by side in the background: one closed junction curve around their contact
+    face, every vertex of it among tetrahedra of all three labels; nested cubes: none; a cube
+    through the box: its interface's rim on the sides."""
+    v = np.zeros((10, 14, 18), np.int64)
+    v[2:8, 3:11, 3:9] = 1
+    v[2:8, 3:11, 9:15] = 2
+    m = mesh_labels(v, seed=0, report=False).mesh
+    e = m.junction_edges()
+    assert len(e) >= 4
+    ids = np.unique(e)
+    assert np.all(np.bincount(e.ravel())[ids] == 2)  # a closed loop
+    P = m.points[ids]
+    assert np.allclose(P[:, 2], 8.5)  # on the contact plane, within a voxel of its rim
+    to_rim = np.minimum.reduce([P[:, 0] - 1.5, 7.5 - P[:, 0], P[:, 1] - 2.5, 10.5 - P[:, 1]])
+    assert np.all(to_rim > -1e-9) and np.all(to_rim <= 1.0)
+    for k in ids:
+        assert set(np.unique(m.phase[(m.tetrahedra == k).any(1)])) == {0, 1, 2}
+    nested = np.zeros((10, 14, 14), np.int64)
+    nested[2:8, 3:11, 3:11] = 1
+    nested[4:6, 5:9, 5:9] = 2
+    assert len(mesh_labels(nested, seed=0, report=False).mesh.junction_edges()) == 0
+    rod = np.zeros((8, 10, 10), np.int64)
+    rod[:, 3:7, 3:7] = 1  # through the box from plane 0 to the last
+    e = mesh_labels(rod, seed=0, report=False).mesh.junction_edges()
+    z = mesh_labels(rod, seed=0, report=False).mesh.points[np.unique(e), 0]
+    assert len(e) and np.all(np.isclose(z, -0.5) | np.isclose(z, 7.5))

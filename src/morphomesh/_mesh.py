@@ -396,6 +396,29 @@ class VolumeMesh:
             / 6.0
         )
 
+    def junction_edges(self) -> np.ndarray:
+        """(J, 2) the surface edges on a junction curve: where three or more labels meet, or
+        where an interface meets a box side (vertex pairs, smaller first, sorted)."""
+        F = np.asarray(self.faces, np.int64)
+        if not len(F):
+            return np.zeros((0, 2), np.int64)
+        n = max(self.n_points, 1)
+        e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+        key = e[:, 0] * n + e[:, 1]
+        face = np.tile(np.arange(len(F)), 3)
+        inner = np.asarray(self.face_kind)[face] == 0
+        lab = np.asarray(self.face_phase)[face]
+        # the labels around each edge of an interface: three or more make a junction
+        k2 = np.concatenate([key[inner], key[inner]])
+        l2 = np.concatenate([lab[inner, 0], lab[inner, 1]])
+        pairs = np.unique(np.stack([k2, l2], 1), axis=0)
+        keys, counts = np.unique(pairs[:, 0], return_counts=True)
+        triple = keys[counts >= 3]
+        # an interface edge on a box side
+        on_side = np.intersect1d(key[inner], key[~inner])
+        junction = np.union1d(triple, on_side)
+        return np.stack([junction // n, junction % n], 1).astype(np.int64)
+
     def __repr__(self) -> str:
         return (
             f"VolumeMesh({self.n_points} points, {self.n_tetrahedra} tetrahedra, "

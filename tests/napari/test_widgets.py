@@ -411,6 +411,21 @@ def test_a_3d_labels_layer_is_meshed_as_a_volume(make_napari_viewer, qtbot, tmp_
     # the stage widgets stay 2D, and say where a stack goes
     with pytest.raises(ValueError, match="Mesh segmentation"):
         w.contour_widget()(layer)
+    # nested labels meet nowhere in threes and not at the sides: no junction layer
+    assert "stack junction curves" not in viewer.layers
+    # two labels side by side: their junction curve comes as vectors over the stack
+    side = np.zeros((10, 14, 18), np.int32)
+    side[2:8, 3:11, 3:9] = 1
+    side[2:8, 3:11, 9:15] = 2
+    two = viewer.add_labels(side, name="two", scale=(2.0, 1.0, 1.0))
+    widget._layer.value = two
+    assert widget.run() is not None
+    qtbot.waitUntil(lambda: not widget.running, timeout=300_000)
+    curves = viewer.layers["two junction curves"]
+    edges = widget.result.mesh.junction_edges()
+    assert type(curves).__name__ == "Vectors" and len(curves.data) == len(edges) > 0
+    assert tuple(curves.scale) == (2.0, 1.0, 1.0)
+    assert np.allclose(curves.data[:, 0], widget.result.mesh.points[edges[:, 0]])
 
 
 def _settle(qtbot):

@@ -155,6 +155,7 @@ def volume_tuples(result, base: str, layer, colours=None) -> list:
         "translate": tuple(float(v) for v in np.asarray(layer.translate)[-3:]),
     }
     out = [volume_surface_tuple(result.mesh, base, meta, colours)]
+    out += junction_tuples(result.mesh, base, meta)
     interior = getattr(result.interior, "points", None)
     if interior is not None and len(interior):
         out.append(
@@ -164,6 +165,32 @@ def volume_tuples(result, base: str, layer, colours=None) -> list:
                 "points",
             )
         )
+    return out
+
+
+def junction_tuples(mesh, base: str, meta: dict) -> list:
+    """The junction curves of a `VolumeMesh` (`VolumeMesh.junction_edges`) as a Vectors layer,
+    one vector per edge, and their junction points (where curves end or branch: not two curve
+    edges) as Points; none if the labels meet nowhere in threes and no interface reaches a
+    side."""
+    edges = mesh.junction_edges()
+    if not len(edges):
+        return []
+    p = np.asarray(mesh.points, np.float64)
+    vectors = np.stack([p[edges[:, 0]], p[edges[:, 1]] - p[edges[:, 0]]], axis=1)
+    out = [
+        (
+            vectors,
+            _meta(base, "junction curves", meta, edge_width=0.15, edge_color="#e9c46a",
+                  vector_style="line"),
+            "vectors",
+        )
+    ]  # fmt: skip
+    degree = np.bincount(edges.ravel(), minlength=len(p))
+    ends = np.flatnonzero((degree > 0) & (degree != 2))
+    if len(ends):
+        style = {"size": 0.8, "face_color": "#e76f51"}
+        out.append((p[ends], _meta(base, "junction points", meta, **style), "points"))
     return out
 
 
