@@ -251,8 +251,9 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
     kept, i, j, assembled = _chosen_chords(d, valid, graph, tol, border, shape, max_repairs, stats)
     if exact_areas and seams is None and len(i):
         T = valid.shape[1]
+        rooms: dict = {}  # the room of each chord (i, j), kept across the rounds
         for _ in range(_AREA_ROUNDS):
-            moved, off = restore_areas(d, i, j, assembled, graph, tol, stats)
+            moved, off = restore_areas(d, i, j, assembled, graph, tol, stats, rooms)
             # a label the moves could not bring to its pixel count gets shorter chords (more
             # vertices, each with more room), chosen and checked as before
             split = off & (j - i >= 2)
@@ -267,7 +268,7 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
                 d, valid, graph, tol, border, shape, max_repairs, stats
             )
         else:
-            moved, off = restore_areas(d, i, j, assembled, graph, tol, stats)
+            moved, off = restore_areas(d, i, j, assembled, graph, tol, stats, rooms)
         assembled = moved
     return _pslg_of(graph, d, kept, i, assembled, shape, stats)
 

@@ -110,6 +110,19 @@ def _chord_room(d: _Dense, i, j, tol: float, graph) -> np.ndarray:
     return level
 
 
+def _cached_rooms(d: _Dense, i, j, tol: float, graph, rooms: dict) -> np.ndarray:
+    """`_chord_room` of the chords i -> j, computed only for those not in `rooms` (keyed by
+    the pair), which it then holds too."""
+    n = max(len(d.pos), 1)
+    key = i * n + j
+    out = np.array([rooms.get(int(k), -1.0) for k in key]) if rooms else np.full(len(i), -1.0)
+    todo = np.flatnonzero(out < 0)
+    if len(todo):
+        out[todo] = _chord_room(d, i[todo], j[todo], tol, graph)
+        rooms.update(zip(key[todo].tolist(), out[todo].tolist(), strict=True))
+    return out
+
+
 def _centres_within(verts, segs, reach) -> np.ndarray:
     """(S,) a pixel centre lies within `reach` (at most 1/4 px) of the segment.
 
@@ -132,10 +145,11 @@ def area_bound(npx) -> np.ndarray:
     return 0.001 * np.asarray(npx, np.float64) + 0.5
 
 
-def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict):
+def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, rooms=None):
     """The assembled graph with its free vertices moved so that each label's polygon area is its
     pixel count (see the module docstring), and which chords (i -> j) bound a label still off
-    by more than `area_bound`; `stats['areas']` says what it did."""
+    by more than `area_bound`; `stats['areas']` says what it did. `rooms` (a dict, filled
+    here) keeps each chord's room for the next call, whose chords are mostly the same."""
     verts, segs, kind, side, vid = assembled
     seg_ranks = graph.chain_ranks[d.chain_of[i]]
     L = len(graph.values)
@@ -161,7 +175,7 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict):
     rem = i[d.remarkable[i] >= 0]  # a remarkable point stays where the skeleton put it
     free[vid[rem]] = False
     room = np.full(V, np.inf)
-    croom = _chord_room(d, i, j, tol, graph)
+    croom = _cached_rooms(d, i, j, tol, graph, {} if rooms is None else rooms)
     np.minimum.at(room, isegs[:, 0], croom)
     np.minimum.at(room, isegs[:, 1], croom)
     room[~free] = 0.0
@@ -169,8 +183,11 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict):
 
     new = verts.copy()
     for _ in range(4):
+        resid = npx - areas(new)
+        if float(np.abs(resid).max()) <= 0.005:  # exact: nothing left to move for
+            break
         left = room - np.hypot(*(new - verts).T)
-        step = _least_move(new, isegs, seg_ranks[:S], np.maximum(left, 0.0), npx - areas(new), L)
+        step = _least_move(new, isegs, seg_ranks[:S], np.maximum(left, 0.0), resid, L)
         if step is None:
             break
         new = new + step
@@ -234,7 +251,7 @@ def _chords_to_split(d: _Dense, i, j, seg_ranks, err, bound) -> np.ndarray:
 def _least_move(v, isegs, ranks, room, resid, L):
     """The smallest room-weighted move of the vertices that makes the linearised label areas
     change by `resid`, each vertex held within its room (None: nothing to move)."""
-    from scipy.sparse import coo_matrix
+    from scipy.sparse import coo_matrix, diags
 
     u, w = isegs[:, 0], isegs[:, 1]
     pu, pw = v[u], v[w]
@@ -245,21 +262,16 @@ def _least_move(v, isegs, ranks, room, resid, L):
     fixed = np.zeros(2 * V)
     weight = np.repeat(room, 2)
     active = weight > 0
+    Jf = coo_matrix(
+        (np.concatenate([g.ravel(), -g.ravel()]),
+         (np.concatenate([np.repeat(ranks[:, 0], 4), np.repeat(ranks[:, 1], 4)]),
+          np.concatenate([cols.ravel(), cols.ravel()]))),
+        shape=(L, 2 * V),
+    ).tocsr()  # fmt: skip
     for _ in range(6):
         if not active.any():
             break
-        keep = active[cols]
-        left, right = np.repeat(ranks[:, :1], 4, 1), np.repeat(ranks[:, 1:], 4, 1)
-        rows = np.concatenate([left[keep], right[keep]])
-        cc = np.concatenate([cols[keep], cols[keep]])
-        vals = np.concatenate([g[keep], -g[keep]]) * weight[cc]
-        J = coo_matrix((vals, (rows, cc)), shape=(L, 2 * V)).tocsr()
-        Jf = coo_matrix(
-            (np.concatenate([g.ravel(), -g.ravel()]),
-             (np.concatenate([np.repeat(ranks[:, 0], 4), np.repeat(ranks[:, 1], 4)]),
-              np.concatenate([cols.ravel(), cols.ravel()]))),
-            shape=(L, 2 * V),
-        ).tocsr()  # fmt: skip
+        J = (Jf @ diags(np.where(active, weight, 0.0))).tocsr()
         r = resid - Jf @ fixed
         x = (J.T @ _solve_normal(J, r)) * weight
         x[~active] = 0.0
