@@ -242,7 +242,7 @@ def _chords_to_split(d: _Dense, i, j, seg_ranks, err, bound) -> np.ndarray:
         same = on[np.sign(g) == np.sign(err[k])]
         gs = np.abs(np.where(seg_ranks[same, 0] == k, -S[same], S[same]))
         order = np.argsort(-gs, kind="stable")
-        need = np.abs(err[k]) - 0.5 * bound[k]
+        need = np.abs(err[k])  # all of it: one round of shorter chords mostly does
         take = np.searchsorted(np.cumsum(gs[order]), need) + 1
         split[same[order[:take]]] = True
     return split
