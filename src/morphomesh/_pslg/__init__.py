@@ -248,7 +248,10 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
         ends = np.zeros((0, 2))
         valid = np.zeros((0, 2), bool)
     border = _border_vertices(shape, ends, bsp)
-    kept, i, j, assembled = _chosen_chords(d, valid, graph, tol, border, shape, max_repairs, stats)
+    verified = np.zeros_like(valid)
+    kept, i, j, assembled = _chosen_chords(
+        d, valid, graph, tol, border, shape, max_repairs, stats, verified
+    )
     if exact_areas and seams is None and len(i):
         T = valid.shape[1]
         rooms: dict = {}  # the room of each chord (i, j), kept across the rounds
@@ -264,8 +267,8 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
             rows = np.repeat(i[split], cnt) + np.arange(cnt.sum()) - first
             half = np.repeat(np.maximum(cnt // 2, 1), cnt)
             valid[rows] &= np.arange(T)[None, :] <= half[:, None]
-            kept, i, j, assembled = _chosen_chords(
-                d, valid, graph, tol, border, shape, max_repairs, stats
+            kept, i, j, assembled = _chosen_chords(  # the chords checked before stay checked
+                d, valid, graph, tol, border, shape, max_repairs, stats, verified
             )
         else:
             moved, off = restore_areas(d, i, j, assembled, graph, tol, stats, rooms)
@@ -277,7 +280,8 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
 _AREA_ROUNDS = 4
 
 
-def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, stats):
+def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, stats,
+                   verified=None):  # fmt: skip
     """Choose chords, check them exactly, reject the failures and choose again.
 
     The sleeve proposes (`valid`, changed in place); each chosen chord is then checked exactly
@@ -293,7 +297,8 @@ def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, sta
     rounds = 0
     rejected = 0
     T = valid.shape[1]
-    verified = np.zeros_like(valid)
+    if verified is None:  # which chords passed the exact checks (a caller may keep it)
+        verified = np.zeros_like(valid)
     verified[:, 1] = True  # a single step along the contour is always faithful
     per_round = stats.setdefault("rounds", [])  # (chords checked, failed, crossings)
     while True:
