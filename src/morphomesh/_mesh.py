@@ -14,6 +14,7 @@ __all__ = [
     "INTERFACE",
     "SIDE_NAMES",
     "Mesh",
+    "area_bound",
     "check_pairs",
     "edge_table",
     "pair_graph",
@@ -24,6 +25,12 @@ __all__ = [
 INTERFACE, BORDER = 0, 1
 #: Names of the image sides, indexed by side code of border edges.
 SIDE_NAMES = ("top", "right", "bottom", "left")
+
+
+def area_bound(pixels):
+    """The largest error, in px², on the mesh area of a label of `pixels` pixels that
+    ``exact_areas`` allows and the report accepts: 0.001·n + 0.5."""
+    return 0.001 * np.asarray(pixels, np.float64) + 0.5
 
 
 @dataclass(frozen=True, eq=False)

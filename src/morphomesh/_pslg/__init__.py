@@ -36,7 +36,7 @@ from .._mesh import INTERFACE
 from .._skeleton import RemarkablePoints
 from .._validate import check_positive
 from ._areas import restore_areas
-from ._border import _assemble, _border_vertices, _on_rectangle
+from ._border import _assemble, _border_vertices, _junction_mask, _on_rectangle
 from ._candidates import _MAX_SECTION, _dense_points  # noqa: F401  (_MAX_SECTION: the tests)
 from ._checks import (
     _chord_badness,
@@ -362,13 +362,7 @@ def _pslg_of(graph, d: _Dense, kept, i, assembled, shape, stats) -> PSLG:
     seg_ranks = np.full((len(segs), 2), -1, np.int32)
     if len(i):
         seg_ranks[: len(i)] = graph.chain_ranks[d.chain_of[i]]
-    junction = np.zeros(len(verts), bool)
-    if len(graph.junctions):
-        key = np.rint(verts * 2).astype(np.int64)
-        jk = np.rint(graph.junctions * 2).astype(np.int64)
-        W2 = 2 * shape[1] + 4
-        junction = np.isin((key[:, 0] + 2) * W2 + key[:, 1] + 2, (jk[:, 0] + 2) * W2 + jk[:, 1] + 2)
-        junction &= np.isclose(verts * 2, np.rint(verts * 2)).all(1)
+    junction = _junction_mask(verts, graph.junctions, shape)
     return PSLG(
         vertices=verts,
         segments=segs,

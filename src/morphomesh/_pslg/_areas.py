@@ -34,7 +34,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._checks import _far_from_centres, _point_segment
+from .._mesh import area_bound
+from ._border import _junction_mask, _on_rectangle
+from ._checks import _far_from_centres, _point_segment, _replaced_steps
 from ._intersections import segment_intersections
 
 if TYPE_CHECKING:
@@ -83,10 +85,7 @@ def _chord_room(d: _Dense, i, j, tol: float, graph) -> np.ndarray:
     C = len(i)
     if C == 0:
         return np.zeros(0)
-    cnt = j - i
-    rep = np.repeat(np.arange(C), cnt)
-    start = np.repeat(np.cumsum(cnt) - cnt, cnt)
-    mm = i[rep] + (np.arange(len(rep)) - start)
+    rep, mm, starts = _replaced_steps(i, j)
     a, b = d.pos[i[rep]], d.pos[j[rep]]
     haus = np.zeros(len(mm))  # the farthest check point from the chord
     near = np.full(len(mm), np.inf)  # the nearest pixel centre to the chord
@@ -95,7 +94,6 @@ def _chord_room(d: _Dense, i, j, tol: float, graph) -> np.ndarray:
         haus = np.maximum(haus, dist)
         if c < 2:
             near = np.minimum(near, dist)
-    starts = np.r_[0, np.cumsum(cnt)[:-1]]
     room = np.minimum(tol - np.maximum.reduceat(haus, starts), np.minimum.reduceat(near, starts))
     room = np.minimum(room, _ROOM_LEVELS[0])
     level = np.zeros(C)
@@ -140,11 +138,6 @@ def _centres_within(verts, segs, reach) -> np.ndarray:
     return hit
 
 
-def area_bound(npx) -> np.ndarray:
-    """The largest error, in px², allowed on the area of a label of `npx` pixels."""
-    return 0.001 * np.asarray(npx, np.float64) + 0.5
-
-
 def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, rooms=None):
     """The assembled graph with its free vertices moved so that each label's polygon area is its
     pixel count (see the module docstring), and which chords (i -> j) bound a label still off
@@ -170,8 +163,8 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, ro
     V = len(verts)
     free = np.zeros(V, bool)
     free[isegs.ravel()] = True
-    free &= ~_on_rect(verts, graph.shape)
-    free[_junction_ids(verts, graph)] = False
+    free &= ~_on_rectangle(verts, graph.shape)
+    free &= ~_junction_mask(verts, graph.junctions, graph.shape)
     rem = i[d.remarkable[i] >= 0]  # a remarkable point stays where the skeleton put it
     free[vid[rem]] = False
     room = np.full(V, np.inf)
@@ -211,8 +204,9 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, ro
     else:
         new = verts  # give up: keep the chords as chosen
     after = areas(new)
-    off = _chords_to_split(d, i, j, seg_ranks, after - npx, area_bound(npx))
-    off_label = np.abs(after - npx) > area_bound(npx)
+    bound = area_bound(npx)
+    off = _chords_to_split(d, i, j, seg_ranks, after - npx, bound)
+    off_label = np.abs(after - npx) > bound
     info.update(
         labels_off=int(off_label.sum()),
         moved=int(np.count_nonzero(np.hypot(*(new - verts).T) > 0)),
@@ -341,21 +335,6 @@ def _components_dense(adj: np.ndarray) -> np.ndarray:
             break
         lab = new
     return np.unique(lab, return_inverse=True)[1].ravel()
-
-
-def _on_rect(p, shape) -> np.ndarray:
-    H, W = shape
-    return (p[:, 0] <= -0.5) | (p[:, 0] >= H - 0.5) | (p[:, 1] <= -0.5) | (p[:, 1] >= W - 0.5)
-
-
-def _junction_ids(verts, graph) -> np.ndarray:
-    if not len(graph.junctions):
-        return np.zeros(0, np.int64)
-    key = np.rint(verts * 2).astype(np.int64)
-    jk = np.rint(np.asarray(graph.junctions) * 2).astype(np.int64)
-    W2 = 2 * graph.shape[1] + 8
-    on = np.isin((key[:, 0] + 4) * W2 + key[:, 1] + 4, (jk[:, 0] + 4) * W2 + jk[:, 1] + 4)
-    return np.flatnonzero(on & np.isclose(verts * 2, np.rint(verts * 2)).all(1))
 
 
 def _full_ranks(seg_ranks, segs, kind, verts, graph):

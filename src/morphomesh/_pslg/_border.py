@@ -72,6 +72,17 @@ def _on_rectangle(p: np.ndarray, shape) -> np.ndarray:
     return (p[:, 0] == -0.5) | (p[:, 0] == H - 0.5) | (p[:, 1] == -0.5) | (p[:, 1] == W - 0.5)
 
 
+def _junction_mask(verts: np.ndarray, junctions, shape) -> np.ndarray:
+    """(V,) the vertex is one of the graph's `junctions` (corners: exact multiples of 1/2)."""
+    if not len(junctions):
+        return np.zeros(len(verts), bool)
+    key = np.rint(verts * 2).astype(np.int64)
+    jk = np.rint(np.asarray(junctions) * 2).astype(np.int64)
+    W2 = 2 * shape[1] + 4
+    out = np.isin((key[:, 0] + 2) * W2 + key[:, 1] + 2, (jk[:, 0] + 2) * W2 + jk[:, 1] + 2)
+    return out & np.isclose(verts * 2, np.rint(verts * 2)).all(1)
+
+
 def _assemble(d: _Dense, kept, i, j, fixed, fill, param, per, shape):
     """Vertices and segments of the graph: chain vertices, then border vertices."""
     n = len(d.pos)

@@ -26,12 +26,19 @@ def _point_segment(q, a, b):
     return np.hypot(diff[..., 0], diff[..., 1]), t, cross(ab, aq)
 
 
-def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
-    """Exact check of chords i -> j over the steps they replace: (C,) worst excess, > 0 fails."""
+def _replaced_steps(i: np.ndarray, j: np.ndarray):
+    """The steps m -> m + 1 that chords i -> j replace, chord after chord: each step's chord,
+    the step's start m, and where each chord's steps begin (for ``reduceat``)."""
     cnt = j - i
     rep = np.repeat(np.arange(len(i)), cnt)
-    start = np.repeat(np.cumsum(cnt) - cnt, cnt)
-    mm = i[rep] + (np.arange(len(rep)) - start)
+    first = np.cumsum(cnt) - cnt
+    mm = i[rep] + (np.arange(len(rep)) - np.repeat(first, cnt))
+    return rep, mm, first
+
+
+def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
+    """Exact check of chords i -> j over the steps they replace: (C,) worst excess, > 0 fails."""
+    rep, mm, first = _replaced_steps(i, j)
     a = d.pos[i[rep]]
     b = d.pos[j[rep]]
     bad = np.zeros(len(mm))
@@ -44,7 +51,7 @@ def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
             bad = np.where(wrong, np.maximum(bad, 1.0 + np.abs(cr)), bad)
     if len(i) == 0:
         return np.zeros(0)
-    return np.maximum.reduceat(bad, np.r_[0, np.cumsum(cnt)[:-1]])
+    return np.maximum.reduceat(bad, first)
 
 
 _FAR_STEPS = (0.25, 0.1, 0.04)

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .._mesh import area_bound
 from ._quality import DEGENERATE_ANGLE, DEGENERATE_AREA
 
 __all__ = ["FidelityReport"]
@@ -46,7 +47,7 @@ class FidelityReport:
     def areas_off(self) -> list:
         """The labels whose mesh area differs from their pixel count n by more than
         0.001·n + 0.5 px² (what ``exact_areas`` keeps; `area` holds every label's figures)."""
-        return [k for k, a in self.area.items() if abs(a["mesh"] - a["pixels"]) > _area_bound(a)]
+        return [k for k, a in self.area.items() if abs(a["mesh"] - a["pixels"]) > _bound(a)]
 
     @property
     def worst_area_error(self) -> float:
@@ -152,8 +153,9 @@ class FidelityReport:
         )
 
 
-def _area_bound(a: dict) -> float:
-    return 0.001 * a["pixels"] + 0.5
+def _bound(a: dict) -> float:
+    """`area_bound` of one label's entry in `FidelityReport.area`."""
+    return float(area_bound(a["pixels"]))
 
 
 def _below_bound(m: dict) -> str:
