@@ -338,7 +338,7 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
     points = np.asarray(mesh.points, dtype=float)
     volume = _is_volume(mesh)
     if volume:  # in physical space: the voxel size shapes the tensor
-        points = points * np.asarray(getattr(mesh, "voxel_size", (1.0, 1.0, 1.0)), float)
+        points = points * np.asarray(mesh.voxel_size, float)
     tris = np.asarray(mesh.tetrahedra if volume else mesh.triangles, dtype=np.int64)
     phase = np.asarray(mesh.phase)
     # the cell problem is solved in pixel units; only the fluctuations carry pixel_size
@@ -348,7 +348,7 @@ def _solve(mesh, kind: str, props: dict, boundary: str, element: str, pixel_size
     p = _reduction(basis, components, boundary, mesh.shape)
     fluct, n_unknowns, residual = _solve_reduced(a, p, rhs)
 
-    area = _volumes(points, tris) if volume else _areas(points, tris)
+    area = np.abs(mesh.volumes()) if volume else _areas(points, tris)  # physical either way
     cell = area.sum()
     if boundary == "periodic":  # zero mean over the cell, component by component
         weights = skfem.LinearForm(lambda v, w: v if kind == "conductivity" else v[0] + v[1])
@@ -492,12 +492,6 @@ def _solve_reduced(a, p, rhs):
     sol_r = lu.solve(np.asarray(b_r))
     residual = np.linalg.norm(a_r @ sol_r - b_r) / max(np.linalg.norm(b_r), 1e-300)
     return p @ sol_r, int(a_r.shape[0]), residual
-
-
-def _volumes(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
-    p = points[tets]
-    a, b, c = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
-    return np.abs(np.einsum("ij,ij->i", a, np.cross(b, c))) / 6.0
 
 
 def _areas(points: np.ndarray, tris: np.ndarray) -> np.ndarray:

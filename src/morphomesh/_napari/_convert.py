@@ -125,26 +125,23 @@ def volume_surface_tuple(mesh, base: str, meta: dict, colours=None):
     each triangle in the colour of the label on its higher-value side, the values that label.
     The `VolumeMesh` is in the metadata (``morphomesh_mesh``), for the writer."""
     inner = np.flatnonzero(np.asarray(mesh.face_kind) == 0)
-    tri = mesh.faces[inner]
     top = np.asarray(mesh.face_phase)[inner].max(axis=1)
-    T = len(tri)
-    verts = mesh.points[tri].reshape(-1, 3)
-    faces = np.arange(3 * T, dtype=np.int64).reshape(T, 3)
-    values = np.repeat(top.astype(np.float64), 3)
-    rgba = np.repeat(_value_colours(top, colours), 3, axis=0).reshape(-1, 4)
-    return (
-        (verts, faces, values),
-        _meta(
-            base,
-            "mesh",
-            meta,
-            vertex_colors=rgba,
-            wireframe={"visible": True, "color": "black", "width": 0.5},
-            opacity=0.9,
-            metadata={"morphomesh_mesh": mesh},
-        ),
-        "surface",
+    return _triangle_surface(
+        mesh.points, mesh.faces[inner], top, colours, base, meta, 0.9, {"morphomesh_mesh": mesh}
     )
+
+
+def _triangle_surface(points, tri, labels, colours, base: str, meta: dict, opacity, metadata):
+    """A Surface layer tuple of triangles `tri`, each vertex repeated per triangle so each
+    triangle takes the colour of its label (`labels`, also the values), with a wireframe."""
+    T = len(tri)
+    verts = np.asarray(points)[tri].reshape(3 * T, -1)
+    faces = np.arange(3 * T, dtype=np.int64).reshape(T, 3)
+    values = np.repeat(np.asarray(labels, np.float64), 3)
+    rgba = np.repeat(_value_colours(labels, colours), 3, axis=0).reshape(-1, 4)
+    style = {"vertex_colors": rgba, "opacity": opacity, "metadata": metadata}
+    wire = {"visible": True, "color": "black", "width": 0.5}
+    return ((verts, faces, values), _meta(base, "mesh", meta, wireframe=wire, **style), "surface")
 
 
 def volume_tuples(result, base: str, layer, colours=None) -> list:
@@ -389,26 +386,11 @@ def mesh_surface_tuple(mesh, base: str, meta: dict, colours=None, chain: dict | 
     polygons takes seconds for a few thousand; the wireframe shows the edges. The `Mesh` itself
     is in the metadata (``morphomesh_mesh``), for the writer.
     """
-    T = mesh.n_triangles
-    verts = mesh.points[mesh.triangles].reshape(-1, 2)
-    faces = np.arange(3 * T, dtype=np.int64).reshape(T, 3)
-    values = np.repeat(np.asarray(mesh.phase, np.float64), 3)
-    rgba = np.repeat(_phase_colours(mesh, colours), 3, axis=0)
     metadata = {"morphomesh_mesh": mesh}
     if chain is not None:
         metadata[CHAIN_KEY] = dict(chain)
-    return (
-        (verts, faces, values),
-        _meta(
-            base,
-            "mesh",
-            meta,
-            vertex_colors=rgba,
-            wireframe={"visible": True, "color": "black", "width": 0.5},
-            opacity=0.8,
-            metadata=metadata,
-        ),
-        "surface",
+    return _triangle_surface(
+        mesh.points, mesh.triangles, mesh.phase, colours, base, meta, 0.8, metadata
     )
 
 
