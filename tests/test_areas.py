@@ -87,15 +87,14 @@ def test_polygon_areas_are_the_mesh_areas_and_deterministic():
     b = mesh_labels(img, seed=3, report=False)
     assert np.array_equal(a.pslg.vertices, b.pslg.vertices)
     assert np.array_equal(a.mesh.triangles, b.mesh.triangles)
-    p = a.pslg
+    from types import SimpleNamespace
+
     from morphomesh._pslg._areas import _full_ranks
 
-    class G:  # the graph's parts label_areas needs
-        shape, ranks = p.shape, a.order.ranks if hasattr(a, "order") else None
-
+    p = a.pslg
     ranks = np.searchsorted(p.values, a.labels)
-    G.ranks = ranks
-    full = _full_ranks(p.segment_ranks[p.kind == 0], p.segments, p.kind, p.vertices, G)
+    graph = SimpleNamespace(shape=p.shape, ranks=ranks)  # the parts _full_ranks reads
+    full = _full_ranks(p.segment_ranks[p.kind == 0], p.segments, p.kind, p.vertices, graph)
     poly = label_areas(p.vertices, p.segments, p.kind, full, p.shape, len(p.values))
     mesh = np.array([a.mesh.areas()[a.mesh.phase == v].sum() for v in p.values])
     assert np.allclose(poly, mesh, atol=1e-6)
