@@ -601,3 +601,46 @@ def test_junction_edges_are_where_three_labels_or_a_side_meet():
     e = mesh_labels(rod, seed=0, report=False).mesh.junction_edges()
     z = mesh_labels(rod, seed=0, report=False).mesh.points[np.unique(e), 0]
     assert len(e) and np.all(np.isclose(z, -0.5) | np.isclose(z, 7.5))
+
+
+def test_gmsh_optimisation_lifts_the_dihedral_angles_and_keeps_the_surface(monkeypatch):
+    """gmsh's optimiser moves interior nodes and swaps inside each label only: the surface
+    nodes and triangles are the same as without it, the report still passes, and the 5th
+    percentile of the smallest dihedral angle rises (measured on this ball: 12.1 -> 17.4°, the
+    smallest 3.5 -> 7.3°);
+    a caller's own gmsh session and options are left as they were."""
+    gmsh = pytest.importorskip("gmsh")
+    from morphomesh._volume import _pipeline
+
+    v = hollow_ball().astype(np.int32)
+    on = mesh_labels(v, seed=0)
+    assert on.mesh.info["optimised"] and on.report.ok
+    monkeypatch.setattr(
+        _pipeline,
+        "optimize_tetrahedra",
+        lambda nodes, tets, rank, *a, **k: (nodes, tets, rank, False),
+    )
+    off = mesh_labels(v, seed=0)
+    assert not off.mesh.info["optimised"] and off.report.ok
+    ns = len(on.surface.coords)
+    assert np.array_equal(on.mesh.points[:ns], off.mesh.points[:ns])
+    assert np.array_equal(on.mesh.faces, off.mesh.faces)
+    assert not np.array_equal(on.mesh.points[ns:], off.mesh.points[ns : len(on.mesh.points)])
+    assert on.report.p5_dihedral >= off.report.p5_dihedral + 3.0
+    assert on.report.min_dihedral >= off.report.min_dihedral
+    monkeypatch.undo()
+    # the caller's gmsh: its model and options survive
+    gmsh.initialize(["-noenv"], readConfigFiles=False)
+    try:
+        gmsh.model.add("mine")
+        gmsh.model.occ.addBox(0, 0, 0, 1, 1, 1)
+        gmsh.model.occ.synchronize()
+        gmsh.option.setNumber("Mesh.OptimizeThreshold", 0.2)
+        again = mesh_labels(v, seed=0, report=False)
+        assert gmsh.model.getCurrent() == "mine"
+        assert gmsh.model.getEntities(3) == [(3, 1)]
+        assert gmsh.option.getNumber("Mesh.OptimizeThreshold") == 0.2
+    finally:
+        gmsh.finalize()
+    assert np.array_equal(again.mesh.points, on.mesh.points)
+    assert np.array_equal(again.mesh.tetrahedra, on.mesh.tetrahedra)

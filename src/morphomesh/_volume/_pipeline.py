@@ -20,7 +20,7 @@ from ._points import volume_interior_points, volume_thin_zones
 from ._rule import saddle_rule
 from ._simplify import simplify_surface
 from ._surface import fine_surface
-from ._tetra import label_tetrahedra, tetrahedralize
+from ._tetra import label_tetrahedra, optimize_tetrahedra, tetrahedralize
 
 __all__ = ["VOLUME_STAGES", "check_voxel_size", "mesh_volume", "volume_steps"]
 
@@ -137,6 +137,9 @@ def volume_steps(ranks_image, p, voxel_size, *, report: bool = True, until: str 
         )
         lab = surf.patch_labels[surf.patch]
         rank = label_tetrahedra(nodes, tets, surf.triangles, lab[:, 0], lab[:, 1])
+        nodes, tets, rank, optimised = optimize_tetrahedra(
+            nodes, tets, rank, surf.triangles, len(surf.coords)
+        )
         side = surf.patch_side[surf.patch].astype(np.int8)
         values = state["values"]
         fp = np.where(lab >= 0, values[np.maximum(lab, 0)], -1)
@@ -154,6 +157,7 @@ def volume_steps(ranks_image, p, voxel_size, *, report: bool = True, until: str 
                 "fine_triangles": state["fine"].n_triangles,
                 "surface_triangles": surf.n_triangles,
                 "interior_points": len(out["interior"]),
+                "optimised": optimised,
             },
         )
 

@@ -1,5 +1,5 @@
-"""The constrained tetrahedralisation of the simplified surface (TetGen), and the label of every
-tetrahedron.
+"""The constrained tetrahedralisation of the simplified surface (TetGen), the label of every
+tetrahedron, and the optimisation of the tetrahedra inside each label (gmsh).
 
 TetGen (`tetgen`, AGPL) tetrahedralises the piecewise linear complex of all the surface
 triangles (interfaces and box sides) and the interior points, keeping every surface triangle as
@@ -8,18 +8,32 @@ a face (``-Y``: no point is added on the surface) and refining inside to the rad
 the tetrahedra joined through faces that are not surface triangles, and each is named by the
 label on the matching side of a surface triangle it touches; a region named twice, or never, is
 an error (the surface would not separate the labels).
+
+TetGen's refinement bounds the radius-edge ratio, not the dihedral angles: it leaves slivers
+(measured: smallest dihedral 1.2-2.2°, 5th percentile 14-16° on nuclei, an MRI-like block, a
+torus and grains). `optimize_tetrahedra` hands each label's tetrahedra to gmsh's tetrahedral
+optimiser (`gmsh`, GPL-2.0+), which swaps edges and faces and moves the interior nodes inside
+each label, never a surface node and never across a surface triangle: the surface, and so every
+fidelity figure, is unchanged, and the 5th percentile rose to 20.8-22.4° on the same volumes.
 """
 
 from __future__ import annotations
 
 import os
+import threading
 from contextlib import contextmanager, suppress
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-__all__ = ["label_tetrahedra", "tetrahedralize"]
+__all__ = ["label_tetrahedra", "optimize_tetrahedra", "tetrahedralize"]
+
+#: gmsh's optimiser works on the tetrahedra whose quality (gmsh's gamma, 1 for the regular
+#: tetrahedron) is under this (its default 0.3): measured on nuclei and an MRI-like block, 0.5
+#: takes the 5th percentile of the smallest dihedral angle from 18.7-20.3° (0.3) to 20.8-22.3°
+#: for 0.1 s more.
+OPTIMIZE_THRESHOLD = 0.5
 
 
 def tetrahedralize(
@@ -149,3 +163,106 @@ def _same_cycle(a, b):
     a1 = a[np.arange(len(a)), (ra + 1) % 3]
     b1 = b[np.arange(len(b)), (rb + 1) % 3]
     return a1 == b1
+
+
+_GMSH_LOCK = threading.Lock()
+
+
+def optimize_tetrahedra(
+    nodes, tets, rank, triangles, n_fixed: int, *, threshold=OPTIMIZE_THRESHOLD
+):
+    """Each label's tetrahedra optimised by gmsh; returns ``(nodes, tets, rank, True)``, or the
+    input unchanged and False when gmsh is not installed.
+
+    The first `n_fixed` nodes (the surface's) and the `triangles` stay as they are: the
+    triangles bound one discrete volume per label, whose interior nodes gmsh may move and whose
+    tetrahedra it may swap. Nodes no tetrahedron uses any more are dropped (the fixed ones
+    kept, in their order); tetrahedra come back positively oriented.
+    """
+    try:
+        import gmsh
+    except ImportError:  # pragma: no cover - gmsh is in the volume extra
+        return nodes, tets, rank, False
+    nodes = np.asarray(nodes, np.float64)
+    tets = np.asarray(tets, np.int64)
+    rank = np.asarray(rank, np.int64)
+    labels = np.unique(rank)
+    owner = np.full(len(nodes), -1, np.int64)
+    owner[tets.ravel()] = np.repeat(rank, 4)
+    with _GMSH_LOCK:
+        mine = not gmsh.isInitialized()
+        if mine:
+            gmsh.initialize(["-noenv"], readConfigFiles=False, interruptible=False)
+        else:
+            before_model = gmsh.model.getCurrent()
+            saved = {k: gmsh.option.getNumber(k) for k in _GMSH_OPTIONS}
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.option.setNumber("General.NumThreads", 1)
+            gmsh.option.setNumber("Mesh.OptimizeThreshold", float(threshold))
+            gmsh.model.add("morphomesh-optimize")
+            gmsh.model.addDiscreteEntity(2, 1)
+            fixed = np.arange(n_fixed)
+            gmsh.model.mesh.addNodes(2, 1, fixed + 1, nodes[:n_fixed].ravel())
+            gmsh.model.mesh.addElementsByType(1, 2, [], np.asarray(triangles, np.int64).ravel() + 1)
+            for lab in labels:
+                gmsh.model.addDiscreteEntity(3, int(lab) + 1, [1])
+                free = np.flatnonzero(owner[n_fixed:] == lab) + n_fixed
+                if len(free):
+                    gmsh.model.mesh.addNodes(3, int(lab) + 1, free + 1, nodes[free].ravel())
+            for lab in labels:
+                gmsh.model.mesh.addElementsByType(
+                    int(lab) + 1, 4, [], tets[rank == lab].ravel() + 1
+                )
+            gmsh.model.mesh.optimize("", force=True)
+            tags, xyz, _ = gmsh.model.mesh.getNodes()
+            new_nodes = np.zeros((int(tags.max()) + 1, 3))
+            new_nodes[tags] = np.asarray(xyz).reshape(-1, 3)
+            out_t, out_r = [], []
+            for lab in labels:
+                _, conn = gmsh.model.mesh.getElementsByType(4, int(lab) + 1)
+                out_t.append(np.asarray(conn, np.int64).reshape(-1, 4) - 1)
+                out_r.append(np.full(len(out_t[-1]), lab, np.int64))
+        finally:
+            if mine:
+                gmsh.finalize()
+            else:
+                gmsh.model.remove()
+                with suppress(Exception):
+                    gmsh.model.setCurrent(before_model)
+                for k, v in saved.items():
+                    gmsh.option.setNumber(k, v)
+    new_nodes = new_nodes[1:]
+    if not np.array_equal(new_nodes[:n_fixed], nodes[:n_fixed]):
+        raise RuntimeError("gmsh moved a surface node")
+    t = np.concatenate(out_t)
+    r = np.concatenate(out_r)
+    if not _all_faces(t, triangles, len(new_nodes)):
+        raise RuntimeError("gmsh lost a surface triangle")
+    # drop the nodes no tetrahedron uses any more, keep the fixed ones in their order
+    keep = np.zeros(len(new_nodes), bool)
+    keep[:n_fixed] = True
+    keep[t.ravel()] = True
+    index = np.cumsum(keep) - 1
+    new_nodes = new_nodes[keep]
+    t = index[t]
+    # positive orientation
+    p = new_nodes[t]
+    neg = (
+        np.einsum("ij,ij->i", p[:, 1] - p[:, 0], np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 0])) < 0
+    )
+    t[neg] = t[neg][:, [0, 2, 1, 3]]
+    return new_nodes, t, r, True
+
+
+def _all_faces(tets, triangles, n: int) -> bool:
+    """Every triangle is a face of some tetrahedron."""
+    f = np.sort(np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]],
+                                tets[:, [0, 1, 2]]]), axis=1)  # fmt: skip
+    st = np.sort(np.asarray(triangles, np.int64), axis=1)
+    return bool(np.all(np.isin((st[:, 0] * n + st[:, 1]) * n + st[:, 2],
+                               (f[:, 0] * n + f[:, 1]) * n + f[:, 2])))  # fmt: skip
+
+
+#: gmsh options `optimize_tetrahedra` sets, restored when gmsh was the caller's.
+_GMSH_OPTIONS = ("General.Terminal", "General.NumThreads", "Mesh.OptimizeThreshold")
