@@ -28,6 +28,15 @@ contributions:
     - id: morphomesh.triangulation_widget
       python_name: morphomesh._napari._widgets:triangulation_widget
       title: "Stage 7: triangulation (PSLG + interior points -> mesh)"
+    - id: morphomesh.surface_widget
+      python_name: morphomesh._napari._widgets:surface_widget
+      title: "Volume stage 4-5: surface (3D segmentation -> Surface)"
+    - id: morphomesh.volume_points_widget
+      python_name: morphomesh._napari._widgets:volume_points_widget
+      title: "Volume stage 6: interior points (3D segmentation -> Points)"
+    - id: morphomesh.tetrahedra_widget
+      python_name: morphomesh._napari._widgets:tetrahedra_widget
+      title: "Volume stage 7: tetrahedra (surface + interior points -> mesh)"
     - id: morphomesh.effective_properties_widget
       python_name: morphomesh._napari._widgets:EffectivePropertiesWidget
       title: "Effective properties (mesh layer -> tensor, fluctuation field)"
@@ -83,6 +92,12 @@ contributions:
       display_name: Interior points
     - command: morphomesh.triangulation_widget
       display_name: Triangulation
+    - command: morphomesh.surface_widget
+      display_name: Surface (volume)
+    - command: morphomesh.volume_points_widget
+      display_name: Interior points (volume)
+    - command: morphomesh.tetrahedra_widget
+      display_name: Tetrahedra (volume)
   menus:
     napari/layers/segment:
       - submenu: morphomesh_stages
@@ -95,6 +110,9 @@ contributions:
       - command: morphomesh.pslg_widget
       - command: morphomesh.interior_points_widget
       - command: morphomesh.triangulation_widget
+      - command: morphomesh.surface_widget
+      - command: morphomesh.volume_points_widget
+      - command: morphomesh.tetrahedra_widget
   submenus:
     - id: morphomesh_stages
       label: Mesh by stages (morphomesh)

@@ -520,3 +520,83 @@ def test_new_points_layers_work_as_stage_inputs(make_napari_viewer, qtbot):
     mesh = mesh_of(viewer, "seg")
     assert np.array_equal(mesh.points[len(pslg.vertices) : len(pslg.vertices) + 3], mine.data)
     assert morphomesh.fidelity_report(mesh, mask).topology["match"]
+
+
+# --- the stages of a volume ----------------------------------------------------------------
+
+
+def _two_cells():
+    """Two labels side by side in a background, and a thin sheet: junction curves, thin zones."""
+    v = np.zeros((10, 14, 18), np.int32)
+    v[2:8, 3:11, 3:9] = 1
+    v[2:8, 3:11, 9:15] = 2
+    v[1:9, 12, 2:16] = 3
+    return v
+
+
+def test_volume_chain_gives_mesh_labels_mesh(make_napari_viewer, qtbot, tmp_path):
+    """Surface, interior points and tetrahedra stages on a 3D Labels layer give the mesh
+    `mesh_labels` gives (same parameters, same voxel size: the layer's scale), with its report;
+    the contour and thin zones stages take the volume too."""
+    viewer = make_napari_viewer()
+    v = _two_cells()
+    seg = viewer.add_labels(v, name="cells", scale=(2.0, 1.0, 1.0), translate=(1.0, 0, 0))
+    run(qtbot, w.contour_widget(), seg)
+    contour = viewer.layers["cells contour"]
+    assert contour.data.shape == v.shape and tuple(contour.scale) == (2.0, 1.0, 1.0)
+    # a contour voxel has another label among its 6 neighbours, and nothing else is contour
+    assert contour.data[2, 5, 8] > 0 and contour.data[2, 5, 9] > 0 and contour.data[4, 6, 6] == 0
+    run(qtbot, w.thin_zones_widget(), seg, radius=2.0)
+    thin = viewer.layers["cells thin zones"].data
+    assert thin.shape == v.shape and thin[4, 12, 8] == 1 and thin[4, 6, 5] == 0
+    run(qtbot, w.surface_widget(), seg, tolerance=0.8)
+    surf = viewer.layers["cells surface"]
+    assert surf.data[0].shape[1] == 3 and tuple(surf.scale) == (2.0, 1.0, 1.0)
+    assert type(viewer.layers["cells junction curves"]).__name__ == "Vectors"
+    run(qtbot, w.volume_points_widget(), seg, seed=3, interior_spacing=3.0)
+    pts = viewer.layers["cells interior points"]
+    assert pts.data.shape[1] == 3 and len(pts.data) > 0
+    assert set(pts.features["label"]) <= {0, 1, 2, 3}
+    tet = w.tetrahedra_widget()
+    assert tet.surface.value is surf and tet.interior.value is pts  # chained by stage
+    run(qtbot, tet, surf, pts)
+    layer = viewer.layers["cells mesh"]
+    mesh = layer.metadata["morphomesh_mesh"]
+    ref = morphomesh.mesh_labels(
+        v, voxel_size=(2.0, 1.0, 1.0), tolerance=0.8, seed=3, interior_spacing=3.0
+    )
+    assert np.array_equal(mesh.points, ref.mesh.points)
+    assert np.array_equal(mesh.tetrahedra, ref.mesh.tetrahedra)
+    assert np.array_equal(mesh.phase, ref.mesh.phase)
+    assert mesh.info["report"].ok and ref.report.ok
+    assert layer.metadata[cv.CHAIN_KEY]["params"]["tolerance"] == 0.8
+    assert layer.save(str(tmp_path / "cells.msh"), plugin="morphomesh")
+    assert layer.metadata[cv.CHAIN_KEY]["edited"] == []
+    # a point added by hand reaches the tetrahedra (gmsh may move it: interior nodes move)
+    before = mesh
+    pts.data = np.concatenate([pts.data, [(4.3, 6.2, 5.1)]])
+    run(qtbot, tet, surf, pts)
+    layer = viewer.layers["cells mesh"]
+    mesh = layer.metadata["morphomesh_mesh"]
+    assert layer.metadata[cv.CHAIN_KEY]["edited"] == ["interior points"]
+    assert mesh.n_points == before.n_points + 1 and mesh.info["interior_points"] == len(pts.data)
+    assert mesh.info["report"].ok
+
+
+def test_volume_stages_name_what_is_wrong(make_napari_viewer, qtbot, monkeypatch):
+    viewer = make_napari_viewer()
+    image = viewer.add_labels(np.zeros((20, 20), np.int32) + np.eye(20, dtype=np.int32))
+    with pytest.raises(ValueError, match="for 3D volumes"):
+        w.surface_widget()(image)
+    with pytest.raises(ValueError, match="for 3D volumes"):
+        w.volume_points_widget()(image)
+    stray = viewer.add_surface((np.zeros((3, 3)), np.array([[0, 1, 2]])), name="stray")
+    with pytest.raises(ValueError, match="Surface layer of the surface stage"):
+        w.tetrahedra_widget()(stray, None)
+    seg = viewer.add_labels(_two_cells(), name="cells")
+    run(qtbot, w.surface_widget(), seg)
+    outside = viewer.add_points(np.array([[4.0, 5.0, 30.0]]), name="outside")
+    shown = []
+    monkeypatch.setattr(w, "show_error", shown.append)
+    run(qtbot, w.tetrahedra_widget(), viewer.layers["cells surface"], outside)
+    assert shown and "not inside the 10x14x18 volume" in str(shown[0])

@@ -148,8 +148,11 @@ def test_stage_widgets_accept_labels(make_napari_viewer, qtbot):
 def test_image_layer_needs_2d_and_is_thresholded(make_napari_viewer, qtbot):
     viewer = make_napari_viewer()
     img = viewer.add_image(np.random.default_rng(0).random((3, 20, 20)), name="stack")
-    with pytest.raises(ValueError, match="2D images"):
-        w.contour_widget()(img)
+    with pytest.raises(ValueError, match="planar method's: pick one plane"):
+        w.skeletons_widget()(img)
+    four = viewer.add_image(np.zeros((2, 3, 20, 20)), name="4d")
+    with pytest.raises(ValueError, match="2D images and 3D volumes"):
+        w.contour_widget()(four)
     grey = viewer.add_image(np.linspace(0, 1, 400).reshape(20, 20), name="grey")
     run(qtbot, w.contour_widget(), grey, otsu=False, threshold=0.5)
     assert "grey contour" in viewer.layers
@@ -408,9 +411,9 @@ def test_a_3d_labels_layer_is_meshed_as_a_volume(make_napari_viewer, qtbot, tmp_
     assert surf.save(str(out), plugin="morphomesh")
     back = morphomesh.read_mesh(out, voxel_size=(2.0, 1.0, 1.0))
     assert back.n_tetrahedra == res.mesh.n_tetrahedra
-    # the stage widgets stay 2D, and say where a stack goes
-    with pytest.raises(ValueError, match="Mesh segmentation"):
-        w.contour_widget()(layer)
+    # the planar stages stay 2D, and say where a stack goes
+    with pytest.raises(ValueError, match="Mesh segmentation or the volume stages"):
+        w.remarkable_points_widget()(layer)
     # nested labels meet nowhere in threes and not at the sides: no junction layer
     assert "stack junction curves" not in viewer.layers
     # two labels side by side: their junction curve comes as vectors over the stack

@@ -39,6 +39,9 @@ N_STEPS = {
     "pslg": 4,
     "interior points": 3,
     "triangulation": 1,
+    "surface": 3,
+    "volume interior points": 3,
+    "tetrahedra": 2,
 }
 
 
@@ -86,9 +89,12 @@ def _core_until(data, is_labels, until, params: MeshParams):
 
 
 def contour_stage(data, is_labels, *, footprint: str, base, meta):
-    """Segmentation → the contour of every label (Labels layer); display only."""
+    """Segmentation → the contour of every label (Labels layer); display only. A volume's
+    contour voxels are those with another label among their 6 (or 26) neighbours."""
     yield "contour"
-    if is_labels and footprint == "cross":
+    if np.ndim(data) == 3:
+        contour = volume_contour(data, is_labels, footprint)
+    elif is_labels and footprint == "cross":
         contour = label_contour(data)
     elif is_labels:  # 3x3: a pixel with another label among its eight neighbours
         from scipy import ndimage as ndi
@@ -103,8 +109,12 @@ def contour_stage(data, is_labels, *, footprint: str, base, meta):
     return [cv.contour_tuple(contour, data, base, meta)], ""
 
 
-def thin_zones_stage(data, is_labels, *, radius: float, base, meta):
-    """Segmentation → thin zones (Labels layer); display only."""
+def thin_zones_stage(data, is_labels, *, radius: float, base, meta, voxel_size=None):
+    """Segmentation → thin zones (Labels layer); display only (a volume: in physical units)."""
+    if np.ndim(data) == 3:
+        return (yield from volume_thin_zones_stage(
+            data, is_labels, radius=radius, voxel_size=voxel_size, base=base, meta=meta
+        ))  # fmt: skip
     res = yield from _core_until(data, is_labels, "thin zones", MeshParams(thin_radius=radius))
     return [cv.thin_tuple(res.thin, base, meta)], ""
 
@@ -229,3 +239,131 @@ def run(gen):
             next(gen)
         except StopIteration as stop:
             return stop.value
+
+
+# --- volumes: the stages that make sense in 3D ---------------------------------------------
+#
+# segmentation ──► surface (Surface) ─────────────────┐
+#      │                                              ├──► tetrahedra (Surface of the mesh)
+#      └─────────► interior points (Points, 3D) ──────┘
+#
+# The contour and thin zones stages take a volume as they take an image. Skeletons and
+# remarkable points are the planar method's: a volume's features are its junction curves,
+# which the surface stage shows.
+
+
+def _volume_data(data, is_labels):
+    """A checked 3D segmentation as the volume stages take it (a mask as 0/1)."""
+    return np.asarray(data) if is_labels else np.asarray(data).astype(np.uint8)
+
+
+def _volume_until(data, is_labels, until, params: MeshParams, voxel_size):
+    """The volume stages up to `until`, yielding their names; returns their fields."""
+    from .._volume import volume_steps
+
+    steps = volume_steps(
+        _volume_data(data, is_labels), params, voxel_size, report=False, until=until
+    )
+    while True:
+        try:
+            stage, _ = next(steps)
+        except StopIteration as stop:
+            return stop.value
+        yield stage
+
+
+def volume_contour(data, is_labels, footprint: str) -> np.ndarray:
+    """The contour voxels of a volume: a voxel with another label (or, binary, the other
+    phase) among its 6 face neighbours (``cross``) or its 26 (``square``)."""
+    from scipy import ndimage as ndi
+
+    structure = ndi.generate_binary_structure(3, 1 if footprint == "cross" else 3)
+    lab = np.asarray(data if is_labels else np.asarray(data, bool).astype(np.uint8))
+    lo = ndi.minimum_filter(lab, footprint=structure, mode="nearest")
+    hi = ndi.maximum_filter(lab, footprint=structure, mode="nearest")
+    return lo != hi
+
+
+def volume_thin_zones_stage(data, is_labels, *, radius: float, voxel_size, base, meta):
+    """A volume → its thin zones (Labels layer, 1): P(ℓ) of every label, in physical units."""
+    from .._volume._pipeline import check_voxel_size
+    from .._volume._points import volume_thin_zones
+
+    yield "contour"
+    vs = np.asarray(check_voxel_size(voxel_size))
+    order = label_order(_volume_data(data, is_labels))
+    yield "thin zones"
+    thin = volume_thin_zones(order.ranks, float(radius) * vs.min(), vs)
+    return [cv.volume_thin_tuple(thin, base, meta)], f"{int(thin.sum())} voxels in thin zones"
+
+
+def surface_stage(data, is_labels, *, params: MeshParams, voxel_size, base, meta, segmentation):
+    """A volume → its certified simplified surface: the interfaces (Surface), the junction
+    curves (Vectors) and points; the `Surface` and what the tetrahedra stage needs are in the
+    Surface layer's metadata."""
+    out = yield from _volume_until(data, is_labels, "simplification", params, voxel_size)
+    from .._volume import rank_values
+
+    surf = out["surface"]
+    values = rank_values(out["order"], out["rule"])
+    chain = cv.chain_metadata(
+        "surface", params.to_dict(), segmentation, {"segmentation": segmentation["layer"]}
+    )
+    state = {
+        "surface": surf,
+        "values": values,
+        "rule": out["rule"],
+        "fine": out["fine"],
+        "shape": tuple(int(v) for v in np.shape(data)),
+        "voxel_size": tuple(float(v) for v in voxel_size),
+    }
+    tuples = cv.surface_tuples(surf, values, np.shape(data), voxel_size, base, meta, chain, state)
+    return tuples, (
+        f"surface: {surf.n_triangles} triangles ({out['fine'].n_triangles} voxel-face "
+        f"triangles), {len(surf.coords)} vertices"
+    )
+
+
+def volume_interior_stage(data, is_labels, *, params: MeshParams, voxel_size, base, meta,
+                          segmentation):  # fmt: skip
+    """A volume → interior points of every label (Points, 3D), as the pipeline places them."""
+    from .._volume import interior_points_of
+
+    yield "contour"
+    order = label_order(_volume_data(data, is_labels))
+    yield "thin zones"
+    yield "interior points"
+    points, _ = interior_points_of(order.ranks, params, voxel_size)
+    chain = cv.chain_metadata(
+        "interior points", params.to_dict(), segmentation, {"segmentation": segmentation["layer"]}
+    )
+    chain["volume"] = True
+    label = order.values[points.rank]
+    return [cv.volume_interior_tuple(points.points, label, points.thin, base, meta, chain)], (
+        f"{len(points)} interior points"
+    )
+
+
+def tetrahedra_stage(state: dict, interior, *, params: MeshParams, base, meta, segmentation,
+                     sources, edited=(), colours=None, report: bool = True):  # fmt: skip
+    """The surface (from the surface stage's layer) + interior points (as edited) → the
+    tetrahedral mesh, with its fidelity report when `report`."""
+    from .._volume import tetrahedra_of
+    from .._volume._report import volume_report
+
+    yield "tetrahedra"
+    shape = state["shape"]
+    mesh = tetrahedra_of(
+        state["surface"], cv.volume_points_inside(interior, shape), state["values"], shape,
+        state["voxel_size"], fine_triangles=state["fine"].n_triangles,
+    )  # fmt: skip
+    msg = f"mesh: {mesh.n_tetrahedra} tetrahedra, {mesh.n_points} points"
+    if report:
+        yield "report"
+        rep = volume_report(mesh, state["rule"], state["fine"], state["values"])
+        mesh.info["report"] = rep
+        msg += "; report " + ("ok" if rep.ok else "FAILED: " + rep.summary().splitlines()[0])
+    chain = cv.chain_metadata("tetrahedra", params.to_dict(), segmentation, sources, edited)
+    if chain["edited"]:
+        msg += " (edited by hand: " + ", ".join(chain["edited"]) + ")"
+    return cv.volume_mesh_tuples(mesh, base, meta, colours, chain), msg

@@ -67,8 +67,9 @@ def mask_from_layer(layer, *, threshold: float | None = None, volume: bool = Fal
         hint = (
             "morphomesh meshes 2D images and 3D volumes (Mesh segmentation)"
             if volume
-            else "the stage widgets mesh 2D images: pick one plane, or mesh the stack as a "
-            "volume with Mesh segmentation"
+            else "this stage is the planar method's: pick one plane, or mesh the stack as a "
+            "volume with Mesh segmentation or the volume stages (surface, interior points, "
+            "tetrahedra)"
         )
         raise ValueError(
             f"layer '{layer.name}' has {data.ndim} dimensions (shape {data.shape}); {hint}"
@@ -189,6 +190,102 @@ def junction_tuples(mesh, base: str, meta: dict) -> list:
         style = {"size": 0.8, "face_color": "#e76f51"}
         out.append((p[ends], _meta(base, "junction points", meta, **style), "points"))
     return out
+
+
+def volume_meta(layer) -> dict:
+    """Scale and translate of a 3D layer's last three axes, for layers drawn in its frame."""
+    scale = tuple(float(v) for v in np.asarray(layer.scale)[-3:])
+    translate = tuple(float(v) for v in np.asarray(layer.translate)[-3:])
+    return {"scale": scale, "translate": translate}
+
+
+def volume_thin_tuple(thin, base: str, meta: dict):
+    """Labels: the thin zones P(ℓ) of every label of a volume = 1."""
+    return (np.asarray(thin).astype(np.uint8), _meta(base, "thin zones", meta), "labels")
+
+
+def surface_tuples(surf, values, shape, voxel_size, base: str, meta: dict, chain, state) -> list:
+    """The surface stage's layers: the simplified interfaces (a Surface in the labels'
+    colours, named ``<base> surface``; the chain metadata and ``morphomesh_surface`` = `state`,
+    what the tetrahedra stage needs, in its metadata), the junction curves and points."""
+    mesh = _surface_only(surf, values, shape, voxel_size)
+    inner = np.flatnonzero(mesh.face_kind == 0)
+    top = mesh.face_phase[inner].max(axis=1) if len(inner) else np.zeros(0, np.int64)
+    metadata = {CHAIN_KEY: dict(chain), "morphomesh_surface": state}
+    data, style, kind = _triangle_surface(
+        mesh.points, mesh.faces[inner], top, state.get("colours"), base, meta, 0.9, metadata
+    )
+    style["name"] = f"{base} surface"
+    return [(data, style, kind), *junction_tuples(mesh, base, meta)]
+
+
+def _surface_only(surf, values, shape, voxel_size) -> VolumeMesh:
+    """A `VolumeMesh` of the surface alone (no tetrahedra), to draw it and its junctions."""
+    lab = surf.patch_labels[surf.patch]
+    values = np.asarray(values)
+    side = surf.patch_side[surf.patch].astype(np.int8)
+    return VolumeMesh(
+        points=surf.coords,
+        tetrahedra=np.zeros((0, 4), np.int64),
+        phase=np.zeros(0, np.int64),
+        faces=surf.triangles.astype(np.int64),
+        face_kind=(side >= 0).astype(np.int8),
+        face_side=side,
+        face_phase=np.where(lab >= 0, values[np.maximum(lab, 0)], -1).astype(np.int64),
+        shape=tuple(int(v) for v in shape),
+        voxel_size=tuple(float(v) for v in voxel_size),
+    )
+
+
+def volume_interior_tuple(points, label, thin, base: str, meta: dict, chain: dict):
+    """Points (3D): the interior points of a volume, their label and thin flag as features."""
+    pts = np.asarray(points, np.float64).reshape(-1, 3)
+    return (
+        pts.copy(),
+        _meta(
+            base,
+            "interior points",
+            meta,
+            features={"label": np.asarray(label).astype(int), "thin": np.asarray(thin, bool)},
+            face_color="#2a9d8f",
+            size=0.6,
+            border_width=0.0,
+            **_chain_kw(chain, pts),
+        ),
+        "points",
+    )
+
+
+def volume_points_inside(points, shape) -> np.ndarray:
+    """(Q, 3) points of a Points layer (as edited) for the tetrahedra: in voxel coordinates,
+    each strictly inside the box; a ValueError names the first that is not."""
+    pts = np.asarray(points, np.float64)
+    if pts.size == 0:
+        return np.zeros((0, 3))
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError(
+            f"the interior points must be 3D (plane, row, col), got an array of shape {pts.shape}"
+        )
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("an interior point is not finite")
+    hi = np.asarray(shape, np.float64) - 0.5
+    out = np.flatnonzero(np.any((pts <= -0.5) | (pts >= hi), axis=1))
+    if len(out):
+        raise ValueError(
+            f"interior point {int(out[0])} at {tuple(np.round(pts[out[0]], 2))} is not inside "
+            f"the {shape[0]}x{shape[1]}x{shape[2]} volume ({len(out)} outside): move or delete it"
+        )
+    _, first = np.unique(pts, axis=0, return_index=True)  # duplicates dropped, order kept
+    return pts[np.sort(first)]
+
+
+def volume_mesh_tuples(mesh, base: str, meta: dict, colours=None, chain=None) -> list:
+    """The tetrahedra stage's layers: the mesh's interfaces (`volume_surface_tuple`, the chain
+    metadata beside the mesh) and its junction curves and points."""
+    data, style, kind = volume_surface_tuple(mesh, base, meta, colours)
+    if chain is not None:
+        style["metadata"] = {**style["metadata"], CHAIN_KEY: dict(chain)}
+    return [(data, style, kind), *junction_tuples(mesh, base, meta)]
 
 
 def label_colours(layer, values) -> np.ndarray:
@@ -525,7 +622,19 @@ STAGE_FIELDS = {
     "pslg": ("spacing", "thin_radius", "thin_factor", "tolerance", "k_max", "exact_areas"),
     "interior points": ("interior_spacing", "avoid_factor", "seed"),
     "triangulation": ("min_angle", "smoothing", "triangulator", "coarsen"),
+    # volumes
+    "surface": ("connectivity", "tolerance", "spacing"),
+    "volume interior points": (
+        "interior_spacing",
+        "avoid_factor",
+        "seed",
+        "thin_radius",
+        "thin_factor",
+    ),  # fmt: skip
+    "tetrahedra": (),
 }
+#: The stages of a volume's chain, in order (the others are a planar image's).
+VOLUME_CHAIN = ("surface", "volume interior points", "tetrahedra")
 
 
 def fingerprint(array) -> str:
@@ -577,7 +686,9 @@ def edited(data, metadata) -> bool:
     """The layer's data differs from what the stage wrote (points added, deleted or moved)."""
     info = chain_info(metadata)
     key = None if info is None else info.get("data_key")
-    return key is None or key != fingerprint(np.asarray(data, np.float64).reshape(-1, 2))
+    a = np.asarray(data, np.float64)
+    dim = a.shape[-1] if a.ndim == 2 and a.shape[-1] in (2, 3) else 2
+    return key is None or key != fingerprint(a.reshape(-1, dim))
 
 
 def _column(features, name, n):

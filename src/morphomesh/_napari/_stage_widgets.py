@@ -28,7 +28,7 @@ from typing import NamedTuple
 import napari
 import numpy as np
 from magicgui.widgets import Label
-from napari.layers import Layer, Points, Shapes
+from napari.layers import Layer, Points, Shapes, Surface
 from napari.qt.threading import GeneratorWorker, WorkerBase, create_worker
 from napari.utils.notifications import show_error, show_info, show_warning
 
@@ -55,8 +55,11 @@ __all__ = [
     "pslg_widget",
     "remarkable_points_widget",
     "skeletons_widget",
+    "surface_widget",
+    "tetrahedra_widget",
     "thin_zones_widget",
     "triangulation_widget",
+    "volume_points_widget",
 ]
 
 
@@ -126,8 +129,12 @@ def _upstream_summary(layers, stage: str) -> str:
             continue
         seg = seg or info.get("segmentation", {})
         p = info.get("params", {})
-        order = list(cv.STAGE_FIELDS)
         made = info.get("stage")
+        if info.get("volume") or made in cv.VOLUME_CHAIN:
+            order = list(cv.VOLUME_CHAIN)
+            made = "volume interior points" if made == "interior points" else made
+        else:
+            order = [s for s in cv.STAGE_FIELDS if s not in cv.VOLUME_CHAIN]
         upto = order[: order.index(made) + 1] if made in order else []
         fields = [f for s in upto if s != stage for f in cv.STAGE_FIELDS[s] if f not in shown]
         shown.update(fields)
@@ -166,7 +173,12 @@ def _init_chained_stage(widget, inputs: tuple, stage: str) -> None:
 
 
 #: The stage that makes each chained widget's input.
-_INPUT_STAGES = {"remarkable": "remarkable points", "pslg": "pslg", "interior": "interior points"}
+_INPUT_STAGES = {
+    "remarkable": "remarkable points",
+    "pslg": "pslg",
+    "interior": "interior points",
+    "surface": "surface",
+}
 
 
 def _stage_of(layer):
@@ -202,9 +214,12 @@ class _Segmentation(NamedTuple):
     base: str
     meta: dict
     info: dict
+    voxel_size: tuple | None = None
 
 
-def _stage_widget(name: str, stage: str, button: str, summary: str, args, run, chained=None):
+def _stage_widget(
+    name: str, stage: str, button: str, summary: str, args, run, chained=None, volume=None
+):
     """A stage widget: the factory of the magicgui form (a `ScrolledFunctionGui`, which napari
     docks with its scroll area; keyword arguments are magicgui's, or a parameter's options) of
     a function named `name` of `args` (`Arg`s) and the viewer. Called, the form reads its
@@ -214,7 +229,9 @@ def _stage_widget(name: str, stage: str, button: str, summary: str, args, run, c
     With `chained` (the names of the inputs made by earlier stages) the arguments are as given;
     without, the widget is a segmentation stage: its first argument is the segmentation layer,
     its last the reading options (`_READING`), and `run` gets them read, as a `_Segmentation`
-    named ``seg``.
+    named ``seg``. `volume`: None for a planar stage, True for a stage of volumes only, "both"
+    for one that takes an image or a volume (the output layers in the volume's frame, the
+    voxel size its scale).
     """
     if chained is None:
         args = (_LAYER, *args, *_READING)
@@ -237,9 +254,18 @@ def _stage_widget(name: str, stage: str, button: str, summary: str, args, run, c
         if chained is None:
             layer, mode, otsu, threshold = (values.pop(k) for k in ("layer", "mode", "otsu",
                                                                     "threshold"))  # fmt: skip
-            data, is_labels = read_layer(layer, otsu, threshold, mode)
+            data, is_labels = read_layer(layer, otsu, threshold, mode, volume=bool(volume))
+            if volume is True and np.ndim(data) != 3:
+                raise ValueError(
+                    f"the {stage} stage is for 3D volumes; layer '{layer.name}' is a 2D image "
+                    "(its stages are the PSLG's)"
+                )
             info = segmentation_info(layer, data, mode, otsu, threshold)
-            values["seg"] = _Segmentation(data, is_labels, layer.name, cv.layer_meta(layer), info)
+            if np.ndim(data) == 3:
+                meta, vs = cv.volume_meta(layer), cv.voxel_size_of(layer)
+            else:
+                meta, vs = cv.layer_meta(layer), None
+            values["seg"] = _Segmentation(data, is_labels, layer.name, meta, info, vs)
         else:
             values["viewer"] = viewer
         return _worker(viewer, run(**values), stage)
@@ -287,7 +313,8 @@ def _params_of(base: MeshParams, stage: str, values: dict, names) -> MeshParams:
 
 contour_widget = _stage_widget(
     "contour_widget", "contour", "Contour",
-    "Inner gradient ∂⁻ℓ of every label (binary: ∂⁻(Xᶜ) = 1, ∂⁻X = 2), as a Labels layer.",
+    "Inner gradient ∂⁻ℓ of every label (binary: ∂⁻(Xᶜ) = 1, ∂⁻X = 2), as a Labels layer; on "
+    "a volume, the voxels with another label among their 6 (cross) or 26 neighbours.",
     [option_arg("footprint", str, "cross",
              "The unit element B: the cross (pixels sharing an edge with the other phase) or "
              "the 3×3 square (pixels touching it at a corner too).",
@@ -295,15 +322,19 @@ contour_widget = _stage_widget(
     lambda seg, footprint: _chain.contour_stage(
         seg.data, seg.is_labels, footprint=footprint, base=seg.base, meta=seg.meta
     ),
+    volume="both",
 )  # fmt: skip
 
 thin_zones_widget = _stage_widget(
     "thin_zones_widget", "thin zones", "Thin zones",
-    "Thin zones P(ℓ) of every label (1) and their contour part P_g (2), as a Labels layer.",
+    "Thin zones P(ℓ) of every label (1) and their contour part P_g (2), as a Labels layer; on "
+    "a volume P(ℓ) by the 3D opening, the radius in units of the smallest voxel side.",
     [field_arg("radius", "thin_radius")],
     lambda seg, radius: _chain.thin_zones_stage(
-        seg.data, seg.is_labels, radius=radius, base=seg.base, meta=seg.meta
+        seg.data, seg.is_labels, radius=radius, base=seg.base, meta=seg.meta,
+        voxel_size=seg.voxel_size,
     ),
+    volume="both",
 )  # fmt: skip
 
 skeletons_widget = _stage_widget(
@@ -469,3 +500,99 @@ def _edited(pslg_info, moved: int) -> list:
 
 def _seg(info) -> dict:
     return dict((info or {}).get("segmentation") or {})
+
+
+# --- the stages of a volume ------------------------------------------------------------------
+
+
+def _volume_params(stage: str, values: dict) -> MeshParams:
+    return _params_of(MeshParams(), stage, values, cv.STAGE_FIELDS[stage])
+
+
+surface_widget = _stage_widget(
+    "surface_widget", "surface", "Surface",
+    "A volume's certified simplified surface (the PSLG of a volume): every interface between "
+    "two labels and every box side, simplified from the voxel faces within the tolerance, "
+    "every voxel centre on its own side, as a Surface in the labels' colours, with the "
+    "junction curves (Vectors) and points. The Surface layer carries the surface and the "
+    "parameters, for the tetrahedra stage.",
+    [field_arg(f) for f in cv.STAGE_FIELDS["surface"]],
+    lambda seg, **values: _chain.surface_stage(
+        seg.data, seg.is_labels, params=_volume_params("surface", values),
+        voxel_size=seg.voxel_size, base=seg.base, meta=seg.meta, segmentation=seg.info,
+    ),
+    volume=True,
+)  # fmt: skip
+
+volume_points_widget = _stage_widget(
+    "volume_points_widget", "volume interior points", "Interior points",
+    "Interior points of every label of a volume, by the seeded 3D hit-and-run walk with "
+    "repulsion (denser in the thin zones), as a 3D Points layer (features: label, thin). Move, "
+    "add or delete points by hand, then run the tetrahedra stage on the edited layer.",
+    [field_arg(f) for f in cv.STAGE_FIELDS["volume interior points"]],
+    lambda seg, **values: _chain.volume_interior_stage(
+        seg.data, seg.is_labels, params=_volume_params("volume interior points", values),
+        voxel_size=seg.voxel_size, base=seg.base, meta=seg.meta, segmentation=seg.info,
+    ),
+    volume=True,
+)  # fmt: skip
+
+
+def _tetrahedra_run(viewer, surface, interior, report=True):
+    """The tetrahedra stage's layers read: the surface stage's Surface layer (the surface in
+    its metadata), the interior points as edited (or none)."""
+    state = (getattr(surface, "metadata", None) or {}).get("morphomesh_surface")
+    if state is None:
+        raise ValueError("choose the Surface layer of the surface stage (its metadata holds the "
+                         "surface)")  # fmt: skip
+    info = cv.chain_info(surface.metadata)
+    params = _chain.params_from(info)
+    edited, points = [], np.zeros((0, 3))
+    sources = {"surface": surface.name}
+    if interior is not None:
+        inner = cv.chain_info(interior.metadata)
+        shape = ((inner or {}).get("segmentation") or {}).get("shape")
+        if shape is not None and tuple(shape) != tuple(state["shape"]):
+            raise ValueError(
+                f"the points of '{interior.name}' were placed in a {'x'.join(map(str, shape))} "
+                f"volume but the surface '{surface.name}' is of a "
+                f"{'x'.join(map(str, state['shape']))} volume"
+            )
+        if inner is not None:
+            carried = _chain.params_from(inner)
+            fields = cv.STAGE_FIELDS["volume interior points"]
+            params = replace(params, **{f: getattr(carried, f) for f in fields})
+        if cv.edited(interior.data, interior.metadata):
+            edited.append("interior points")
+        points, sources["interior points"] = np.asarray(interior.data), interior.name
+    seg = _seg(info)
+    base = seg.get("layer") or surface.name
+    source = viewer.layers[base] if viewer is not None and base in viewer.layers else None
+    return _chain.tetrahedra_stage(
+        state,
+        points,
+        params=params,
+        base=base,
+        meta=cv.volume_meta(surface),
+        segmentation=seg,
+        sources=sources,
+        edited=edited,
+        colours=layer_colours(source, state["values"]),
+        report=bool(report),
+    )
+
+
+tetrahedra_widget = _stage_widget(
+    "tetrahedra_widget", "tetrahedra", "Tetrahedra",
+    "The constrained tetrahedralisation of the surface (the surface stage's layer) and the "
+    "interior points (as edited; none: TetGen's own): TetGen with no point added on the "
+    "surface, each label's tetrahedra optimised by gmsh, drawn as the interfaces of the mesh "
+    "(a Surface; its layer writes the mesh to a file). Fed the unedited layers, the mesh is "
+    "`mesh_labels`' (or `mesh_image`'s) with those parameters; the report checks it against "
+    "the voxels.",
+    [input_arg("surface", Surface, "The Surface layer of the surface stage."),
+     input_arg("interior", Points,
+            "The interior points (the volume's interior points stage, edited or not)."),
+     option_arg("report", bool, True, "Check the mesh against the voxels (the report).")],
+    _tetrahedra_run, chained=("surface", "interior"),
+)  # fmt: skip

@@ -5,7 +5,23 @@ surface of the resolved partition), then the simplified surface, the interior po
 tetrahedralisation.
 """
 
-from ._pipeline import VOLUME_STAGES, mesh_volume, volume_steps
+from ._pipeline import (
+    VOLUME_STAGES,
+    interior_points_of,
+    mesh_volume,
+    rank_values,
+    tetrahedra_of,
+    volume_steps,
+)
 from ._report import VolumeReport, volume_report
 
-__all__ = ["VOLUME_STAGES", "VolumeReport", "mesh_volume", "volume_report", "volume_steps"]
+__all__ = [
+    "VOLUME_STAGES",
+    "VolumeReport",
+    "interior_points_of",
+    "mesh_volume",
+    "rank_values",
+    "tetrahedra_of",
+    "volume_report",
+    "volume_steps",
+]

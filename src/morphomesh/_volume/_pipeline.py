@@ -22,7 +22,15 @@ from ._simplify import simplify_surface
 from ._surface import fine_surface
 from ._tetra import label_tetrahedra, optimize_tetrahedra, tetrahedralize
 
-__all__ = ["VOLUME_STAGES", "check_voxel_size", "mesh_volume", "volume_steps"]
+__all__ = [
+    "VOLUME_STAGES",
+    "check_voxel_size",
+    "interior_points_of",
+    "mesh_volume",
+    "rank_values",
+    "tetrahedra_of",
+    "volume_steps",
+]
 
 #: The stages of a volume, in order (``until=`` takes these names).
 VOLUME_STAGES = (
@@ -91,8 +99,7 @@ def volume_steps(ranks_image, p, voxel_size, *, report: bool = True, until: str 
         order = label_order(vol)
         state["order"] = order
         state["rule"] = saddle_rule(order.ranks, _connectivity_3d(p.connectivity))
-        # the label value of each rank of the rule (connectivity 1 reverses the ranks)
-        state["values"] = order.values if state["rule"].connectivity == 3 else order.values[::-1]
+        state["values"] = rank_values(order, state["rule"])
         out.update(rule=state["rule"], order=order)
 
     def surface_stage():
@@ -113,53 +120,13 @@ def volume_steps(ranks_image, p, voxel_size, *, report: bool = True, until: str 
         out["surface"] = state["surf"]
 
     def interior_stage():
-        ranks = state["order"].ranks
-        thin = volume_thin_zones(ranks, p.thin_radius * vs.min(), vs)
-        out["interior"] = volume_interior_points(
-            ranks,
-            spacing=p.interior_spacing * vs.min(),
-            seed=p.seed,
-            voxel_size=vs,
-            avoid_factor=p.avoid_factor,
-            thin=thin,
-            thin_factor=p.thin_factor,
-        )
-        out["thin"] = thin
+        out["interior"], out["thin"] = interior_points_of(state["order"].ranks, p, vs)
 
     def tetra_stage():
-        surf = state["surf"]
-        nodes, tets = tetrahedralize(
-            surf.coords * vs,
-            surf.triangles,
-            out["interior"].points * vs,
-            radius_edge=RADIUS_EDGE,
-            min_dihedral=MIN_DIHEDRAL,
-        )
-        lab = surf.patch_labels[surf.patch]
-        rank = label_tetrahedra(nodes, tets, surf.triangles, lab[:, 0], lab[:, 1])
-        nodes, tets, rank, optimised = optimize_tetrahedra(
-            nodes, tets, rank, surf.triangles, len(surf.coords)
-        )
-        side = surf.patch_side[surf.patch].astype(np.int8)
-        values = state["values"]
-        fp = np.where(lab >= 0, values[np.maximum(lab, 0)], -1)
-        out["mesh"] = VolumeMesh(
-            points=nodes / vs,
-            tetrahedra=tets,
-            phase=values[rank],
-            faces=surf.triangles.astype(np.int64),
-            face_kind=(side >= 0).astype(np.int8),
-            face_side=side,
-            face_phase=fp.astype(np.int64),
-            shape=vol.shape,
-            voxel_size=tuple(float(x) for x in vs),
-            info={
-                "fine_triangles": state["fine"].n_triangles,
-                "surface_triangles": surf.n_triangles,
-                "interior_points": len(out["interior"]),
-                "optimised": optimised,
-            },
-        )
+        out["mesh"] = tetrahedra_of(
+            state["surf"], out["interior"].points, state["values"], vol.shape, vs,
+            fine_triangles=state["fine"].n_triangles,
+        )  # fmt: skip
 
     def report_stage():
         from ._report import volume_report
@@ -181,6 +148,68 @@ def volume_steps(ranks_image, p, voxel_size, *, report: bool = True, until: str 
         timings[name], clock = now - clock, now
     timings["total"] = sum(timings.values())
     return out
+
+
+def rank_values(order, rule) -> np.ndarray:
+    """The label value of each rank of the rule (connectivity 1 reverses the ranks)."""
+    return order.values if rule.connectivity == 3 else order.values[::-1]
+
+
+def interior_points_of(ranks, p, voxel_size):
+    """The interior points of a rank volume with the parameters `p` (a `MeshParams`):
+    ``(VolumePoints, thin zones)``, as the pipeline places them."""
+    vs = np.asarray(check_voxel_size(voxel_size), np.float64)
+    thin = volume_thin_zones(ranks, p.thin_radius * vs.min(), vs)
+    points = volume_interior_points(
+        ranks,
+        spacing=p.interior_spacing * vs.min(),
+        seed=p.seed,
+        voxel_size=vs,
+        avoid_factor=p.avoid_factor,
+        thin=thin,
+        thin_factor=p.thin_factor,
+    )
+    return points, thin
+
+
+def tetrahedra_of(surf, interior, values, shape, voxel_size, *, fine_triangles=None) -> VolumeMesh:
+    """The `VolumeMesh` of a simplified surface and interior points (voxel coordinates, (Q, 3)):
+    TetGen, each tetrahedron's label, gmsh's optimisation. `values` is the label value of each
+    rank of the surface's patches (`rank_values`)."""
+    vs = np.asarray(check_voxel_size(voxel_size), np.float64)
+    interior = np.asarray(interior, np.float64).reshape(-1, 3)
+    nodes, tets = tetrahedralize(
+        surf.coords * vs,
+        surf.triangles,
+        interior * vs,
+        radius_edge=RADIUS_EDGE,
+        min_dihedral=MIN_DIHEDRAL,
+    )
+    lab = surf.patch_labels[surf.patch]
+    rank = label_tetrahedra(nodes, tets, surf.triangles, lab[:, 0], lab[:, 1])
+    nodes, tets, rank, optimised = optimize_tetrahedra(
+        nodes, tets, rank, surf.triangles, len(surf.coords)
+    )
+    side = surf.patch_side[surf.patch].astype(np.int8)
+    values = np.asarray(values)
+    fp = np.where(lab >= 0, values[np.maximum(lab, 0)], -1)
+    return VolumeMesh(
+        points=nodes / vs,
+        tetrahedra=tets,
+        phase=values[rank],
+        faces=surf.triangles.astype(np.int64),
+        face_kind=(side >= 0).astype(np.int8),
+        face_side=side,
+        face_phase=fp.astype(np.int64),
+        shape=tuple(int(v) for v in shape),
+        voxel_size=tuple(float(x) for x in vs),
+        info={
+            "fine_triangles": fine_triangles,
+            "surface_triangles": surf.n_triangles,
+            "interior_points": len(interior),
+            "optimised": optimised,
+        },
+    )
 
 
 def mesh_volume(volume, p=None, *, voxel_size=None, report: bool = False):
