@@ -162,7 +162,22 @@ def _max_distance(qpts, P, tri, cap=4.0, g=2.0) -> float:
     off = P.min(axis=0) - g
     dims = ((P.max(axis=0) - off) // g + 2).astype(np.int64)
     start, items = grid_of_triangles(P, tri, g, off, dims)
-    return float(max_dist_to_triangles(qpts, P, tri, start, items, g, off, dims, cap))
+
+    def part(q):
+        return float(max_dist_to_triangles(q, P, tri, start, items, g, off, dims, cap))
+
+    if len(qpts) < _SPLIT:
+        return part(qpts)
+    # the kernel releases the GIL: the halves of a large set run on two cores
+    from .._kernels import ContextPool
+
+    half = len(qpts) // 2
+    with ContextPool(max_workers=2) as pool:
+        return max(pool.map(part, (qpts[:half], qpts[half:])))
+
+
+#: Points from which `_max_distance` searches in two threads.
+_SPLIT = 50_000
 
 
 def _interfaces(mesh, fine: FineSurface, frank, values, inner, step: float):
@@ -170,23 +185,27 @@ def _interfaces(mesh, fine: FineSurface, frank, values, inner, step: float):
     distances between the mesh's faces, the exact surface and the boundary voxel centres
     ({"a|b": {...}}, or {"missing": ...} when one side has none), and the worst to the
     surface and to the centres."""
+    from scipy.spatial import cKDTree
+
     from ._report_kernels import sample_triangles
 
     mlo, mhi = np.minimum(frank[:, 0], frank[:, 1]), np.maximum(frank[:, 0], frank[:, 1])
     flo, fhi = np.minimum(fine.back, fine.front), np.maximum(fine.back, fine.front)
     fP = fine.coords
     mP = mesh.points
-    touched = touched_voxels(fine, inner)
+    R = max(len(values), 1) + 1
+    # every element grouped by its pair once (sorted by the pair's key), not masked per pair
+    mesh_of = _Groups(mlo * R + mhi, mlo >= 0)
+    fine_of = _Groups(flo * R + fhi, flo >= 0)
+    centres_of = _pair_centres(inner, fine, flo, fhi, R)
+    keys = np.union1d(mesh_of.keys, fine_of.keys)
     interfaces = {}
     worst_s = 0.0
     worst_c = 0.0
-    pairs = sorted(
-        {(int(a), int(b)) for a, b in zip(mlo, mhi, strict=True) if a >= 0}
-        | {(int(a), int(b)) for a, b in zip(flo, fhi, strict=True) if a >= 0}
-    )
-    for a, b in pairs:
-        ms = mesh.faces[(mlo == a) & (mhi == b)]
-        fs = fine.triangles[(flo == a) & (fhi == b)]
+    for key in keys.tolist():
+        a, b = divmod(int(key), R)
+        ms = mesh.faces[mesh_of.get(key)]
+        fs = fine.triangles[fine_of.get(key)]
         name = f"{values[a]}|{values[b]}"
         if len(ms) == 0 or len(fs) == 0:
             interfaces[name] = {"missing": "mesh" if len(ms) == 0 else "image"}
@@ -198,11 +217,9 @@ def _interfaces(mesh, fine: FineSurface, frank, values, inner, step: float):
         d_fm = _max_distance(qf, mP, ms)
         # boundary centres of both labels along this interface: the voxels of a and b with a
         # face between them, and those holding a piece of the exact interface (bridges)
-        cen = _pair_centres(inner, a, b, touched, fine, flo, fhi)
+        cen = centres_of(key)
         d_cm = _max_distance(cen, mP, ms)
-        from scipy.spatial import cKDTree
-
-        d_mc = float(cKDTree(cen).query(qm)[0].max()) if len(cen) else 0.0
+        d_mc = float(cKDTree(cen).query(qm, workers=2)[0].max()) if len(cen) else 0.0
         interfaces[name] = {
             "mesh_to_surface": d_mf,
             "surface_to_mesh": d_fm,
@@ -212,6 +229,21 @@ def _interfaces(mesh, fine: FineSurface, frank, values, inner, step: float):
         worst_s = max(worst_s, d_mf, d_fm)
         worst_c = max(worst_c, d_mc, d_cm)
     return interfaces, worst_s, worst_c
+
+
+class _Groups:
+    """The indices of the elements with each key (those with `use` only), by one sort."""
+
+    def __init__(self, key, use):
+        idx = np.flatnonzero(use)
+        order = idx[np.argsort(key[idx], kind="stable")]
+        self.sorted = key[order]
+        self.order = order
+        self.keys = np.unique(self.sorted)
+
+    def get(self, key) -> np.ndarray:
+        lo, hi = np.searchsorted(self.sorted, [key, key + 1])
+        return self.order[lo:hi]
 
 
 def volume_report(
@@ -302,30 +334,42 @@ def volume_report(
     )
 
 
-def _pair_centres(inner, a, b, touched, fine, flo, fhi):
-    """Centres of the voxels of a and b that share a face with a voxel of the other, or hold a
-    piece of the exact interface between them."""
-    pts = []
-    sel = (flo == a) & (fhi == b)
-    for flat in touched:
-        f = flat[sel]
-        f = f[f >= 0]
-        f = f[(inner.ravel()[f] == a) | (inner.ravel()[f] == b)]
-        pts.append(np.stack(np.unravel_index(f, inner.shape), axis=1).astype(float))
+def _pair_centres(inner, fine, flo, fhi, R):
+    """A function of a pair's key (a R + b, a < b): the centres of the voxels of a and b that
+    share a face with a voxel of the other, or hold a piece of the exact interface between them
+    (sorted by flat index, no repeats)."""
+    lab = inner.ravel()
+    keys, ids = [], []
+    behind, front = touched_voxels(fine, inner)
+    pair = flo * R + fhi
+    for flat in (behind, front):
+        ok = (flat >= 0) & (flo >= 0)
+        f = flat[ok]
+        k = pair[ok]
+        mine = (lab[f] == flo[ok]) | (lab[f] == fhi[ok])
+        keys.append(k[mine])
+        ids.append(f[mine])
+    index = np.arange(inner.size).reshape(inner.shape)
     for ax in range(3):
         s0 = [slice(None)] * 3
         s1 = [slice(None)] * 3
         s0[ax] = slice(0, -1)
         s1[ax] = slice(1, None)
         A, B = inner[tuple(s0)], inner[tuple(s1)]
-        hit = ((A == a) & (B == b)) | ((A == b) & (B == a))
-        idx = np.argwhere(hit)
-        pts.append(idx.astype(float))
-        nxt = idx.copy()
-        nxt[:, ax] += 1
-        pts.append(nxt.astype(float))
-    out = np.unique(np.concatenate(pts), axis=0) if pts else np.zeros((0, 3))
-    return out
+        hit = A != B
+        a, b = A[hit].astype(np.int64), B[hit].astype(np.int64)
+        k = np.minimum(a, b) * R + np.maximum(a, b)
+        keys += [k, k]
+        ids += [index[tuple(s0)][hit], index[tuple(s1)][hit]]
+    n = max(inner.size, 1)
+    both = np.unique(np.concatenate(keys) * n + np.concatenate(ids))  # by pair, then voxel
+    starts = both // n
+
+    def centres(key) -> np.ndarray:
+        lo, hi = np.searchsorted(starts, [key, key + 1])
+        return np.stack(np.unravel_index(both[lo:hi] % n, inner.shape), axis=1).astype(float)
+
+    return centres
 
 
 def _conformity(mesh) -> dict:

@@ -107,7 +107,7 @@ def grid_of_triangles(P, tri, g, off, dims):
     return count, items
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def max_dist_to_triangles(q, P, tri, start, items, g, off, dims, cap):
     """max over the points of q of the distance to the nearest triangle (cells searched outwards
     up to `cap`; inf if a point has none within cap): a point's search stops at the first
