@@ -124,6 +124,35 @@ def _edges_at(rule: Rule, i: int, j: int, k: int) -> np.ndarray:
     return out
 
 
+def _filled_corner(g: np.ndarray, real: np.ndarray) -> list:
+    """For a filled corner's refined grid `g` (labels renamed 0, 1, ...; `real[l]` for a label
+    of the volume, not the outside): per label, its χ contribution against the plain corner's
+    and the pairs of the eight voxels (by their slot c = 4x + 2y + z) that its cells join."""
+    from scipy import ndimage as ndi
+
+    # the block of the eight voxels: each voxel's core cell (0 or 3 along each axis)
+    block = g[::3, ::3, ::3]
+    g0 = _local_grid(np.where(real[block], block, -1), None, -np.ones(6, int))
+    out = []
+    for lab in range(len(real)):
+        if not real[lab]:
+            continue
+        delta = _cluster_contrib(g, lab) - _cluster_contrib(g0, lab)
+        comp, _ = ndi.label(g == lab)
+        cores = []
+        for c in range(8):
+            x, y, z = c >> 2, (c >> 1) & 1, c & 1
+            if block[x, y, z] == lab:
+                cores.append((c, comp[3 * x, 3 * y, 3 * z]))
+        pairs = [
+            (c1, c2)
+            for (c1, k1), (c2, k2) in itertools.combinations(cores, 2)
+            if k1 == k2 and k1 > 0
+        ]
+        out.append((lab, delta, pairs))
+    return out
+
+
 def image_topology(rule: Rule) -> dict:
     """Components and Euler characteristic of every rank's region, image side.
 
@@ -170,33 +199,24 @@ def image_topology(rule: Rule) -> dict:
     corner_rows, corner_cols = [], []
     euler = np.zeros(n_ranks)
     cshape = rule.corner_shape
+    memo: dict = {}  # filled corners repeat: each configuration (labels renamed) is solved once
     for n_c, flat in enumerate(rule.corners):
         i, j, k = np.unravel_index(int(flat), cshape)
         block = q[i : i + 2, j : j + 2, k : k + 2]
         ev = _edges_at(rule, i, j, k)
         g = _local_grid(block, ccells[n_c], ev)
-        g0 = _local_grid(block, None, -np.ones(6, int))
-        for lab in np.unique(g):
-            if lab < 0:
-                continue
-            # χ: the filled corner's contribution against the plain one counted below
-            euler[lab] += _cluster_contrib(g, lab) - _cluster_contrib(g0, lab)
-            from scipy import ndimage as ndi
-
-            comp, _ = ndi.label(g == lab)
-            cores = []
-            for c in range(8):
-                x, y, z = c >> 2, (c >> 1) & 1, c & 1
-                if block[x, y, z] == lab:
-                    cores.append((c, comp[3 * x, 3 * y, 3 * z]))
-            for (c1, k1), (c2, k2) in itertools.combinations(cores, 2):
-                if k1 == k2 and k1 > 0:
-                    x1, y1, z1 = c1 >> 2, (c1 >> 1) & 1, c1 & 1
-                    x2, y2, z2 = c2 >> 2, (c2 >> 1) & 1, c2 & 1
-                    v1 = (i + x1 - 1, j + y1 - 1, k + z1 - 1)
-                    v2 = (i + x2 - 1, j + y2 - 1, k + z2 - 1)
-                    corner_rows.append(idx[v1])
-                    corner_cols.append(idx[v2])
+        labels, canon = np.unique(g, return_inverse=True)
+        key = canon.astype(np.int8).tobytes()
+        if key not in memo:
+            memo[key] = _filled_corner(canon.reshape(g.shape), labels >= 0)
+        for slot, delta, pairs in memo[key]:
+            lab = labels[slot]
+            euler[lab] += delta
+            for c1, c2 in pairs:
+                x1, y1, z1 = c1 >> 2, (c1 >> 1) & 1, c1 & 1
+                x2, y2, z2 = c2 >> 2, (c2 >> 1) & 1, c2 & 1
+                corner_rows.append(idx[i + x1 - 1, j + y1 - 1, k + z1 - 1])
+                corner_cols.append(idx[i + x2 - 1, j + y2 - 1, k + z2 - 1])
     rows.append(np.array(corner_rows, np.int64))
     cols.append(np.array(corner_cols, np.int64))
     r = np.concatenate(rows)
