@@ -61,12 +61,18 @@ contributions:
     - id: morphomesh.get_reader
       python_name: morphomesh._napari._io:get_reader
       title: Open a mesh file (Gmsh, VTK, XDMF, Abaqus, Medit)
+    - id: morphomesh.get_stack_reader
+      python_name: morphomesh._napari._io:get_stack_reader
+      title: Open a TIFF stack with its voxel size (OME or ImageJ metadata) as the scale
     - id: morphomesh.write_mesh
       python_name: morphomesh._napari._io:write_mesh_layer
       title: Save a mesh layer (Gmsh, VTK, XDMF, Abaqus, Medit)
   readers:
     - command: morphomesh.get_reader
       filename_patterns: ["*.msh", "*.vtu", "*.xdmf", "*.inp", "*.mesh"]
+      accepts_directories: false
+    - command: morphomesh.get_stack_reader
+      filename_patterns: ["*.tif", "*.tiff"]
       accepts_directories: false
   writers:
     - command: morphomesh.write_mesh

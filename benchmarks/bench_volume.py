@@ -24,7 +24,9 @@ tetrahedra, its time, and its fidelity measured as ours is (voxel centres locate
 tetrahedra; CGAL meshes the labels other than 0).
 
 Goals (from the issue): tetrahedra per voxel well under 1 (the voxel boundary gives about 5),
-the report ok on every volume, minimum dihedral angle >= 5 deg (not met yet: see the figures).
+the report ok on every volume, minimum dihedral angle >= 5 deg and its 5th percentile >= 20 deg
+(after gmsh's optimisation the 5th percentile is 16-25 deg and the minimum 1-11 deg at 32³:
+not met everywhere, see the figures).
 Timings on a shared 2-core machine vary by 15-40 % between identical runs.
 """
 

@@ -502,3 +502,34 @@ def test_the_mesh_dock_loads_the_kernels_beside_the_session(make_napari_viewer):
         assert widget._kernel_loader.daemon
         widget._kernel_loader.join(300)
     assert _kernels._TRIED and _kernels.kernels(work=10) is not None
+
+
+def test_tiff_stack_opens_with_its_voxel_size_and_meshes_in_it(make_napari_viewer, qtbot, tmp_path):
+    """The plugin's TIFF reader gives a stack whose OME or ImageJ metadata holds a voxel size
+    that size as the layer's scale (a Labels layer for integer pixels); *Mesh segmentation*
+    meshes it in those units. A plain TIFF, a 2D one or a mesh file is left to other readers."""
+    import tifffile
+
+    from morphomesh._napari import _io
+
+    v = np.zeros((6, 10, 12), np.uint8)
+    v[1:5, 3:7, 4:9] = 1
+    stack = tmp_path / "cell.tif"
+    tifffile.imwrite(stack, v, imagej=True, resolution=(2.0, 4.0),
+                     metadata={"spacing": 3.0, "unit": "um", "axes": "ZYX"})  # fmt: skip
+    tifffile.imwrite(tmp_path / "plain.tif", v, photometric="minisblack")
+    tifffile.imwrite(tmp_path / "flat.tif", v[0], imagej=True, resolution=(2.0, 4.0))
+    assert _io.get_stack_reader(str(stack)) is _io.read_stack_layer
+    for other in ("plain.tif", "flat.tif", "cell.msh"):
+        assert _io.get_stack_reader(str(tmp_path / other)) is None
+    viewer = make_napari_viewer()
+    (layer,) = viewer.open(str(stack), plugin="morphomesh")
+    assert type(layer).__name__ == "Labels" and np.array_equal(layer.data, v)
+    assert tuple(layer.scale) == (3.0, 0.25, 0.5) and layer.metadata["unit"] == "um"
+    widget = w.MeshWidget(viewer)
+    widget._layer.value = layer
+    assert widget.run() is not None
+    qtbot.waitUntil(lambda: not widget.running, timeout=300_000)
+    mesh = widget.result.mesh
+    assert mesh.voxel_size == (3.0, 0.25, 0.5) and widget.result.report.ok
+    assert np.isclose(np.abs(mesh.volumes()).sum(), v.size * 3.0 * 0.25 * 0.5)

@@ -37,3 +37,59 @@ def write_mesh_layer(path: str, data, meta: dict) -> list[str]:
     if isinstance(mesh, VolumeMesh):
         return [str(write_mesh(path, mesh, voxel_size=size))]
     return [str(write_mesh(path, mesh, pixel_size=size))]
+
+
+def get_stack_reader(path):
+    """npe2 reader for a TIFF stack whose OME or ImageJ metadata gives its voxel size: a
+    function that opens it with that size as the layer's scale (the voxel size *Mesh
+    segmentation* and the volume stages use), else None (other readers open it)."""
+    if isinstance(path, list | tuple):
+        if len(path) != 1:
+            return None
+        path = path[0]
+    if Path(str(path)).suffix.lower() not in (".tif", ".tiff"):
+        return None
+    from ..io.images import read_voxel_size
+
+    found = read_voxel_size(path)
+    if found is None or _stack_shape(path) is None:
+        return None
+    return read_stack_layer
+
+
+def _stack_shape(path):
+    """The shape of a TIFF's first series if it is one 3D grey stack (no colour samples), else
+    None; read from the header, not the pixels."""
+    import tifffile
+
+    try:
+        with tifffile.TiffFile(path) as tf:
+            series = tf.series[0]
+            shape, axes = tuple(series.shape), series.axes
+    except Exception:
+        return None
+    if len(shape) != 3 or axes.endswith("S"):
+        return None
+    return shape
+
+
+def read_stack_layer(path):
+    """A TIFF stack as a Labels layer (integer pixels: a segmentation) or an Image layer, its
+    scale the voxel size of its metadata, (dz, dy, dx) in the metadata's unit."""
+    import numpy as np
+
+    from ..io.images import read_pixels, read_voxel_size
+
+    if isinstance(path, list | tuple):
+        path = path[0]
+    data, _ = read_pixels(path)
+    size, unit, source = read_voxel_size(path)
+    meta = {
+        "name": Path(path).stem,
+        "scale": tuple(float(v) for v in size),
+        "metadata": {"voxel_size": tuple(size), "unit": unit, "voxel_size_from": source},
+    }
+    kind = "labels" if np.issubdtype(data.dtype, np.integer) or data.dtype == bool else "image"
+    if data.dtype == bool:
+        data = data.astype(np.uint8)
+    return [(data, meta, kind)]
