@@ -257,6 +257,49 @@ def test_the_report_fails_on_a_broken_mesh():
     assert not rep.ok
 
 
+def test_the_report_checks_adjacency_and_junction_curves():
+    """Labels that touch in the image touch in the mesh, and the junction curves (three labels,
+    or an interface at a box side) stay within a voxel of the image's; each check fails on a
+    mesh broken on purpose while the others it does not touch still pass."""
+    import dataclasses
+
+    from morphomesh._params import resolve_params
+    from morphomesh._volume import rank_values, volume_steps
+    from morphomesh._volume._report import volume_report
+
+    v = three_labels()
+    gen = volume_steps(v, resolve_params(None, {"seed": 0}), None)
+    try:
+        while True:
+            next(gen)
+    except StopIteration as stop:
+        out = stop.value
+    mesh, rep = out["mesh"], out["report"]
+    values = rank_values(out["order"], out["rule"])
+    assert rep.checks["adjacency"] and rep.checks["junction curves"] and rep.ok
+    assert not rep.adjacency_missing and not rep.adjacency_extra
+    assert 0 < rep.junctions["image_to_mesh"] <= 1 and 0 < rep.junctions["mesh_to_image"] <= 1
+    assert "junction curves (Hausdorff)" in rep.summary()
+    # the faces between labels 1 and 2 said to be between 1 and 0: 1|2 lost, 0|1 kept
+    fp = mesh.face_phase.copy()
+    between = (np.sort(fp, axis=1) == [1, 2]).all(axis=1)
+    assert between.any()
+    fp[between] = [1, 0]
+    lost = volume_report(dataclasses.replace(mesh, face_phase=fp), out["rule"], out["fine"], values)
+    assert lost.adjacency_missing == ["1|2"] and not lost.checks["adjacency"]
+    # the junction vertex farthest from the others moved 2 voxels along each axis, towards the
+    # box's centre: its curve is then farther than a voxel from the image's
+    ends = np.unique(mesh.junction_edges())
+    p = mesh.points[ends]
+    gap = np.array([np.sort(np.linalg.norm(p - q, axis=1))[1] for q in p])
+    j = ends[np.argmax(gap)]
+    pts = mesh.points.copy()
+    pts[j] += 2.0 * np.sign(np.asarray(v.shape) / 2 - pts[j])
+    far = volume_report(dataclasses.replace(mesh, points=pts), out["rule"], out["fine"], values)
+    assert far.junctions["mesh_to_image"] > 1 and not far.checks["junction curves"]
+    assert far.checks["adjacency"]
+
+
 @pytest.mark.parametrize(
     "call, words",
     [

@@ -7,6 +7,11 @@
   the saddle rule), and between those faces and the centres of the voxels of a and b on it;
   measured on samples at `step` voxel, so each figure is within step/√2 of the true one;
 * topology: per label, components and Euler characteristic, image (under the rule) against mesh;
+* adjacency: the pairs of labels that touch, image (an exact interface between them) against
+  mesh (faces between them);
+* junction curves: the Hausdorff distance, both ways, between the mesh's junction curves and
+  the image's (the edges of the exact surface where three or more labels meet, or an interface
+  meets a box side), on samples every `JUNCTION_STEP` voxel (at most one voxel);
 * conformity: every inner face shared by two tetrahedra, the boundary of the mesh exactly the
   box's sides, no inverted tetrahedron, volumes summing to the box;
 * quality: dihedral angles and radius-edge ratios;
@@ -50,6 +55,9 @@ class VolumeReport:
     volumes: dict  # label -> (mesh volume, voxel volume)
     step: float
     checks: dict = field(default_factory=dict)
+    adjacency_missing: list = field(default_factory=list)  # "a|b" touching in the image only
+    adjacency_extra: list = field(default_factory=list)  # "a|b" touching in the mesh only
+    junctions: dict = field(default_factory=dict)  # image_to_mesh, mesh_to_image (voxels)
 
     @property
     def ok(self) -> bool:
@@ -74,6 +82,14 @@ class VolumeReport:
             f"surface {self.hausdorff_surface:.3f} voxel, to the boundary centres "
             f"{self.hausdorff_centres:.3f} voxel",
             f"topology (components, χ) image = mesh for every label: {self.topology_ok}",
+            f"adjacency: {len(self.adjacency_missing)} pairs of labels lost, "
+            f"{len(self.adjacency_extra)} made; junction curves (Hausdorff): "
+            + (
+                f"image to mesh {self.junctions['image_to_mesh']:.3f}, mesh to image "
+                f"{self.junctions['mesh_to_image']:.3f} voxel"
+                if self.junctions
+                else "none"
+            ),
             f"conformity: {self.conformity}",
             f"dihedral angles: min {self.min_dihedral:.1f}°, p5 {self.p5_dihedral:.1f}°; "
             f"radius-edge: max {self.max_radius_edge:.2f}, p99 {self.p99_radius_edge:.2f}",
@@ -285,6 +301,8 @@ def volume_report(
     frank = rank_of_value(fp)
     frank[np.asarray(mesh.face_kind) != 0] = -1  # box sides (the outside may be label -1)
     interfaces, worst_s, worst_c = _interfaces(mesh, fine, frank, values, inner, step)
+    adjacency_missing, adjacency_extra = _adjacency(frank, fine, values)
+    junctions = _junctions(mesh, fine)
     # topology
     it = image_topology(rule)
     mt = mesh_topology(mesh.tetrahedra, tet_rank, n_ranks, mesh.n_points)
@@ -310,6 +328,8 @@ def volume_report(
         "voxel centres": wrong == 0 and unlocated == 0,
         "hausdorff": worst_s <= 1.0 + 1e-9 and worst_c <= 1.0 + 1e-9,
         "topology": topo_ok,
+        "adjacency": not adjacency_missing and not adjacency_extra,
+        "junction curves": not junctions or max(junctions.values()) <= 1.0 + 1e-9,
         "conformity": all(conf.values()),
     }
     return VolumeReport(
@@ -331,6 +351,9 @@ def volume_report(
         volumes=volumes,
         step=step,
         checks=checks,
+        adjacency_missing=adjacency_missing,
+        adjacency_extra=adjacency_extra,
+        junctions=junctions,
     )
 
 
@@ -370,6 +393,69 @@ def _pair_centres(inner, fine, flo, fhi, R):
         return np.stack(np.unravel_index(both[lo:hi] % n, inner.shape), axis=1).astype(float)
 
     return centres
+
+
+def _adjacency(frank, fine: FineSurface, values):
+    """The pairs of labels ("a|b", by value) with an exact interface but no mesh face between
+    them, and the other way round."""
+
+    def pairs(a, b):
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        keep = lo >= 0
+        return {(int(x), int(y)) for x, y in np.unique(np.stack([lo[keep], hi[keep]], 1), axis=0)}
+
+    image = pairs(fine.back, fine.front)
+    mesh = pairs(frank[:, 0], frank[:, 1])
+
+    def names(ps):
+        return [f"{values[a]}|{values[b]}" for a, b in sorted(ps)]
+
+    return names(image - mesh), names(mesh - image)
+
+
+#: Spacing of the samples of the junction curves (voxels): each distance is within half of it.
+JUNCTION_STEP = 0.1
+
+
+def _junctions(mesh, fine: FineSurface) -> dict:
+    """Hausdorff distances both ways between the mesh's junction curves and the exact
+    surface's (`VolumeMesh.junction_edges` of each), {} when neither has one; inf when only
+    one has."""
+    from scipy.spatial import cKDTree
+
+    from .._mesh import VolumeMesh
+
+    side = np.asarray(fine.side, np.int8)
+    exact = VolumeMesh(
+        points=fine.coords,
+        tetrahedra=np.zeros((0, 4), np.int64),
+        phase=np.zeros(0, np.int64),
+        faces=np.asarray(fine.triangles, np.int64),
+        face_kind=(side >= 0).astype(np.int8),
+        face_side=side,
+        face_phase=np.stack([fine.back, fine.front], 1).astype(np.int64),
+        shape=tuple(fine.shape),
+    )
+    ie, me = exact.junction_edges(), mesh.junction_edges()
+    if not len(ie) and not len(me):
+        return {}
+    if not len(ie) or not len(me):
+        return {"image_to_mesh": float("inf"), "mesh_to_image": float("inf")}
+    qi = _edge_samples(exact.points, ie, JUNCTION_STEP)
+    qm = _edge_samples(np.asarray(mesh.points, np.float64), me, JUNCTION_STEP)
+    return {
+        "image_to_mesh": float(cKDTree(qm).query(qi, workers=2)[0].max()),
+        "mesh_to_image": float(cKDTree(qi).query(qm, workers=2)[0].max()),
+    }
+
+
+def _edge_samples(P, E, step: float) -> np.ndarray:
+    """Points along each edge (its ends included) no farther than `step` apart."""
+    a, b = P[E[:, 0]], P[E[:, 1]]
+    n = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / step).astype(np.int64), 1)
+    rep = np.repeat(np.arange(len(E)), n + 1)
+    t = (np.arange(len(rep)) - np.repeat(np.cumsum(n + 1) - (n + 1), n + 1)) / n[rep]
+    return a[rep] + t[:, None] * (b - a)[rep]
 
 
 def _conformity(mesh) -> dict:
