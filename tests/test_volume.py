@@ -687,3 +687,36 @@ def test_gmsh_optimisation_lifts_the_dihedral_angles_and_keeps_the_surface(monke
         gmsh.finalize()
     assert np.array_equal(again.mesh.points, on.mesh.points)
     assert np.array_equal(again.mesh.tetrahedra, on.mesh.tetrahedra)
+
+
+def test_without_a_working_gmsh_the_tetrahedra_are_tetgen_s(monkeypatch):
+    """A gmsh that cannot load (no wheel, or its library missing a system library: OSError)
+    or that fails leaves TetGen's tetrahedra, a valid mesh, with a warning for the failure."""
+    import builtins
+    import sys
+
+    pytest.importorskip("gmsh")
+    v = hollow_ball().astype(np.int32)
+    real_import = builtins.__import__
+
+    def no_gmsh(name, *a, **k):
+        if name == "gmsh":
+            raise OSError("libGLU.so.1: cannot open shared object file")
+        return real_import(name, *a, **k)
+
+    monkeypatch.delitem(sys.modules, "gmsh")
+    monkeypatch.setattr(builtins, "__import__", no_gmsh)
+    r = mesh_labels(v, seed=0)
+    assert not r.mesh.info["optimised"] and r.report.ok
+    monkeypatch.undo()
+    import gmsh
+
+    def broken(*a, **k):
+        raise Exception("gmsh: something went wrong")
+
+    monkeypatch.setattr(gmsh.model.mesh, "optimize", broken)
+    with pytest.warns(RuntimeWarning, match="not optimised"):
+        r2 = mesh_labels(v, seed=0)
+    assert not r2.mesh.info["optimised"] and r2.report.ok
+    assert np.array_equal(r2.mesh.tetrahedra, r.mesh.tetrahedra)
+    assert not gmsh.isInitialized()  # finalised after the failure too

@@ -558,7 +558,12 @@ def test_volume_chain_gives_mesh_labels_mesh(make_napari_viewer, qtbot, tmp_path
     assert pts.data.shape[1] == 3 and len(pts.data) > 0
     assert set(pts.features["label"]) <= {0, 1, 2, 3}
     tet = w.tetrahedra_widget()
-    assert tet.surface.value is surf and tet.interior.value is pts  # chained by stage
+    assert tet.surface.value is surf and tet.points.value is pts  # chained by stage
+    # the planar triangulation neither picks the volume's points as an image's (their stage
+    # differs) nor takes them
+    assert cv.chain_info(pts.metadata)["stage"] == "volume interior points"
+    with pytest.raises(ValueError, match="3D points"):
+        cv.interior_from_points(pts.data, pts.features, (14, 18), name=pts.name)
     run(qtbot, tet, surf, pts)
     layer = viewer.layers["cells mesh"]
     mesh = layer.metadata["morphomesh_mesh"]
@@ -600,3 +605,24 @@ def test_volume_stages_name_what_is_wrong(make_napari_viewer, qtbot, monkeypatch
     monkeypatch.setattr(w, "show_error", shown.append)
     run(qtbot, w.tetrahedra_widget(), viewer.layers["cells surface"], outside)
     assert shown and "not inside the 10x14x18 volume" in str(shown[0])
+
+
+def test_volume_stages_on_a_single_label(make_napari_viewer, qtbot):
+    """One label fills the stack: the surface is the box's sides alone (drawn, as napari
+    cannot draw an empty Surface), and the tetrahedra stage still meshes the box; so does
+    Mesh segmentation."""
+    viewer = make_napari_viewer()
+    seg = viewer.add_labels(np.ones((6, 7, 8), np.int32), name="one")
+    run(qtbot, w.surface_widget(), seg)
+    layer = viewer.layers["one surface"]  # no interface: the box sides are drawn
+    surf = layer.metadata["morphomesh_surface"]["surface"]
+    assert len(layer.data[1]) == surf.n_triangles > 0 and (surf.patch_side >= 0).all()
+    run(qtbot, w.tetrahedra_widget(), viewer.layers["one surface"], None)
+    mesh = viewer.layers["one mesh"].metadata["morphomesh_mesh"]
+    assert mesh.n_tetrahedra > 0 and mesh.info["report"].ok
+    assert np.isclose(mesh.volumes().sum(), 6 * 7 * 8)
+    widget = _mesh_widget.MeshWidget(viewer)
+    widget._layer.value = seg
+    assert widget.run() is not None
+    qtbot.waitUntil(lambda: not widget.running, timeout=120_000)
+    assert widget.result.report.ok and len(viewer.layers["one mesh"].data[1]) > 0

@@ -533,3 +533,9 @@ def test_tiff_stack_opens_with_its_voxel_size_and_meshes_in_it(make_napari_viewe
     mesh = widget.result.mesh
     assert mesh.voxel_size == (3.0, 0.25, 0.5) and widget.result.report.ok
     assert np.isclose(np.abs(mesh.volumes()).sum(), v.size * 3.0 * 0.25 * 0.5)
+    # a raw uint16 stack (intensities, every voxel its own value) opens as an Image layer
+    raw = np.random.default_rng(0).integers(0, 4000, (6, 10, 12)).astype(np.uint16)
+    tifffile.imwrite(tmp_path / "raw.tif", raw, imagej=True, resolution=(2.0, 4.0),
+                     metadata={"spacing": 3.0, "unit": "um", "axes": "ZYX"})  # fmt: skip
+    (img,) = viewer.open(str(tmp_path / "raw.tif"), plugin="morphomesh")
+    assert type(img).__name__ == "Image" and tuple(img.scale) == (3.0, 0.25, 0.5)

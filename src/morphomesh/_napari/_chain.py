@@ -297,7 +297,8 @@ def volume_thin_zones_stage(data, is_labels, *, radius: float, voxel_size, base,
     return [cv.volume_thin_tuple(thin, base, meta)], f"{int(thin.sum())} voxels in thin zones"
 
 
-def surface_stage(data, is_labels, *, params: MeshParams, voxel_size, base, meta, segmentation):
+def surface_stage(data, is_labels, *, params: MeshParams, voxel_size, base, meta, segmentation,
+                  colours=None):  # fmt: skip
     """A volume → its certified simplified surface: the interfaces (Surface), the junction
     curves (Vectors) and points; the `Surface` and what the tetrahedra stage needs are in the
     Surface layer's metadata."""
@@ -316,8 +317,11 @@ def surface_stage(data, is_labels, *, params: MeshParams, voxel_size, base, meta
         "fine": out["fine"],
         "shape": tuple(int(v) for v in np.shape(data)),
         "voxel_size": tuple(float(v) for v in voxel_size),
+        "colours": colours,
     }
     tuples = cv.surface_tuples(surf, values, np.shape(data), voxel_size, base, meta, chain, state)
+    if not surf.n_triangles or not np.any(surf.patch_side[surf.patch] < 0):
+        return tuples, "surface: one label, no interface (the box sides only)"
     return tuples, (
         f"surface: {surf.n_triangles} triangles ({out['fine'].n_triangles} voxel-face "
         f"triangles), {len(surf.coords)} vertices"
@@ -335,9 +339,9 @@ def volume_interior_stage(data, is_labels, *, params: MeshParams, voxel_size, ba
     yield "interior points"
     points, _ = interior_points_of(order.ranks, params, voxel_size)
     chain = cv.chain_metadata(
-        "interior points", params.to_dict(), segmentation, {"segmentation": segmentation["layer"]}
-    )
-    chain["volume"] = True
+        "volume interior points", params.to_dict(), segmentation,
+        {"segmentation": segmentation["layer"]},
+    )  # fmt: skip
     label = order.values[points.rank]
     return [cv.volume_interior_tuple(points.points, label, points.thin, base, meta, chain)], (
         f"{len(points)} interior points"
@@ -353,10 +357,20 @@ def tetrahedra_stage(state: dict, interior, *, params: MeshParams, base, meta, s
 
     yield "tetrahedra"
     shape = state["shape"]
-    mesh = tetrahedra_of(
-        state["surface"], cv.volume_points_inside(interior, shape), state["values"], shape,
-        state["voxel_size"], fine_triangles=state["fine"].n_triangles,
-    )  # fmt: skip
+    points = cv.volume_points_inside(interior, shape)
+    try:
+        mesh = tetrahedra_of(
+            state["surface"], points, state["values"], shape, state["voxel_size"],
+            fine_triangles=state["fine"].n_triangles,
+        )  # fmt: skip
+    except RuntimeError as exc:  # TetGen refused the points with the surface
+        hint = (
+            "; an interior point edited by hand may lie on the surface or on a surface vertex: "
+            "move it into a label"
+            if "interior points" in edited
+            else ""
+        )
+        raise ValueError(f"the tetrahedra stage failed: {exc}{hint}") from None
     msg = f"mesh: {mesh.n_tetrahedra} tetrahedra, {mesh.n_points} points"
     if report:
         yield "report"

@@ -125,18 +125,29 @@ def volume_surface_tuple(mesh, base: str, meta: dict, colours=None):
     """A `VolumeMesh`'s interfaces as a Surface layer (voxel coordinates (plane, row, col)):
     each triangle in the colour of the label on its higher-value side, the values that label.
     The `VolumeMesh` is in the metadata (``morphomesh_mesh``), for the writer."""
-    inner = np.flatnonzero(np.asarray(mesh.face_kind) == 0)
+    inner = _drawn_faces(mesh)
     top = np.asarray(mesh.face_phase)[inner].max(axis=1)
     return _triangle_surface(
         mesh.points, mesh.faces[inner], top, colours, base, meta, 0.9, {"morphomesh_mesh": mesh}
     )
 
 
+def _drawn_faces(mesh) -> np.ndarray:
+    """The faces a volume's Surface layer draws: its interfaces, or its box sides when it has
+    none (one label fills the box; napari cannot draw an empty Surface)."""
+    kind = np.asarray(mesh.face_kind)
+    inner = np.flatnonzero(kind == 0)
+    return inner if len(inner) else np.flatnonzero(kind == 1)
+
+
 def _triangle_surface(points, tri, labels, colours, base: str, meta: dict, opacity, metadata):
     """A Surface layer tuple of triangles `tri`, each vertex repeated per triangle so each
     triangle takes the colour of its label (`labels`, also the values), with a wireframe."""
     T = len(tri)
-    verts = np.asarray(points)[tri].reshape(3 * T, -1)
+    dim = np.shape(points)[1]
+    verts = np.asarray(points, np.float64)[np.asarray(tri, np.int64).reshape(-1, 3)].reshape(
+        3 * T, dim
+    )
     faces = np.arange(3 * T, dtype=np.int64).reshape(T, 3)
     values = np.repeat(np.asarray(labels, np.float64), 3)
     rgba = np.repeat(_value_colours(labels, colours), 3, axis=0).reshape(-1, 4)
@@ -206,14 +217,18 @@ def volume_thin_tuple(thin, base: str, meta: dict):
 
 def surface_tuples(surf, values, shape, voxel_size, base: str, meta: dict, chain, state) -> list:
     """The surface stage's layers: the simplified interfaces (a Surface in the labels'
-    colours, named ``<base> surface``; the chain metadata and ``morphomesh_surface`` = `state`,
-    what the tetrahedra stage needs, in its metadata), the junction curves and points."""
+    colours, named ``<base> surface``, the box sides for a single label; the chain metadata
+    and ``morphomesh_surface`` = `state`, what the tetrahedra stage needs, in its metadata),
+    the junction curves and points."""
     mesh = _surface_only(surf, values, shape, voxel_size)
-    inner = np.flatnonzero(mesh.face_kind == 0)
-    top = mesh.face_phase[inner].max(axis=1) if len(inner) else np.zeros(0, np.int64)
+    inner = _drawn_faces(mesh)
+    top = mesh.face_phase[inner].max(axis=1)
     metadata = {CHAIN_KEY: dict(chain), "morphomesh_surface": state}
+    colours = state.get("colours")
+    if colours is not None and len(top) and not set(np.unique(top).tolist()) <= set(colours):
+        colours = None  # a mask read as 0/1, not the layer's own labels
     data, style, kind = _triangle_surface(
-        mesh.points, mesh.faces[inner], top, state.get("colours"), base, meta, 0.9, metadata
+        mesh.points, mesh.faces[inner], top, colours, base, meta, 0.9, metadata
     )
     style["name"] = f"{base} surface"
     return [(data, style, kind), *junction_tuples(mesh, base, meta)]
@@ -886,7 +901,13 @@ def interior_from_points(points, features, shape, *, name: str = "interior point
     """
     from .._points import InteriorPoints
 
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2).copy()
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.size and (pts.ndim != 2 or pts.shape[1] != 2):
+        raise ValueError(
+            f"layer '{name}' holds {pts.shape[-1]}D points: the triangulation takes the 2D "
+            "interior points of an image (a volume's go to the tetrahedra stage)"
+        )
+    pts = pts.reshape(-1, 2).copy()
     n = len(pts)
     M, N = shape
     out = ~((pts[:, 0] > -0.5) & (pts[:, 0] < M - 0.5) & (pts[:, 1] > -0.5) & (pts[:, 1] < N - 0.5))

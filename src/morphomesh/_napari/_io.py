@@ -74,8 +74,9 @@ def _stack_shape(path):
 
 
 def read_stack_layer(path):
-    """A TIFF stack as a Labels layer (integer pixels: a segmentation) or an Image layer, its
-    scale the voxel size of its metadata, (dz, dy, dx) in the metadata's unit."""
+    """A TIFF stack as a Labels layer (a segmentation: `_looks_segmented`) or an Image layer
+    (intensities, to threshold), its scale the voxel size of its metadata, (dz, dy, dx) in the
+    metadata's unit."""
     import numpy as np
 
     from ..io.images import read_pixels, read_voxel_size
@@ -89,7 +90,20 @@ def read_stack_layer(path):
         "scale": tuple(float(v) for v in size),
         "metadata": {"voxel_size": tuple(size), "unit": unit, "voxel_size_from": source},
     }
-    kind = "labels" if np.issubdtype(data.dtype, np.integer) or data.dtype == bool else "image"
+    kind = "labels" if _looks_segmented(data) else "image"
     if data.dtype == bool:
         data = data.astype(np.uint8)
     return [(data, meta, kind)]
+
+
+def _looks_segmented(data) -> bool:
+    """A stack of labels rather than intensities: boolean, or integer pixels of which most
+    (at least 3 in 4) equal their neighbour along the last axis (regions, not noise). A raw
+    microscope stack is integer too, but its neighbours differ."""
+    import numpy as np
+
+    if data.dtype == bool:
+        return True
+    if not np.issubdtype(data.dtype, np.integer) or data.shape[-1] < 2:
+        return False
+    return bool(np.mean(data[..., 1:] == data[..., :-1]) >= 0.75)

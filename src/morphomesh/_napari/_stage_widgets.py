@@ -130,9 +130,8 @@ def _upstream_summary(layers, stage: str) -> str:
         seg = seg or info.get("segmentation", {})
         p = info.get("params", {})
         made = info.get("stage")
-        if info.get("volume") or made in cv.VOLUME_CHAIN:
+        if made in cv.VOLUME_CHAIN:
             order = list(cv.VOLUME_CHAIN)
-            made = "volume interior points" if made == "interior points" else made
         else:
             order = [s for s in cv.STAGE_FIELDS if s not in cv.VOLUME_CHAIN]
         upto = order[: order.index(made) + 1] if made in order else []
@@ -178,6 +177,7 @@ _INPUT_STAGES = {
     "pslg": "pslg",
     "interior": "interior points",
     "surface": "surface",
+    "points": "volume interior points",
 }
 
 
@@ -215,6 +215,7 @@ class _Segmentation(NamedTuple):
     meta: dict
     info: dict
     voxel_size: tuple | None = None
+    colours: dict | None = None
 
 
 def _stage_widget(
@@ -265,7 +266,8 @@ def _stage_widget(
                 meta, vs = cv.volume_meta(layer), cv.voxel_size_of(layer)
             else:
                 meta, vs = cv.layer_meta(layer), None
-            values["seg"] = _Segmentation(data, is_labels, layer.name, meta, info, vs)
+            colours = layer_colours(layer, np.unique(data)) if volume is True else None
+            values["seg"] = _Segmentation(data, is_labels, layer.name, meta, info, vs, colours)
         else:
             values["viewer"] = viewer
         return _worker(viewer, run(**values), stage)
@@ -520,6 +522,7 @@ surface_widget = _stage_widget(
     lambda seg, **values: _chain.surface_stage(
         seg.data, seg.is_labels, params=_volume_params("surface", values),
         voxel_size=seg.voxel_size, base=seg.base, meta=seg.meta, segmentation=seg.info,
+        colours=seg.colours,
     ),
     volume=True,
 )  # fmt: skip
@@ -538,7 +541,7 @@ volume_points_widget = _stage_widget(
 )  # fmt: skip
 
 
-def _tetrahedra_run(viewer, surface, interior, report=True):
+def _tetrahedra_run(viewer, surface, points, report=True):
     """The tetrahedra stage's layers read: the surface stage's Surface layer (the surface in
     its metadata), the interior points as edited (or none)."""
     state = (getattr(surface, "metadata", None) or {}).get("morphomesh_surface")
@@ -547,7 +550,8 @@ def _tetrahedra_run(viewer, surface, interior, report=True):
                          "surface)")  # fmt: skip
     info = cv.chain_info(surface.metadata)
     params = _chain.params_from(info)
-    edited, points = [], np.zeros((0, 3))
+    interior, points = points, np.zeros((0, 3))
+    edited = []
     sources = {"surface": surface.name}
     if interior is not None:
         inner = cv.chain_info(interior.metadata)
@@ -591,8 +595,8 @@ tetrahedra_widget = _stage_widget(
     "`mesh_labels`' (or `mesh_image`'s) with those parameters; the report checks it against "
     "the voxels.",
     [input_arg("surface", Surface, "The Surface layer of the surface stage."),
-     input_arg("interior", Points,
+     input_arg("points", Points,
             "The interior points (the volume's interior points stage, edited or not)."),
      option_arg("report", bool, True, "Check the mesh against the voxels (the report).")],
-    _tetrahedra_run, chained=("surface", "interior"),
+    _tetrahedra_run, chained=("surface", "points"),
 )  # fmt: skip

@@ -205,8 +205,10 @@ def _interfaces(mesh, fine: FineSurface, frank, values, inner, step: float):
 
     from ._report_kernels import sample_triangles
 
+    frank = np.asarray(frank, np.int64)  # pair keys a R + b in int64 (ranks may be int32)
+    back, front = np.asarray(fine.back, np.int64), np.asarray(fine.front, np.int64)
     mlo, mhi = np.minimum(frank[:, 0], frank[:, 1]), np.maximum(frank[:, 0], frank[:, 1])
-    flo, fhi = np.minimum(fine.back, fine.front), np.maximum(fine.back, fine.front)
+    flo, fhi = np.minimum(back, front), np.maximum(back, front)
     fP = fine.coords
     mP = mesh.points
     R = max(len(values), 1) + 1

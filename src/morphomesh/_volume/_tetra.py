@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 import threading
+import warnings
 from contextlib import contextmanager, suppress
 
 import numpy as np
@@ -172,17 +173,51 @@ def optimize_tetrahedra(
     nodes, tets, rank, triangles, n_fixed: int, *, threshold=OPTIMIZE_THRESHOLD
 ):
     """Each label's tetrahedra optimised by gmsh; returns ``(nodes, tets, rank, True)``, or the
-    input unchanged and False when gmsh is not installed.
+    input unchanged and False when gmsh cannot be loaded (not installed, or its library missing
+    a system library) or its result fails a check (with a warning).
 
     The first `n_fixed` nodes (the surface's) and the `triangles` stay as they are: the
     triangles bound one discrete volume per label, whose interior nodes gmsh may move and whose
     tetrahedra it may swap. Nodes no tetrahedron uses any more are dropped (the fixed ones
-    kept, in their order); tetrahedra come back positively oriented.
+    kept, in their order). The result is checked: the fixed nodes unmoved, every triangle a
+    face, every tetrahedron positive.
     """
     try:
         import gmsh
-    except ImportError:  # pragma: no cover - gmsh is in the volume extra
+    except (ImportError, OSError):  # not installed, or its library cannot load (libGLU, ...)
         return nodes, tets, rank, False
+    try:
+        out = _gmsh_optimize(gmsh, nodes, tets, rank, triangles, n_fixed, threshold)
+    except Exception as exc:  # gmsh failed: TetGen's tetrahedra are a valid mesh
+        out, why = None, f"gmsh failed ({exc})"
+    else:
+        why = _optimized_wrong(out, nodes, triangles, n_fixed)
+    if why:
+        warnings.warn(
+            f"morphomesh: {why}; the tetrahedra are TetGen's, not optimised", RuntimeWarning,
+            stacklevel=2,
+        )  # fmt: skip
+        return nodes, tets, rank, False
+    return (*out, True)
+
+
+def _optimized_wrong(out, nodes, triangles, n_fixed: int) -> str:
+    """What is wrong with gmsh's result ('' for nothing)."""
+    new_nodes, t, _ = out
+    if not np.array_equal(new_nodes[:n_fixed], np.asarray(nodes, np.float64)[:n_fixed]):
+        return "gmsh moved a surface node"
+    if not _all_faces(t, triangles, len(new_nodes)):
+        return "gmsh lost a surface triangle"
+    p = new_nodes[t]
+    if np.any(np.einsum("ij,ij->i", p[:, 1] - p[:, 0],
+                        np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 0])) <= 0):  # fmt: skip
+        return "gmsh left an inverted tetrahedron"
+    return ""
+
+
+def _gmsh_optimize(gmsh, nodes, tets, rank, triangles, n_fixed: int, threshold):
+    """gmsh's optimiser on each label's tetrahedra (see `optimize_tetrahedra`): the nodes (the
+    unused ones dropped), the tetrahedra and their ranks."""
     nodes = np.asarray(nodes, np.float64)
     tets = np.asarray(tets, np.int64)
     rank = np.asarray(rank, np.int64)
@@ -233,26 +268,14 @@ def optimize_tetrahedra(
                 for k, v in saved.items():
                     gmsh.option.setNumber(k, v)
     new_nodes = new_nodes[1:]
-    if not np.array_equal(new_nodes[:n_fixed], nodes[:n_fixed]):
-        raise RuntimeError("gmsh moved a surface node")
     t = np.concatenate(out_t)
     r = np.concatenate(out_r)
-    if not _all_faces(t, triangles, len(new_nodes)):
-        raise RuntimeError("gmsh lost a surface triangle")
     # drop the nodes no tetrahedron uses any more, keep the fixed ones in their order
     keep = np.zeros(len(new_nodes), bool)
     keep[:n_fixed] = True
     keep[t.ravel()] = True
     index = np.cumsum(keep) - 1
-    new_nodes = new_nodes[keep]
-    t = index[t]
-    # positive orientation
-    p = new_nodes[t]
-    neg = (
-        np.einsum("ij,ij->i", p[:, 1] - p[:, 0], np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 0])) < 0
-    )
-    t[neg] = t[neg][:, [0, 2, 1, 3]]
-    return new_nodes, t, r, True
+    return new_nodes[keep], index[t], r
 
 
 def _all_faces(tets, triangles, n: int) -> bool:
