@@ -17,6 +17,7 @@ __all__ = [
     "area_bound",
     "check_pairs",
     "edge_table",
+    "junction_edges",
     "pair_graph",
     "periodic_pairs_of",
     "side_pairs",
@@ -406,25 +407,7 @@ class VolumeMesh:
     def junction_edges(self) -> np.ndarray:
         """(J, 2) the surface edges on a junction curve: where three or more labels meet, or
         where an interface meets a box side (vertex pairs, smaller first, sorted)."""
-        F = np.asarray(self.faces, np.int64)
-        if not len(F):
-            return np.zeros((0, 2), np.int64)
-        n = max(self.n_points, 1)
-        e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-        key = e[:, 0] * n + e[:, 1]
-        face = np.tile(np.arange(len(F)), 3)
-        inner = np.asarray(self.face_kind)[face] == 0
-        lab = np.asarray(self.face_phase)[face]
-        # the labels around each edge of an interface: three or more make a junction
-        k2 = np.concatenate([key[inner], key[inner]])
-        l2 = np.concatenate([lab[inner, 0], lab[inner, 1]])
-        pairs = np.unique(np.stack([k2, l2], 1), axis=0)
-        keys, counts = np.unique(pairs[:, 0], return_counts=True)
-        triple = keys[counts >= 3]
-        # an interface edge on a box side
-        on_side = np.intersect1d(key[inner], key[~inner])
-        junction = np.union1d(triple, on_side)
-        return np.stack([junction // n, junction % n], 1).astype(np.int64)
+        return junction_edges(self.faces, self.face_kind, self.face_phase, self.n_points)
 
     def __repr__(self) -> str:
         return (
@@ -432,3 +415,28 @@ class VolumeMesh:
             f"{len(np.unique(self.phase))} labels, {len(self.faces)} faces, "
             f"shape={self.shape})"
         )
+
+
+def junction_edges(faces, face_kind, face_phase, n_points: int) -> np.ndarray:
+    """(J, 2) the edges of triangles `faces` on a junction curve: where three or more labels
+    meet (`face_phase`, the labels on the two sides of each face), or where an interface
+    (`face_kind` 0) meets a box side (1); vertex pairs, smaller first, sorted."""
+    F = np.asarray(faces, np.int64)
+    if not len(F):
+        return np.zeros((0, 2), np.int64)
+    n = max(int(n_points), 1)
+    e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    key = e[:, 0] * n + e[:, 1]
+    face = np.tile(np.arange(len(F)), 3)
+    inner = np.asarray(face_kind)[face] == 0
+    lab = np.asarray(face_phase)[face]
+    # the labels around each edge of an interface: three or more make a junction
+    k2 = np.concatenate([key[inner], key[inner]])
+    l2 = np.concatenate([lab[inner, 0], lab[inner, 1]])
+    pairs = np.unique(np.stack([k2, l2], 1), axis=0)
+    keys, counts = np.unique(pairs[:, 0], return_counts=True)
+    triple = keys[counts >= 3]
+    # an interface edge on a box side
+    on_side = np.intersect1d(key[inner], key[~inner])
+    junction = np.union1d(triple, on_side)
+    return np.stack([junction // n, junction % n], 1).astype(np.int64)

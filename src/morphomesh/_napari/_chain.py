@@ -80,6 +80,12 @@ def _core_until(data, is_labels, until, params: MeshParams):
     steps = (mesh_labels_steps if is_labels else mesh_image_steps)(
         data, until=until, report=False, **params.to_dict()
     )
+    return (yield from _stage_names(steps))
+
+
+def _stage_names(steps):
+    """A pipeline generator (yielding ``(stage, fraction)``) as a chain stage's: yields the
+    stage names, returns its value."""
     while True:
         try:
             stage, _ = next(steps)
@@ -264,12 +270,7 @@ def _volume_until(data, is_labels, until, params: MeshParams, voxel_size):
     steps = volume_steps(
         _volume_data(data, is_labels), params, voxel_size, report=False, until=until
     )
-    while True:
-        try:
-            stage, _ = next(steps)
-        except StopIteration as stop:
-            return stop.value
-        yield stage
+    return (yield from _stage_names(steps))
 
 
 def volume_contour(data, is_labels, footprint: str) -> np.ndarray:

@@ -236,17 +236,11 @@ def surface_tuples(surf, values, shape, voxel_size, base: str, meta: dict, chain
 
 def _surface_only(surf, values, shape, voxel_size) -> VolumeMesh:
     """A `VolumeMesh` of the surface alone (no tetrahedra), to draw it and its junctions."""
-    lab = surf.patch_labels[surf.patch]
-    values = np.asarray(values)
-    side = surf.patch_side[surf.patch].astype(np.int8)
     return VolumeMesh(
         points=surf.coords,
         tetrahedra=np.zeros((0, 4), np.int64),
         phase=np.zeros(0, np.int64),
-        faces=surf.triangles.astype(np.int64),
-        face_kind=(side >= 0).astype(np.int8),
-        face_side=side,
-        face_phase=np.where(lab >= 0, values[np.maximum(lab, 0)], -1).astype(np.int64),
+        **surf.face_fields(values),
         shape=tuple(int(v) for v in shape),
         voxel_size=tuple(float(v) for v in voxel_size),
     )

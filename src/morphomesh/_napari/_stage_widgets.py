@@ -465,8 +465,7 @@ def _triangulation_run(viewer, pslg, interior, **values):
         edited.append("interior points")
     params = _params_of(params, "triangulation", values, cv.STAGE_FIELDS["triangulation"])
     seg = _seg(info)
-    base = seg.get("layer") or pslg.name
-    source = viewer.layers[base] if viewer is not None and base in viewer.layers else None
+    base, source = _segmentation_layer(viewer, seg, pslg.name)
     return _chain.triangulation_stage(
         graph,
         points,
@@ -498,6 +497,14 @@ def _edited(pslg_info, moved: int) -> list:
     """The layers edited by hand up to the PSLG layer (its own vertices moved or not)."""
     out = list((pslg_info or {}).get("edited", []))
     return out + ["PSLG"] if moved else out
+
+
+def _segmentation_layer(viewer, seg: dict, fallback: str):
+    """The name the output layers take (the segmentation's, else `fallback`) and the
+    segmentation layer itself when it is in the viewer (for its colours), else None."""
+    base = seg.get("layer") or fallback
+    source = viewer.layers[base] if viewer is not None and base in viewer.layers else None
+    return base, source
 
 
 def _seg(info) -> dict:
@@ -570,8 +577,7 @@ def _tetrahedra_run(viewer, surface, points, report=True):
             edited.append("interior points")
         points, sources["interior points"] = np.asarray(interior.data), interior.name
     seg = _seg(info)
-    base = seg.get("layer") or surface.name
-    source = viewer.layers[base] if viewer is not None and base in viewer.layers else None
+    base, source = _segmentation_layer(viewer, seg, surface.name)
     return _chain.tetrahedra_stage(
         state,
         points,

@@ -190,17 +190,11 @@ def tetrahedra_of(surf, interior, values, shape, voxel_size, *, fine_triangles=N
     nodes, tets, rank, optimised = optimize_tetrahedra(
         nodes, tets, rank, surf.triangles, len(surf.coords)
     )
-    side = surf.patch_side[surf.patch].astype(np.int8)
-    values = np.asarray(values)
-    fp = np.where(lab >= 0, values[np.maximum(lab, 0)], -1)
     return VolumeMesh(
         points=nodes / vs,
         tetrahedra=tets,
-        phase=values[rank],
-        faces=surf.triangles.astype(np.int64),
-        face_kind=(side >= 0).astype(np.int8),
-        face_side=side,
-        face_phase=fp.astype(np.int64),
+        phase=np.asarray(values)[rank],
+        **surf.face_fields(values),
         shape=tuple(int(v) for v in shape),
         voxel_size=tuple(float(x) for x in vs),
         info={

@@ -421,29 +421,21 @@ JUNCTION_STEP = 0.1
 
 def _junctions(mesh, fine: FineSurface) -> dict:
     """Hausdorff distances both ways between the mesh's junction curves and the exact
-    surface's (`VolumeMesh.junction_edges` of each), {} when neither has one; inf when only
+    surface's (`junction_edges` of each), {} when neither has one; inf when only
     one has."""
     from scipy.spatial import cKDTree
 
-    from .._mesh import VolumeMesh
+    from .._mesh import junction_edges
 
     side = np.asarray(fine.side, np.int8)
-    exact = VolumeMesh(
-        points=fine.coords,
-        tetrahedra=np.zeros((0, 4), np.int64),
-        phase=np.zeros(0, np.int64),
-        faces=np.asarray(fine.triangles, np.int64),
-        face_kind=(side >= 0).astype(np.int8),
-        face_side=side,
-        face_phase=np.stack([fine.back, fine.front], 1).astype(np.int64),
-        shape=tuple(fine.shape),
-    )
-    ie, me = exact.junction_edges(), mesh.junction_edges()
+    phase = np.stack([fine.back, fine.front], 1)
+    ie = junction_edges(fine.triangles, side >= 0, phase, len(fine.points))
+    me = mesh.junction_edges()
     if not len(ie) and not len(me):
         return {}
     if not len(ie) or not len(me):
         return {"image_to_mesh": float("inf"), "mesh_to_image": float("inf")}
-    qi = _edge_samples(exact.points, ie, JUNCTION_STEP)
+    qi = _edge_samples(fine.coords, ie, JUNCTION_STEP)
     qm = _edge_samples(np.asarray(mesh.points, np.float64), me, JUNCTION_STEP)
     return {
         "image_to_mesh": float(cKDTree(qm).query(qi, workers=2)[0].max()),

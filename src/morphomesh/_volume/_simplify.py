@@ -61,6 +61,20 @@ class Surface:
     def n_triangles(self) -> int:
         return len(self.triangles)
 
+    def face_fields(self, values) -> dict:
+        """The `VolumeMesh` fields of these triangles: ``faces``, ``face_kind`` (1 on a box
+        side), ``face_side`` and ``face_phase`` (the label values on the two sides, -1 for the
+        outside); `values` is the label value of each rank."""
+        lab = self.patch_labels[self.patch]
+        values = np.asarray(values)
+        side = self.patch_side[self.patch].astype(np.int8)
+        return {
+            "faces": self.triangles.astype(np.int64),
+            "face_kind": (side >= 0).astype(np.int8),
+            "face_side": side,
+            "face_phase": np.where(lab >= 0, values[np.maximum(lab, 0)], -1).astype(np.int64),
+        }
+
 
 def _patches(surf: FineSurface):
     """Canonical patches: (lo, hi, side) per triangle, triangles flipped to point lo -> hi."""
