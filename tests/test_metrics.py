@@ -262,3 +262,25 @@ def test_report_with_the_image_side_given_is_the_same_and_still_catches_broken_m
         fidelity_report(m, x, order=order, image=other, min_angle_bound=28).to_dict()
         == res.report.to_dict()
     )
+
+
+def test_unique_rows_and_values_match_numpy():
+    """The sort-based `unique_rows` and `unique_values` give exactly numpy's answers (values,
+    order, dtype, inverse), the wide-key fallback and NaN included."""
+    from morphomesh._geometry import unique_rows, unique_values
+
+    rng = np.random.default_rng(3)
+    for dtype, lo, hi in ((np.int64, -4, 5), (np.int32, -4, 5), (np.uint8, 0, 5), (bool, 0, 2)):
+        for shape in ((2000, 3), (40, 2), (1, 4), (9, 1)):
+            a = rng.integers(lo, hi, shape).astype(dtype)
+            want, inv = np.unique(a, axis=0, return_inverse=True)
+            got, ginv = unique_rows(a, return_inverse=True)
+            assert got.dtype == want.dtype and np.array_equal(got, want)
+            assert np.array_equal(ginv, inv.ravel())
+            assert np.array_equal(unique_rows(a), want)
+            assert np.array_equal(unique_values(a), np.unique(a))
+    wide = np.array([[2**40, -(2**40), 5], [0, 0, 0], [2**40, -(2**40), 5]])  # keys past 2^62
+    assert np.array_equal(unique_rows(wide), np.unique(wide, axis=0))
+    f = np.array([1.0, np.nan, 2.0, np.nan, 1.0])
+    assert np.array_equal(unique_values(f), np.unique(f), equal_nan=True)
+    assert unique_values(np.zeros(0, np.int64)).shape == (0,)

@@ -101,3 +101,49 @@ def triangle_pixels(P: np.ndarray, H: int, W: int, chunk: int = 4_000_000):
         span, j = ragged_ranges(np.maximum(c1 - c0 + 1, 0))
         yield r[span].astype(np.int64), c0[span] + j, tri[span]
         start = stop
+
+
+def unique_rows(a: np.ndarray, return_inverse: bool = False):
+    """`np.unique(a, axis=0)` for a 2D integer array (rows sorted lexicographically, and the
+    inverse as a flat array if asked), by one mixed-radix int64 key per row where the columns'
+    ranges allow it: ``np.unique`` on rows sorts them as opaque bytes, 10-50x slower."""
+    a = np.asarray(a)
+    if a.ndim != 2 or a.dtype.kind not in "iub" or not a.shape[0] or not a.shape[1]:
+        out = np.unique(a, axis=0, return_inverse=return_inverse)
+        return (out[0], np.asarray(out[1]).ravel()) if return_inverse else out
+    lo = a.min(axis=0).astype(np.int64)
+    span = a.max(axis=0).astype(np.int64) - lo + 1
+    if float(np.prod(span.astype(np.float64))) >= 2.0**62:
+        out = np.unique(a, axis=0, return_inverse=return_inverse)
+        return (out[0], np.asarray(out[1]).ravel()) if return_inverse else out
+    key = np.zeros(a.shape[0], np.int64)
+    for c in range(a.shape[1]):  # the first column most significant: lexicographic order
+        key = key * span[c] + (a[:, c].astype(np.int64) - lo[c])
+    if return_inverse:
+        uk, inv = np.unique(key, return_inverse=True)
+    else:
+        uk = unique_values(key)
+    rows = np.empty((len(uk), a.shape[1]), np.int64)
+    rest = uk
+    for c in range(a.shape[1] - 1, -1, -1):
+        rest, rows[:, c] = np.divmod(rest, span[c])
+        rows[:, c] += lo[c]
+    rows = rows.astype(a.dtype)
+    return (rows, inv.ravel()) if return_inverse else rows
+
+
+def unique_values(a: np.ndarray) -> np.ndarray:
+    """`np.unique(a)` of a flattened array, by a sort: numpy 2.3+ takes a hash table for plain
+    `np.unique`, measured 10-25x slower than sorting on 10^6 int64 keys."""
+    s = np.sort(np.asarray(a).ravel())
+    if len(s) < 2:
+        return s
+    keep = np.empty(len(s), bool)
+    keep[0] = True
+    np.not_equal(s[1:], s[:-1], out=keep[1:])
+    if s.dtype.kind == "f":  # NaNs compare unequal: keep one, as np.unique does
+        nan = np.isnan(s)
+        if nan.any():
+            keep &= ~nan
+            keep[np.argmax(nan)] = True
+    return s[keep]

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ._geometry import unique_rows, unique_values
 from ._kernels import kernels
 
 __all__ = [
@@ -433,10 +434,12 @@ def junction_edges(faces, face_kind, face_phase, n_points: int) -> np.ndarray:
     # the labels around each edge of an interface: three or more make a junction
     k2 = np.concatenate([key[inner], key[inner]])
     l2 = np.concatenate([lab[inner, 0], lab[inner, 1]])
-    pairs = np.unique(np.stack([k2, l2], 1), axis=0)
+    pairs = unique_rows(np.stack([k2, l2], 1))
     keys, counts = np.unique(pairs[:, 0], return_counts=True)
     triple = keys[counts >= 3]
     # an interface edge on a box side
-    on_side = np.intersect1d(key[inner], key[~inner])
-    junction = np.union1d(triple, on_side)
+    on_side = np.intersect1d(
+        unique_values(key[inner]), unique_values(key[~inner]), assume_unique=True
+    )
+    junction = unique_values(np.concatenate([triple, on_side]))
     return np.stack([junction // n, junction % n], 1).astype(np.int64)

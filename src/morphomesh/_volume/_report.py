@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .._geometry import unique_rows, unique_values
 from ._rule import Rule
 from ._surface import FineSurface, touched_voxels
 from ._topology import image_topology, mesh_topology
@@ -216,7 +217,7 @@ def _interfaces(mesh, fine: FineSurface, frank, values, inner, step: float):
     mesh_of = _Groups(mlo * R + mhi, mlo >= 0)
     fine_of = _Groups(flo * R + fhi, flo >= 0)
     centres_of = _pair_centres(inner, fine, flo, fhi, R)
-    keys = np.union1d(mesh_of.keys, fine_of.keys)
+    keys = unique_values(np.concatenate([mesh_of.keys, fine_of.keys]))
     interfaces = {}
     worst_s = 0.0
     worst_c = 0.0
@@ -257,7 +258,7 @@ class _Groups:
         order = idx[np.argsort(key[idx], kind="stable")]
         self.sorted = key[order]
         self.order = order
-        self.keys = np.unique(self.sorted)
+        self.keys = unique_values(self.sorted)
 
     def get(self, key) -> np.ndarray:
         lo, hi = np.searchsorted(self.sorted, [key, key + 1])
@@ -387,7 +388,7 @@ def _pair_centres(inner, fine, flo, fhi, R):
         keys += [k, k]
         ids += [index[tuple(s0)][hit], index[tuple(s1)][hit]]
     n = max(inner.size, 1)
-    both = np.unique(np.concatenate(keys) * n + np.concatenate(ids))  # by pair, then voxel
+    both = unique_values(np.concatenate(keys) * n + np.concatenate(ids))  # by pair, then voxel
     starts = both // n
 
     def centres(key) -> np.ndarray:
@@ -404,7 +405,7 @@ def _adjacency(frank, fine: FineSurface, values):
     def pairs(a, b):
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         keep = lo >= 0
-        return {(int(x), int(y)) for x, y in np.unique(np.stack([lo[keep], hi[keep]], 1), axis=0)}
+        return {(int(x), int(y)) for x, y in unique_rows(np.stack([lo[keep], hi[keep]], 1))}
 
     image = pairs(fine.back, fine.front)
     mesh = pairs(frank[:, 0], frank[:, 1])
@@ -465,7 +466,7 @@ def _conformity(mesh) -> dict:
     uk, cnt = np.unique(key, return_counts=True)
     boundary = uk[cnt == 1]
     side = np.sort(mesh.faces[mesh.face_kind == 1], axis=1)
-    skey = np.unique((side[:, 0] * n + side[:, 1]) * n + side[:, 2])
+    skey = unique_values((side[:, 0] * n + side[:, 1]) * n + side[:, 2])
     vols = mesh.volumes()
     box = float(np.prod(np.asarray(mesh.shape) * np.asarray(mesh.voxel_size)))
     return {

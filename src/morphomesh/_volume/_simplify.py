@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._geometry import unique_rows, unique_values
 from ._rule import OUT, Rule
 from ._surface import FineSurface, touched_voxels
 
@@ -82,7 +83,7 @@ def _patches(surf: FineSurface):
     hi = np.maximum(surf.back, surf.front)
     side = surf.side.astype(np.int64)
     key = np.stack([lo, hi, side], axis=1)
-    uniq, pid = np.unique(key, axis=0, return_inverse=True)
+    uniq, pid = unique_rows(key, return_inverse=True)
     tri = surf.triangles.copy()
     flip = surf.back > surf.front
     tri[flip] = tri[flip][:, ::-1]
@@ -178,7 +179,7 @@ def _allowed(rule: Rule, uniq: np.ndarray, surf: FineSurface, pid: np.ndarray):
             v = np.ravel_multi_index(full, q.shape)
             good = pk >= 0
             keys.append(v[good] * n_patch + pk[good])
-    keys = np.unique(np.concatenate(keys)) if keys else np.zeros(0, np.int64)
+    keys = unique_values(np.concatenate(keys)) if keys else np.zeros(0, np.int64)
     vox = keys // n_patch
     pc = (keys % n_patch).astype(np.int32)
     astart = np.zeros(q.size + 1, np.int64)
@@ -193,7 +194,7 @@ def _allowed(rule: Rule, uniq: np.ndarray, surf: FineSurface, pid: np.ndarray):
         mine = ok & ((lab == uniq[pid, 0]) | (lab == uniq[pid, 1]))
         ijk = np.stack(np.unravel_index(flat[mine], inner.shape), axis=1) + 1
         extra.append(np.ravel_multi_index(tuple(ijk.T), q.shape) * n_patch + pid[mine])
-    ckeys = np.unique(np.concatenate([keys] + extra))
+    ckeys = unique_values(np.concatenate([keys] + extra))
     cijk = np.stack(np.unravel_index(ckeys // n_patch, q.shape), axis=1) - 1
     return astart, pc, (4 * cijk).astype(np.int64), (ckeys % n_patch).astype(np.int32)
 
@@ -203,7 +204,7 @@ def _patch_ids(lookup, lo, hi, side):
     if len(lo) == 0:
         return out
     trip = np.stack([lo, hi, side], axis=1)
-    u, inv = np.unique(trip, axis=0, return_inverse=True)
+    u, inv = unique_rows(trip, return_inverse=True)
     ids = np.array([lookup.get(tuple(r), -1) for r in u.tolist()], np.int64)
     return ids[inv.ravel()]
 

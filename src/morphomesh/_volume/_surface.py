@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._geometry import unique_rows
 from ._rule import Rule
 
 __all__ = ["FineSurface", "closed_per_label", "fine_surface", "touched_voxels"]
@@ -325,6 +326,6 @@ def closed_per_label(surf: FineSurface) -> bool:
             )
     r = np.concatenate(rows)
     r = r[r[:, 0] >= 0]
-    key = np.unique(r[:, :3], axis=0, return_inverse=True)[1].ravel()
+    key = unique_rows(r[:, :3], return_inverse=True)[1]
     s = np.bincount(key, weights=r[:, 3])
     return bool(np.all(s == 0))

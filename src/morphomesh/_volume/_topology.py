@@ -24,6 +24,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from .._geometry import unique_values
 from ._rule import Rule
 
 __all__ = ["image_topology", "mesh_topology"]
@@ -291,8 +292,8 @@ def mesh_topology(tets: np.ndarray, label: np.ndarray, n_ranks: int, n_points: i
         sel = label == lab
         if not sel.any():
             continue
-        V = len(np.unique(tets[sel]))
-        E = len(np.unique(ekey[elab == lab]))
-        F = len(np.unique(fkey[flab == lab]))
+        V = len(unique_values(tets[sel]))
+        E = len(unique_values(ekey[elab == lab]))
+        F = len(unique_values(fkey[flab == lab]))
         euler[lab] = V - E + F - int(sel.sum())
     return {"components": components, "euler": euler, "component_of_tet": comp}
