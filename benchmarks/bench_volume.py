@@ -25,8 +25,9 @@ tetrahedra; CGAL meshes the labels other than 0).
 
 Goals (from the issue): tetrahedra per voxel well under 1 (the voxel boundary gives about 5),
 the report ok on every volume, minimum dihedral angle >= 5 deg and its 5th percentile >= 20 deg
-(after gmsh's optimisation the 5th percentile is 16-25 deg and the minimum 1-11 deg at 32³:
-not met everywhere, see the figures).
+(surface triangles of 27 deg and more, then gmsh's optimisation: the 5th percentile is
+20.4-26.1 deg on every volume at 32³, the minimum 5.4-14 deg on nine and 1.2-2 deg on the
+saddles and the blobs).
 Timings on a shared 2-core machine vary by 15-40 % between identical runs.
 """
 
