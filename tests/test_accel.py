@@ -107,6 +107,47 @@ def test_far_check_kernel_matches_numpy(labelled):
         assert not np.array_equal(slow2, slow)
 
 
+@pytest.mark.parametrize("labelled", [False, True], ids=["binary", "labels"])
+def test_chord_and_area_kernels_match_numpy(labelled):
+    from morphomesh._pslg import _areas, _checks
+
+    if labelled:
+        res = mesh_labels(_three_labels(), report=False)
+    else:
+        res = morphomesh.mesh_image(morphomesh.article_shape(), report=False)
+    g = res.graph
+    d = pg._dense_points(g, res.thin.contour, 2.0, res.remarkable)
+    rng = np.random.default_rng(1)
+    n = len(d.pos)
+    i = rng.integers(0, n - 30, 4000)
+    j = i + rng.integers(1, 30, 4000)
+    for tol in (0.9, 0.75):
+        bad = _checks._chord_badness(d, i, j, tol)
+        room = _areas._chord_room(d, i, j, tol, g)
+        with _kernels.use_kernels(False):
+            np.testing.assert_array_equal(bad, _checks._chord_badness(d, i, j, tol))
+            np.testing.assert_array_equal(room, _areas._chord_room(d, i, j, tol, g))
+        assert 0 < (bad > 0).sum() < len(bad)
+        assert len(np.unique(room)) >= 3  # several levels of room occur
+    P = res.pslg
+    for spread in (0.0, 0.3, 2.0):
+        v = P.vertices + rng.uniform(-spread, spread, P.vertices.shape)
+        reach = rng.uniform(0.0, 0.25, len(P.segments))
+        near = _areas._centres_within(v, P.segments, reach)
+        hits = pg.segment_intersections(v, P.segments)
+        dirty = rng.uniform(size=len(P.segments)) < 0.2
+        some = pg.segment_intersections(v, P.segments, dirty)
+        with _kernels.use_kernels(False):
+            np.testing.assert_array_equal(near, _areas._centres_within(v, P.segments, reach))
+            np.testing.assert_array_equal(hits, pg.segment_intersections(v, P.segments))
+            np.testing.assert_array_equal(some, pg.segment_intersections(v, P.segments, dirty))
+        assert set(map(tuple, some.tolist())) == {
+            (a, b) for a, b in hits.tolist() if dirty[a] or dirty[b]
+        }
+        if spread == 2.0:
+            assert len(hits) > 0 and near.any()
+
+
 def test_smoothing_kernel_matches_numpy():
     from morphomesh._triangulate import triangulate_pslg
 

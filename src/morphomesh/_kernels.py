@@ -2,10 +2,11 @@
 
 Each loop that the numpy code runs as many small vectorised steps has a compiled twin, written
 beside its numpy reference in a ``*_kernels`` module (listed in `MODULES`): the PSLG's sleeve,
-path and exact checks, the hit-and-run walks and the repulsion, smoothing, coarsening, segment
-sampling, the distance to contour pixel centres, the mesh's edge table and the fidelity
-report's loops. A twin does the same arithmetic in the same order, one item at a time, and gives
-the same results (tested, bit for bit): the choice changes the time only.
+path, exact checks, crossings and chord rooms, the hit-and-run walks and the repulsion,
+smoothing, coarsening, segment sampling, the distance to contour pixel centres, the mesh's edge
+table and the fidelity report's loops. A twin does the same arithmetic in the same order, one
+item at a time, and gives the same results (tested, bit for bit): the choice changes the time
+only.
 
 The choice belongs to a context (`use_kernels`): a thread or an asyncio task, and the worker
 threads the library starts from it (`ContextPool` runs each task in a copy of the submitting
@@ -42,6 +43,8 @@ MODULES = (
     "morphomesh._centres_kernels",
     "morphomesh._pslg._sleeve_kernels",
     "morphomesh._pslg._checks_kernels",
+    "morphomesh._pslg._areas_kernels",
+    "morphomesh._pslg._intersections_kernels",
     "morphomesh._points_kernels",
     "morphomesh._coarsen_kernels",
     "morphomesh._triangulate_kernels",

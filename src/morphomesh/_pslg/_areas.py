@@ -34,9 +34,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._kernels import kernels
 from .._mesh import area_bound
 from ._border import _junction_mask, _on_rectangle
-from ._checks import _far_from_centres, _point_segment, _replaced_steps
+from ._checks import _FAR_STEPS, _far_from_centres, _int64, _point_segment, _replaced_steps
 from ._intersections import segment_intersections
 
 if TYPE_CHECKING:
@@ -85,6 +86,14 @@ def _chord_room(d: _Dense, i, j, tol: float, graph) -> np.ndarray:
     C = len(i)
     if C == 0:
         return np.zeros(0)
+    K = kernels(int(np.sum(j - i)))
+    if K is not None:
+        lab = graph.chain_ranks[d.chain_of[i]]
+        out = np.zeros(C)
+        K["room"](d.pos, d.chk, _int64(i), _int64(j), float(tol), np.asarray(_ROOM_LEVELS),
+                  graph.ranks, _int64(lab[:, 0]), _int64(lab[:, 1]), np.asarray(_FAR_STEPS),
+                  out)  # fmt: skip
+        return out
     rep, mm, starts = _replaced_steps(i, j)
     a, b = d.pos[i[rep]], d.pos[j[rep]]
     haus = np.zeros(len(mm))  # the farthest check point from the chord
@@ -126,6 +135,11 @@ def _centres_within(verts, segs, reach) -> np.ndarray:
 
     The segment is sampled every 1/2 px: a centre within 1/4 px of it is within
     √2/4 < 1/2 px of a sample in each coordinate, so it is the sample rounded."""
+    K = kernels(len(segs))
+    if K is not None:
+        hit = np.zeros(len(segs), bool)
+        K["centres_within"](verts, _int64(segs), np.asarray(reach, np.float64), hit)
+        return hit
     a, b = verts[segs[:, 0]], verts[segs[:, 1]]
     ln = np.hypot(*(b - a).T)
     ns = np.ceil(ln / 0.5).astype(np.int64) + 1

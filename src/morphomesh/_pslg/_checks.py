@@ -38,6 +38,12 @@ def _replaced_steps(i: np.ndarray, j: np.ndarray):
 
 def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
     """Exact check of chords i -> j over the steps they replace: (C,) worst excess, > 0 fails."""
+    K = kernels(int(np.sum(j - i)) if len(i) else 0)
+    if K is not None:
+        out = np.zeros(len(i))
+        if len(i):
+            K["badness"](d.pos, d.chk, _int64(i), _int64(j), float(tol), out)
+        return out
     rep, mm, first = _replaced_steps(i, j)
     a = d.pos[i[rep]]
     b = d.pos[j[rep]]
@@ -52,6 +58,11 @@ def _chord_badness(d: _Dense, i: np.ndarray, j: np.ndarray, tol: float):
     if len(i) == 0:
         return np.zeros(0)
     return np.maximum.reduceat(bad, first)
+
+
+def _int64(a) -> np.ndarray:
+    """`a` as a contiguous int64 array (what the kernels take)."""
+    return np.ascontiguousarray(a, dtype=np.int64)
 
 
 _FAR_STEPS = (0.25, 0.1, 0.04)

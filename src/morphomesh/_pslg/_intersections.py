@@ -6,9 +6,12 @@ from __future__ import annotations
 import numpy as np
 
 from .._geometry import cross
+from .._kernels import kernels
 
 
-def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+def segment_intersections(
+    points: np.ndarray, segments: np.ndarray, dirty: np.ndarray | None = None
+) -> np.ndarray:
     """Pairs of segments that cross, touch or overlap (sharing an endpoint does not count).
 
     Exact for coordinates that are multiples of 1/2 (all orientation tests are then exact in
@@ -18,22 +21,38 @@ def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarra
     ----------
     points : (V, 2) ndarray of float64
     segments : (S, 2) ndarray of int
+    dirty : (S,) ndarray of bool, optional
+        Test only the pairs with at least one dirty segment (the others are known not to
+        cross: a graph checked before, less its changed segments).
 
     Returns
     -------
     pairs : (P, 2) ndarray of int64
-        Indices of intersecting segments, first < second.
+        Indices of intersecting segments, first < second, in increasing order.
     """
     segments = np.asarray(segments, dtype=np.int64)
     S = len(segments)
-    if S < 2:
+    if S < 2 or (dirty is not None and not np.any(dirty)):
         return np.zeros((0, 2), np.int64)
     P = points[segments[:, 0]]
     Q = points[segments[:, 1]]
-    lo = np.minimum(P, Q)
-    hi = np.maximum(P, Q)
     length = np.hypot(*(Q - P).T)
     cs = max(1.0, float(np.percentile(length, 90)))
+    K = kernels(S)
+    if K is not None:
+        dirty = np.ones(S, bool) if dirty is None else np.ascontiguousarray(dirty, bool)
+        points = np.ascontiguousarray(points, np.float64)
+        cap = 64
+        while True:
+            out = np.empty((cap, 2), np.int64)
+            n = K["crossings"](points, segments, cs, dirty, out)
+            if n >= 0:
+                break
+            cap *= 8
+        out = out[:n]
+        return out[np.argsort(out[:, 0] * S + out[:, 1], kind="stable")]
+    lo = np.minimum(P, Q)
+    hi = np.maximum(P, Q)
     c0 = np.floor(lo / cs).astype(np.int64)
     c1 = np.floor(hi / cs).astype(np.int64)
     span = c1 - c0 + 1
@@ -55,6 +74,8 @@ def segment_intersections(points: np.ndarray, segments: np.ndarray) -> np.ndarra
     sa, sb = seg_rep[first], seg_rep[second]
     sa, sb = np.minimum(sa, sb), np.maximum(sa, sb)
     keep = sa != sb
+    if dirty is not None:
+        keep &= dirty[sa] | dirty[sb]
     pair_key = np.unique(sa[keep] * S + sb[keep])
     sa, sb = pair_key // S, pair_key % S
     # bounding boxes must overlap
