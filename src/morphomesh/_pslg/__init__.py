@@ -43,11 +43,7 @@ from ._checks import (
     _far_from_centres,
 )
 from ._intersections import segment_intersections
-from ._sleeve import (
-    _choose_path,
-    _path,
-    _reach,
-)
+from ._sleeve import _choose_path, _kept_on_paths, _path, _reach  # noqa: F401  (the tests)
 
 __all__ = ["PSLG", "build_pslg", "segment_intersections"]
 
@@ -249,12 +245,13 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
         valid = np.zeros((0, 2), bool)
     border = _border_vertices(shape, ends, bsp)
     verified = np.zeros_like(valid)
+    paths: dict = {}  # the paths chosen last, and the rows of `valid` changed since
     kept, i, j, assembled = _chosen_chords(
-        d, valid, graph, tol, border, shape, max_repairs, stats, verified
+        d, valid, graph, tol, border, shape, max_repairs, stats, verified, paths
     )
     if exact_areas and seams is None and len(i):
         T = valid.shape[1]
-        rooms: dict = {}  # the room of each chord (i, j), kept across the rounds
+        rooms: dict = {}  # the room of each chord (i, j) and the pixel counts, across rounds
         for _ in range(_AREA_ROUNDS):
             moved, off = restore_areas(d, i, j, assembled, graph, tol, stats, rooms)
             # a label the moves could not bring to its pixel count gets shorter chords (more
@@ -267,8 +264,9 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
             rows = np.repeat(i[split], cnt) + np.arange(cnt.sum()) - first
             half = np.repeat(np.maximum(cnt // 2, 1), cnt)
             valid[rows] &= np.arange(T)[None, :] <= half[:, None]
+            paths["changed"].append(rows)
             kept, i, j, assembled = _chosen_chords(  # the chords checked before stay checked
-                d, valid, graph, tol, border, shape, max_repairs, stats, verified
+                d, valid, graph, tol, border, shape, max_repairs, stats, verified, paths
             )
         else:
             moved, off = restore_areas(d, i, j, assembled, graph, tol, stats, rooms)
@@ -281,7 +279,7 @@ _AREA_ROUNDS = 4
 
 
 def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, stats,
-                   verified=None):  # fmt: skip
+                   verified=None, paths=None):  # fmt: skip
     """Choose chords, check them exactly, reject the failures and choose again.
 
     The sleeve proposes (`valid`, changed in place); each chosen chord is then checked exactly
@@ -289,7 +287,8 @@ def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, sta
     against every other segment for crossings. A chord that fails is removed from the valid set
     and the path is chosen again; single steps along the contour are always valid, so this
     ends. Returns the kept candidates, the chords (i -> j) and the assembled graph
-    (`_assemble`).
+    (`_assemble`). `paths` (a dict, see `_kept_on_paths`) keeps the paths for the next call,
+    which then chooses again only the sections whose rows of `valid` it lists as changed.
     """
     n = len(d.pos)
     fixed, fill, param, per = border
@@ -301,10 +300,12 @@ def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, sta
         verified = np.zeros_like(valid)
     verified[:, 1] = True  # a single step along the contour is always faithful
     per_round = stats.setdefault("rounds", [])  # (chords checked, failed, crossings)
+    if paths is None:
+        paths = {}
     while True:
         keep = np.zeros(n, bool)
         if n:
-            keep = _path(_choose_path(d, valid), d.offsets[:-1])
+            keep = _kept_on_paths(d, valid, paths)
         keep |= d.mandatory
         kept = np.flatnonzero(keep)
         i, j = _consecutive(kept, d)
@@ -341,6 +342,7 @@ def _chosen_chords(d: _Dense, valid, graph, tol, border, shape, max_repairs, sta
         # too, which keeps the number of rounds small
         tb = j[bad] - i[bad]
         valid[i[bad]] &= np.arange(T)[None, :] < tb[:, None]
+        paths["changed"].append(i[bad])
         rejected += int(bad.sum())
     stats["repair_rounds"] = rounds
     stats["rejected_chords"] = rejected

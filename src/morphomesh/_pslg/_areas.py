@@ -118,15 +118,26 @@ def _chord_room(d: _Dense, i, j, tol: float, graph) -> np.ndarray:
 
 
 def _cached_rooms(d: _Dense, i, j, tol: float, graph, rooms: dict) -> np.ndarray:
-    """`_chord_room` of the chords i -> j, computed only for those not in `rooms` (keyed by
-    the pair), which it then holds too."""
+    """`_chord_room` of the chords i -> j, computed only for those not in `rooms` (the sorted
+    chord keys i·n + j under ``'keys'``, their rooms under ``'values'``), which it then holds
+    too."""
     n = max(len(d.pos), 1)
     key = i * n + j
-    out = np.array([rooms.get(int(k), -1.0) for k in key]) if rooms else np.full(len(i), -1.0)
+    keys = rooms.get("keys", np.zeros(0, np.int64))
+    vals = rooms.get("values", np.zeros(0))
+    out = np.full(len(i), -1.0)
+    if len(keys):
+        at = np.minimum(np.searchsorted(keys, key), len(keys) - 1)
+        hit = keys[at] == key
+        out[hit] = vals[at[hit]]
     todo = np.flatnonzero(out < 0)
     if len(todo):
         out[todo] = _chord_room(d, i[todo], j[todo], tol, graph)
-        rooms.update(zip(key[todo].tolist(), out[todo].tolist(), strict=True))
+        new_keys, first = np.unique(key[todo], return_index=True)
+        keys = np.concatenate([keys, new_keys])
+        order = np.argsort(keys, kind="stable")
+        rooms["keys"] = keys[order]
+        rooms["values"] = np.concatenate([vals, out[todo][first]])[order]
     return out
 
 
@@ -156,12 +167,16 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, ro
     """The assembled graph with its free vertices moved so that each label's polygon area is its
     pixel count (see the module docstring), and which chords (i -> j) bound a label still off
     by more than `area_bound`; `stats['areas']` says what it did. `rooms` (a dict, filled
-    here) keeps each chord's room for the next call, whose chords are mostly the same."""
+    here) keeps each chord's room for the next call, whose chords are mostly the same, and
+    the labels' pixel counts."""
     verts, segs, kind, side, vid = assembled
     seg_ranks = graph.chain_ranks[d.chain_of[i]]
     L = len(graph.values)
     S = len(i)
-    npx = np.bincount(graph.ranks.ravel(), minlength=L).astype(np.float64)
+    rooms = {} if rooms is None else rooms
+    if "pixels" not in rooms:
+        rooms["pixels"] = np.bincount(graph.ranks.ravel(), minlength=L).astype(np.float64)
+    npx = rooms["pixels"]
 
     def areas(v):
         full = _full_ranks(seg_ranks, segs, kind, v, graph)
@@ -182,7 +197,7 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, ro
     rem = i[d.remarkable[i] >= 0]  # a remarkable point stays where the skeleton put it
     free[vid[rem]] = False
     room = np.full(V, np.inf)
-    croom = _cached_rooms(d, i, j, tol, graph, {} if rooms is None else rooms)
+    croom = _cached_rooms(d, i, j, tol, graph, rooms)
     np.minimum.at(room, isegs[:, 0], croom)
     np.minimum.at(room, isegs[:, 1], croom)
     room[~free] = 0.0

@@ -170,7 +170,8 @@ def _narrowed(d: _Dense, seg, c: int, p0, r0, r1, lo, hi, reach_far, tol: float)
     return lo, hi, np.maximum(reach_far, rho - tol)
 
 
-def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIGHT) -> np.ndarray:
+def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIGHT,
+                 end: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """For each candidate, the next vertex on the cheapest path to the next mandatory point.
 
     A path costs 1 per segment plus ``short_weight / L²`` for a segment of length L (clipped at
@@ -179,13 +180,15 @@ def _choose_path(d: _Dense, valid: np.ndarray, short_weight: float = _SHORT_WEIG
     Chords never pass a mandatory point, so the sections between them are independent; the
     dynamic programme runs on all of them at once, one distance-to-the-section-end at a time
     (sections are at most `_candidates._MAX_SECTION` candidates long). Ties go to the shorter chord.
+    `end` is `_section_end(d)`, if the caller has it.
     """
     n, T = valid.shape
     idx = np.arange(n)
     choice = idx.copy()
     if n == 0:
         return choice
-    end = _section_end(d)
+    if end is None:
+        end = _section_end(d)
     K = kernels(n)
     if K is not None:
         K["path"](d.pos, valid, end, d.mandatory, float(short_weight), choice)
@@ -225,3 +228,33 @@ def _path(nxt: np.ndarray, starts: np.ndarray) -> np.ndarray:
         if np.count_nonzero(mark) == before and np.array_equal(jump[jump], jump):
             return mark
         jump = jump[jump]
+
+
+def _kept_on_paths(d: _Dense, valid: np.ndarray, paths: dict) -> np.ndarray:
+    """(n,) bool: the candidates on the cheapest paths (`_choose_path`, `_path`).
+
+    `paths` keeps what the last call found (each candidate's next vertex and the kept
+    candidates) and, under ``'changed'``, the rows of `valid` changed since: the sections
+    between mandatory points are independent, so only those holding a changed row are chosen
+    again (compiled; the numpy code chooses every section again), which gives the same paths.
+    """
+    n = len(d.pos)
+    if "end" not in paths:
+        paths["end"] = _section_end(d)
+        paths["mandatory"] = np.flatnonzero(d.mandatory)
+    end = paths["end"]
+    changed = paths.pop("changed", None)
+    K = kernels(n)
+    if "choice" in paths and changed is not None and K is not None:
+        rows = np.unique(np.concatenate(changed)) if changed else np.zeros(0, np.int64)
+        mand = paths["mandatory"]
+        starts = np.unique(mand[np.searchsorted(mand, rows, side="right") - 1])
+        choice, keep = paths["choice"], paths["keep"]
+        if len(starts):
+            K["path_sections"](d.pos, valid, end, d.mandatory, float(_SHORT_WEIGHT), starts,
+                               choice, keep)  # fmt: skip
+    else:
+        choice = _choose_path(d, valid, end=end)
+        keep = _path(choice, d.offsets[:-1])
+    paths["choice"], paths["keep"], paths["changed"] = choice, keep, []
+    return keep.copy()

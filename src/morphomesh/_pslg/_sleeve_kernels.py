@@ -125,11 +125,43 @@ def path(pos, valid, end, mandatory, short_weight, choice):
         cost[m] = 0.0 if mandatory[m] else best
 
 
+def path_sections(pos, valid, end, mandatory, short_weight, starts, choice, keep):
+    """`path` again on the sections that begin at the mandatory candidates `starts` alone (the
+    others keep their ``choice``), then ``keep`` along them: the candidates the path from each
+    start reaches before the section's end."""
+    T = valid.shape[1]
+    for q in range(starts.shape[0]):
+        s = starts[q]
+        e = end[s]
+        cost = np.zeros(e - s + 1)  # cost[e] is 0: a mandatory point (or the chain's last)
+        for m in range(e - 1, s - 1, -1):
+            tm = min(T - 1, e - m)
+            best = math.inf
+            arg = 1
+            for t in range(1, tm + 1):
+                if valid[m, t]:
+                    d0 = pos[m + t, 0] - pos[m, 0]
+                    d1 = pos[m + t, 1] - pos[m, 1]
+                    L2 = d0 * d0 + d1 * d1
+                    c = cost[m + t - s] + (1.0 + short_weight / max(L2, 0.09))
+                    if c < best:
+                        best = c
+                        arg = t
+            choice[m] = m + arg
+            cost[m - s] = 0.0 if mandatory[m] else best
+        for m in range(s + 1, e):
+            keep[m] = False
+        m = s
+        while m < e:
+            m = choice[m]
+            keep[m] = True
+
+
 def build(jit) -> dict:
     """This module's kernels, compiled by `jit` (the helper they call first)."""
     global _pseudo_angle_jit
     _pseudo_angle_jit = jit(_pseudo_angle)
-    return {"reach": jit(reach), "path": jit(path)}
+    return {"reach": jit(reach), "path": jit(path), "path_sections": jit(path_sections)}
 
 
 def smoke(K: dict) -> None:
@@ -141,4 +173,7 @@ def smoke(K: dict) -> None:
     K["reach"](pos, np.zeros((3, 3, 2)), np.zeros((3, 2), bool), arc, arc, lim, 1.0, 0.9, 3.0,
                0.04, valid, 0, 3)  # fmt: skip
     choice = np.zeros(3, np.int64)
-    K["path"](pos, valid, lim, np.array([True, False, True]), 0.5, choice)
+    mand = np.array([True, False, True])
+    K["path"](pos, valid, lim, mand, 0.5, choice)
+    K["path_sections"](pos, valid, lim, mand, 0.5, np.zeros(1, np.int64), choice,
+                       np.ones(3, bool))  # fmt: skip
