@@ -148,6 +148,22 @@ def test_chord_and_area_kernels_match_numpy(labelled):
             assert len(hits) > 0 and near.any()
 
 
+@pytest.mark.parametrize("n_grains", [40, 450], ids=["dense solve", "sparse solve"])
+def test_pslg_of_labels_same_with_and_without_kernels(n_grains):
+    # the exact areas' moves (the normal matrix built by a kernel in scipy's order, the
+    # chords split and their sections chosen again) give the same graph bit for bit
+    from morphomesh import samples
+
+    lab = samples.grain_map((160, 160), n_grains=n_grains, seed=3)
+    fast = mesh_labels(lab, report=False, until="pslg").pslg
+    with _kernels.use_kernels(False):
+        slow = mesh_labels(lab, report=False, until="pslg").pslg
+    assert fast.stats["areas"]["moved"] > 0
+    np.testing.assert_array_equal(fast.vertices, slow.vertices)
+    np.testing.assert_array_equal(fast.segments, slow.segments)
+    assert fast.stats["rounds"] == slow.stats["rounds"]
+
+
 def test_smoothing_kernel_matches_numpy():
     from morphomesh._triangulate import triangulate_pslg
 

@@ -204,12 +204,13 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, ro
     room[~np.isfinite(room)] = 0.0
 
     new = verts.copy()
+    structure = _jacobian_structure(isegs, seg_ranks[:S], L) if kernels(8 * S) else None
     for _ in range(4):
         resid = npx - areas(new)
         if float(np.abs(resid).max()) <= 0.005:  # exact: nothing left to move for
             break
         left = room - np.hypot(*(new - verts).T)
-        step = _least_move(new, isegs, seg_ranks[:S], np.maximum(left, 0.0), resid, L)
+        step = _least_move(new, isegs, seg_ranks[:S], np.maximum(left, 0.0), resid, L, structure)
         if step is None:
             break
         new = new + step
@@ -271,32 +272,51 @@ def _chords_to_split(d: _Dense, i, j, seg_ranks, err, bound) -> np.ndarray:
     return split
 
 
-def _least_move(v, isegs, ranks, room, resid, L):
+def _least_move(v, isegs, ranks, room, resid, L, structure=None):
     """The smallest room-weighted move of the vertices that makes the linearised label areas
-    change by `resid`, each vertex held within its room (None: nothing to move)."""
-    from scipy.sparse import coo_matrix, diags
+    change by `resid`, each vertex held within its room (None: nothing to move).
+
+    With the compiled kernels the Jacobian's sparse structure (`_jacobian_structure`, which
+    the caller may pass: it depends on the segments alone) and the normal matrix are built by
+    kernels that follow scipy's arithmetic and order, for the same moves bit for bit."""
+    from scipy.sparse import coo_matrix, csr_matrix, diags
 
     u, w = isegs[:, 0], isegs[:, 1]
     pu, pw = v[u], v[w]
     # d(½ (u_r w_c - u_c w_r)) / du = ½ (w_c, -w_r); / dw = ½ (-u_c, u_r)
     g = np.stack([0.5 * pw[:, 1], -0.5 * pw[:, 0], -0.5 * pu[:, 1], 0.5 * pu[:, 0]], 1)
-    cols = np.stack([2 * u, 2 * u + 1, 2 * w, 2 * w + 1], 1)
     V = len(v)
     fixed = np.zeros(2 * V)
     weight = np.repeat(room, 2)
     active = weight > 0
-    Jf = coo_matrix(
-        (np.concatenate([g.ravel(), -g.ravel()]),
-         (np.concatenate([np.repeat(ranks[:, 0], 4), np.repeat(ranks[:, 1], 4)]),
-          np.concatenate([cols.ravel(), cols.ravel()]))),
-        shape=(L, 2 * V),
-    ).tocsr()  # fmt: skip
+    values = np.concatenate([g.ravel(), -g.ravel()])
+    K = kernels(len(values))
+    if K is not None:
+        if structure is None:
+            structure = _jacobian_structure(isegs, ranks, L)
+        order, first, indices, indptr = structure
+        data = np.add.reduceat(values[order], first) if len(first) else np.zeros(0)
+        Jf = csr_matrix((data, indices, indptr), shape=(L, 2 * V))
+    else:
+        cols = np.stack([2 * u, 2 * u + 1, 2 * w, 2 * w + 1], 1)
+        Jf = coo_matrix(
+            (values,
+             (np.concatenate([np.repeat(ranks[:, 0], 4), np.repeat(ranks[:, 1], 4)]),
+              np.concatenate([cols.ravel(), cols.ravel()]))),
+            shape=(L, 2 * V),
+        ).tocsr()  # fmt: skip
     for _ in range(6):
         if not active.any():
             break
-        J = (Jf @ diags(np.where(active, weight, 0.0))).tocsr()
+        wa = np.where(active, weight, 0.0)
         r = resid - Jf @ fixed
-        x = (J.T @ _solve_normal(J, r)) * weight
+        if K is not None:
+            Mp, Mi, Mx, Jp, Jj, Jx = K["normal"](Jf.indptr, Jf.indices, Jf.data, wa, 2 * V)
+            y = _solve_normal(None, r, _csc(Mx, Mi, Mp, L))
+            x = K["transposed_times"](Jp, Jj, Jx, y, 2 * V) * weight
+        else:
+            J = (Jf @ diags(wa)).tocsr()
+            x = (J.T @ _solve_normal(J, r)) * weight
         x[~active] = 0.0
         d = np.hypot(x[0::2], x[1::2])
         over = (d > room * (1 + 1e-9)) & (d > 0)
@@ -311,15 +331,34 @@ def _least_move(v, isegs, ranks, room, resid, L):
     return out if np.any(out) else None
 
 
-def _solve_normal(J, r) -> np.ndarray:
+def _jacobian_structure(isegs, ranks, L):
+    """The CSR structure of the area Jacobian of `_least_move` (a row per label, two columns
+    per vertex; kernel ``jacobian_structure``): the order of its entries, where each group of
+    duplicates begins, the column indices and the row pointers."""
+    u, w = isegs[:, 0], isegs[:, 1]
+    cols = np.stack([2 * u, 2 * u + 1, 2 * w, 2 * w + 1], 1).ravel()
+    rows = np.concatenate([np.repeat(ranks[:, 0], 4), np.repeat(ranks[:, 1], 4)])
+    K = kernels(len(rows))
+    return K["jacobian_structure"](_int64(rows), _int64(np.r_[cols, cols]), int(L))
+
+
+def _csc(data, indices, indptr, n):
+    """The n × n CSC matrix of the arrays (taken as they are)."""
+    from scipy.sparse import csc_matrix
+
+    return csc_matrix((data, indices, indptr), shape=(n, n))
+
+
+def _solve_normal(J, r, M=None) -> np.ndarray:
     """y with J Jᵀ y = r projected on J's range: Jᵀ y is the least-norm least-squares move.
 
     The rows of one connected group of labels sum to zero (a free vertex moves area from one of
     its two labels to the other), so each group's mean residual is what no move can give: it is
     taken out, and a tiny ridge makes the singular system solvable. Up to `_DENSE_LABELS`
     labels it is solved dense with numpy (the command line's fast start loads no sparse
-    solver), beyond with scipy's sparse LU."""
-    M = (J @ J.T).tocsc()
+    solver), beyond with scipy's sparse LU. `M` is J Jᵀ (CSC), if the caller has it."""
+    if M is None:
+        M = (J @ J.T).tocsc()
     diag = M.diagonal()
     live = diag > 0
     y = np.zeros(len(r))

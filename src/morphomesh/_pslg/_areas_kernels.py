@@ -84,13 +84,145 @@ def centres_within(verts, segs, reach, out):
                 break
 
 
+def jacobian_structure(rows, cols, n_rows):
+    """The CSR structure of the sparse matrix of the entries (rows, cols) with their duplicates
+    summed, like scipy's ``coo_matrix(...).tocsr()``: the order that sorts the entries by row
+    then column (stably), where each group of duplicates begins in that order, and the
+    matrix's column indices and row pointers."""
+    n = rows.shape[0]
+    count = np.zeros(n_rows + 1, np.int64)
+    for e in range(n):
+        count[rows[e] + 1] += 1
+    for a in range(n_rows):
+        count[a + 1] += count[a]
+    by_row = np.empty(n, np.int64)
+    at = count[:-1].copy()
+    for e in range(n):
+        by_row[at[rows[e]]] = e
+        at[rows[e]] += 1
+    order = np.empty(n, np.int64)
+    for a in range(n_rows):
+        seg = by_row[count[a] : count[a + 1]]
+        order[count[a] : count[a + 1]] = seg[np.argsort(cols[seg], kind="mergesort")]
+    first = np.empty(n, np.int64)
+    indices = np.empty(n, np.int64)
+    indptr = np.zeros(n_rows + 1, np.int64)
+    g = 0
+    for a in range(n_rows):
+        for x in range(count[a], count[a + 1]):
+            c = cols[order[x]]
+            if x == count[a] or c != cols[order[x - 1]]:
+                first[g] = x
+                indices[g] = c
+                g += 1
+        indptr[a + 1] = g
+    return order, first[:g], indices[:g], indptr
+
+
+def normal(indptr, indices, data, w, n_cols):
+    """J = Jf·diag(w) and M = J Jᵀ for the CSR matrix Jf (sorted indices), with the arithmetic,
+    the order of the sums and the layout of scipy's ``(Jf @ diags(w)) @ (Jf @ diags(w)).T``
+    (zeros dropped, each row of J in decreasing columns); M's arrays are those of its
+    canonical CSC form (M is symmetric, bit for bit: every entry sums the same products in the
+    same order). Returns (Mp, Mi, Mx, Jp, Jj, Jx)."""
+    L = indptr.shape[0] - 1
+    Jp = np.zeros(L + 1, np.int64)
+    Jj = np.empty(indices.shape[0], np.int64)
+    Jx = np.empty(indices.shape[0])
+    nz = 0
+    for a in range(L):
+        for jj in range(indptr[a + 1] - 1, indptr[a] - 1, -1):
+            k = indices[jj]
+            if w[k] != 0:
+                val = 0.0 + data[jj] * w[k]
+                if val != 0:
+                    Jj[nz] = k
+                    Jx[nz] = val
+                    nz += 1
+        Jp[a + 1] = nz
+    # Jᵀ in CSR: the rows of each column of J, increasing
+    Bp = np.zeros(n_cols + 1, np.int64)
+    for e in range(nz):
+        Bp[Jj[e] + 1] += 1
+    for k in range(n_cols):
+        Bp[k + 1] += Bp[k]
+    Bj = np.empty(nz, np.int64)
+    Bx = np.empty(nz)
+    at = Bp[:-1].copy()
+    for a in range(L):
+        for e in range(Jp[a], Jp[a + 1]):
+            k = Jj[e]
+            Bj[at[k]] = a
+            Bx[at[k]] = Jx[e]
+            at[k] += 1
+    sums = np.zeros(L)
+    seen = np.zeros(L, np.bool_)
+    touched = np.empty(L, np.int64)
+    Mp = np.zeros(L + 1, np.int64)
+    cap = 4 * L + 16
+    Mi = np.empty(cap, np.int64)
+    Mx = np.empty(cap)
+    mz = 0
+    for a in range(L):
+        nt = 0
+        for e in range(Jp[a], Jp[a + 1]):
+            k = Jj[e]
+            v = Jx[e]
+            for kk in range(Bp[k], Bp[k + 1]):
+                b = Bj[kk]
+                sums[b] += v * Bx[kk]
+                if not seen[b]:
+                    seen[b] = True
+                    touched[nt] = b
+                    nt += 1
+        for q in range(1, nt):  # insertion sort: a label has a few neighbours
+            b = touched[q]
+            x = q - 1
+            while x >= 0 and touched[x] > b:
+                touched[x + 1] = touched[x]
+                x -= 1
+            touched[x + 1] = b
+        if mz + nt > cap:
+            cap = 2 * (mz + nt)
+            Mi2 = np.empty(cap, np.int64)
+            Mx2 = np.empty(cap)
+            Mi2[:mz] = Mi[:mz]
+            Mx2[:mz] = Mx[:mz]
+            Mi, Mx = Mi2, Mx2
+        for q in range(nt):
+            b = touched[q]
+            if sums[b] != 0:
+                Mi[mz] = b
+                Mx[mz] = sums[b]
+                mz += 1
+            sums[b] = 0.0
+            seen[b] = False
+        Mp[a + 1] = mz
+    return Mp, Mi[:mz].copy(), Mx[:mz].copy(), Jp, Jj[:nz].copy(), Jx[:nz].copy()
+
+
+def transposed_times(Jp, Jj, Jx, y, n_cols):
+    """Jᵀ y for J in CSR, summed in scipy's order (``J.T @ y``: row after row of J)."""
+    out = np.zeros(n_cols)
+    for a in range(Jp.shape[0] - 1):
+        for e in range(Jp[a], Jp[a + 1]):
+            out[Jj[e]] += Jx[e] * y[a]
+    return out
+
+
 def build(jit) -> dict:
     """This module's kernels, compiled by `jit` (the helpers they call first, shared with
     `_checks_kernels`)."""
     global _point_segment_jit, _worst_jit
     _point_segment_jit = jit(_ck._point_segment)
     _worst_jit = jit(_ck._worst)
-    return {"room": jit(room), "centres_within": jit(centres_within)}
+    return {
+        "room": jit(room),
+        "centres_within": jit(centres_within),
+        "jacobian_structure": jit(jacobian_structure),
+        "normal": jit(normal),
+        "transposed_times": jit(transposed_times),
+    }
 
 
 def smoke(K: dict) -> None:
@@ -104,3 +236,9 @@ def smoke(K: dict) -> None:
               np.array([0.25, 0.1, 0.04]), np.zeros(1))  # fmt: skip
     segs = np.array([[0, 2]], np.int64)
     K["centres_within"](pos, segs, np.array([0.1]), np.zeros(1, bool))
+    rows = np.array([0, 1, 0, 1], np.int64)
+    cols = np.array([1, 1, 0, 1], np.int64)
+    order, first, indices, indptr = K["jacobian_structure"](rows, cols, 2)
+    data = np.add.reduceat(np.array([1.0, 2.0, 3.0, 4.0])[order], first)
+    Mp, Mi, Mx, Jp, Jj, Jx = K["normal"](indptr, indices, data, np.ones(2), 2)
+    K["transposed_times"](Jp, Jj, Jx, np.ones(2), 2)
