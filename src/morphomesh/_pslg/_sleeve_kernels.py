@@ -22,7 +22,12 @@ _pseudo_angle_jit = _pseudo_angle  # replaced by its compiled version in `build`
 def reach(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, valid, m0,
                   m1):  # fmt: skip
     """Fill ``valid[m, t]`` like `pslg._reach` (angular sleeve), candidate by candidate, for
-    the candidates m0 <= m < m1 (each row on its own: two threads may fill two ranges)."""
+    the candidates m0 <= m < m1 (each row on its own: two threads may fill two ranges).
+
+    A check point that the previous step had too (the two half-steps along one pixel edge
+    share their pixel centres) narrows the sleeve by the same bounds again, which changes
+    nothing: it is skipped. The crack point of a step is mostly the chord's end: its distance
+    and pseudo-angle are then the end's."""
     pa = _pseudo_angle_jit
     max_steps = valid.shape[1] - 1
     for m in range(m0, m1):
@@ -42,50 +47,74 @@ def reach(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, val
         reach_far = 0.0
         for t in range(1, max_steps + 1):
             seg = m + t - 1
+            j = m + t
+            end_x = 0.0
+            end_y = 0.0
+            end_rho = -1.0  # the chord end's x, y and distance, when the crack point is it
             for c in range(3):
+                if (
+                    c < 2
+                    and t > 1
+                    and chk[seg, c, 0] == chk[seg - 1, c, 0]
+                    and chk[seg, c, 1] == chk[seg - 1, c, 1]
+                    and corner[seg, c] == corner[seg - 1, c]
+                ):
+                    continue  # the same pixel centre as the previous step: the same bounds
                 v0 = chk[seg, c, 0] - p00
                 v1 = chk[seg, c, 1] - p01
                 x = r0 * v0 + r1 * v1
                 y = r0 * v1 - r1 * v0
                 rho = math.sqrt(v0 * v0 + v1 * v1)
+                if c == 2 and chk[seg, 2, 0] == pos[j, 0] and chk[seg, 2, 1] == pos[j, 1]:
+                    end_x = x
+                    end_y = y
+                    end_rho = rho
                 far = rho > tol
-                sn = tol / (rho if far else 1.0)
-                cs = math.sqrt(max(1.0 - sn * sn, 0.0))
-                if c != 1:
-                    xr = x * cs + y * sn
-                    yr = y * cs - x * sn
-                    if far and not (y < 0 and yr >= 0):
-                        lo = max(lo, pa(xr, yr))
-                if c != 0:
-                    xr = x * cs - y * sn
-                    yr = y * cs + x * sn
-                    if far and not (y >= 0 and yr < 0):
-                        hi = min(hi, pa(xr, yr))
-                if c != 2:
-                    sm = margin_c / (rho if rho > 0 else 1.0) if corner[seg, c] else 0.0
-                    sm = min(sm, 1.0)
-                    cm = math.sqrt(max(1.0 - sm * sm, 0.0))
-                    if rho > 1e-12:
+                if far:
+                    sn = tol / rho
+                    cs = math.sqrt(max(1.0 - sn * sn, 0.0))
+                    if c != 1:
+                        xr = x * cs + y * sn
+                        yr = y * cs - x * sn
+                        if not (y < 0 and yr >= 0):
+                            lo = max(lo, pa(xr, yr))
+                    if c != 0:
+                        xr = x * cs - y * sn
+                        yr = y * cs + x * sn
+                        if not (y >= 0 and yr < 0):
+                            hi = min(hi, pa(xr, yr))
+                if c != 2 and rho > 1e-12:
+                    sm = min(margin_c / (rho if rho > 0 else 1.0), 1.0) if corner[seg, c] else 0.0
+                    if sm == 0.0:  # no margin: the centre's own direction (±0 aside)
+                        if c == 0:
+                            hi = min(hi, pa(x, y))
+                        else:
+                            lo = max(lo, pa(x, y))
+                    else:
+                        cm = math.sqrt(max(1.0 - sm * sm, 0.0))
                         if c == 0:
                             xr = x * cm + y * sm
                             yr = y * cm - x * sm
-                            if y < 0 and yr >= 0 and sm > 0:
+                            if y < 0 and yr >= 0:
                                 hi = -math.inf
                             else:
                                 hi = min(hi, pa(xr, yr))
                         else:
                             xr = x * cm - y * sm
                             yr = y * cm + x * sm
-                            if y >= 0 and yr < 0 and sm > 0:
+                            if y >= 0 and yr < 0:
                                 lo = math.inf
                             else:
                                 lo = max(lo, pa(xr, yr))
                 reach_far = max(reach_far, rho - tol)
-            j = m + t
-            w0 = pos[j, 0] - p00
-            w1 = pos[j, 1] - p01
-            L = math.sqrt(w0 * w0 + w1 * w1)
-            th = pa(r0 * w0 + r1 * w1, r0 * w1 - r1 * w0)
+            if end_rho >= 0:
+                L = end_rho
+                th = pa(end_x, end_y)
+            else:
+                w0 = pos[j, 0] - p00
+                w1 = pos[j, 1] - p01
+                L = math.sqrt(w0 * w0 + w1 * w1)
+                th = pa(r0 * w0 + r1 * w1, r0 * w1 - r1 * w0)
             if (
                 th >= lo - 1e-9
                 and th <= hi + 1e-9
