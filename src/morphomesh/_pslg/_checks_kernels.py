@@ -31,34 +31,42 @@ _point_segment_jit = _point_segment  # replaced by its compiled version in `buil
 def _worst(a0, a1, dr, dc, length, h, ranks, la, lb):
     """The largest distance, capped at 1, from the samples every <= h along the chord from
     (a0, a1) by (dr, dc) to the nearest contour pixel centre of either label (la along lb, lb
-    along la): one pass of `_checks._far_from_centres`."""
+    along la): one pass of `_checks._far_from_centres`.
+
+    Consecutive samples mostly share their four pixels around, whose contour flags are then
+    kept; squared distances are compared and one square root taken at the end (the root is
+    monotone and correctly rounded, so this is the largest of the per-sample roots)."""
     H, W = ranks.shape
     ns = int(math.ceil(length / h)) + 1
     den = max(ns - 1, 1)
     worst = 0.0
+    c0 = -(1 << 62)
+    c1 = 0
+    flags = np.zeros(8, np.bool_)  # pixel dd of the cell is a contour pixel of la (0-3), lb (4-7)
     for k in range(ns):
         t = k / den
         p0 = a0 + t * dr
         p1 = a1 + t * dc
         f0 = int(math.floor(p0))
         f1 = int(math.floor(p1))
-        for which in range(2):
-            own = la if which == 0 else lb
-            other = lb if which == 0 else la
-            best = 1.0
+        if f0 != c0 or f1 != c1:
+            c0 = f0
+            c1 = f1
             for dd in range(4):
                 r = f0 + dd // 2
                 c = f1 + dd % 2
-                if r < 0 or r >= H or c < 0 or c >= W:
-                    continue
-                if ranks[r, c] != own:
-                    continue
-                if _touches_jit(ranks, r, c, other):
-                    er = p0 - r
-                    ec = p1 - c
-                    best = min(best, math.sqrt(er * er + ec * ec))
+                inside = r >= 0 and r < H and c >= 0 and c < W
+                flags[dd] = inside and ranks[r, c] == la and _touches_jit(ranks, r, c, lb)
+                flags[4 + dd] = inside and ranks[r, c] == lb and _touches_jit(ranks, r, c, la)
+        for which in range(2):
+            best = 1.0
+            for dd in range(4):
+                if flags[4 * which + dd]:
+                    er = p0 - (f0 + dd // 2)
+                    ec = p1 - (f1 + dd % 2)
+                    best = min(best, er * er + ec * ec)
             worst = max(worst, best)
-    return worst
+    return math.sqrt(worst)
 
 
 _worst_jit = _worst  # replaced by its compiled version in `build`
