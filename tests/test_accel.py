@@ -107,6 +107,20 @@ def test_far_check_kernel_matches_numpy(labelled):
         assert not np.array_equal(slow2, slow)
 
 
+@pytest.mark.parametrize("thin", [True, False], ids=["thin", "no thin"])
+def test_dense_points_kernel_matches_numpy(thin):
+    res = mesh_labels(_three_labels(), report=False, until="remarkable points")
+    contour = res.thin.contour if thin else None
+    fast = pg._dense_points(res.graph, contour, 2.0, res.remarkable, 10.0)
+    with _kernels.use_kernels(False):
+        slow = pg._dense_points(res.graph, contour, 2.0, res.remarkable, 10.0)
+    assert fast.corner.any() and not fast.corner.all()
+    for name in fast.__dataclass_fields__:
+        a, b = getattr(fast, name), getattr(slow, name)
+        assert a.dtype == b.dtype, name
+        np.testing.assert_array_equal(a, b, err_msg=name)
+
+
 @pytest.mark.parametrize("labelled", [False, True], ids=["binary", "labels"])
 def test_chord_and_area_kernels_match_numpy(labelled):
     from morphomesh._pslg import _areas, _checks

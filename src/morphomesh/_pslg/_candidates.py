@@ -9,6 +9,7 @@ import numpy as np
 
 from .._contour import DIRECTIONS
 from .._graph import BoundaryGraph
+from .._kernels import kernels
 from .._skeleton import RemarkablePoints
 
 
@@ -46,9 +47,14 @@ def _dense_points(
     length, and the points every path must keep."""
     ce, rem_kind = _walk_order(graph, remarkable)
     lay = _layout(graph, ce)
-    chk = _check_points(graph, lay)
-    corner = _corner_pixels(graph, lay)
-    warc = _thin_arc(graph, lay, thin, thin_factor)
+    K = kernels(len(lay.pos))
+    if K is not None:  # the three in one pass
+        chk, corner, weight = _dense_fields(K, graph, lay, thin, thin_factor)
+        warc = _thin_arc(graph, lay, thin, thin_factor, weight)
+    else:
+        chk = _check_points(graph, lay)
+        corner = _corner_pixels(graph, lay)
+        warc = _thin_arc(graph, lay, thin, thin_factor)
     mandatory, rk = _mandatory(graph, lay, rem_kind[ce], warc, spacing, seams)
     return _Dense(
         pos=lay.pos,
@@ -195,17 +201,35 @@ def _corner_pixels(graph: BoundaryGraph, lay: _Layout) -> np.ndarray:
     return corner
 
 
-def _thin_arc(graph: BoundaryGraph, lay: _Layout, thin, thin_factor: float) -> np.ndarray:
-    """(n,) the thin-weighted length from each chain's start: a step counts `thin_factor`
-    times if the pixel on either side of it is thin."""
+def _dense_fields(K, graph: BoundaryGraph, lay: _Layout, thin, thin_factor: float):
+    """`_check_points`, `_corner_pixels` and the step weights of `_thin_arc`, by the compiled
+    kernel ``dense_fields``."""
     n = len(lay.pos)
-    w = np.ones(n)
-    valid = lay.edge_of >= 0
-    ev = lay.edge_of[valid]
-    if thin is not None and len(ev):
-        lp, rp = graph.left[ev], graph.right[ev]
-        is_thin = thin[lp[:, 0], lp[:, 1]] | thin[rp[:, 0], rp[:, 1]]
-        w[np.flatnonzero(valid)[is_thin]] = thin_factor
+    chk = np.empty((n, 3, 2))
+    corner = np.zeros((n, 2), bool)
+    weight = np.ones(n)
+    use = thin is not None
+    th = np.ascontiguousarray(thin, dtype=bool) if use else np.zeros((1, 1), bool)
+    K["dense_fields"](lay.pos, lay.edge_of, lay.is_mid, graph.left, graph.right, graph.end,
+                      graph.saddle_end, graph.direction, DIRECTIONS, graph.ranks, th, use,
+                      float(thin_factor), chk, corner, weight)  # fmt: skip
+    return chk, corner, weight
+
+
+def _thin_arc(graph: BoundaryGraph, lay: _Layout, thin, thin_factor: float,
+              w: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    """(n,) the thin-weighted length from each chain's start: a step counts `thin_factor`
+    times if the pixel on either side of it is thin (`w`, the weight of each step, if the
+    caller has it)."""
+    n = len(lay.pos)
+    if w is None:
+        w = np.ones(n)
+        valid = lay.edge_of >= 0
+        ev = lay.edge_of[valid]
+        if thin is not None and len(ev):
+            lp, rp = graph.left[ev], graph.right[ev]
+            is_thin = thin[lp[:, 0], lp[:, 1]] | thin[rp[:, 0], rp[:, 1]]
+            w[np.flatnonzero(valid)[is_thin]] = thin_factor
     step = np.diff(lay.arc, append=lay.arc[-1] if n else 0.0) * w
     step[lay.last_idx] = 0.0
     cum = np.cumsum(step) - step
