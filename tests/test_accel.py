@@ -178,6 +178,31 @@ def test_pslg_of_labels_same_with_and_without_kernels(n_grains):
     assert fast.stats["rounds"] == slow.stats["rounds"]
 
 
+def test_label_skeletons_kernels_match_numpy():
+    from morphomesh import samples
+    from morphomesh._labels import label_order
+    from morphomesh._skeleton import _each_label_skeletons, _end_points
+
+    rng = np.random.default_rng(4)
+    for lab in (samples.grain_map((96, 128), n_grains=30, seed=2), samples.nuclei(),
+                rng.integers(0, 4, (40, 50))):  # fmt: skip
+        order = label_order(lab)
+        fast = _each_label_skeletons(order.ranks, order.n_labels, 4.0, 12.0)
+        with _kernels.use_kernels(False):
+            slow = _each_label_skeletons(order.ranks, order.n_labels, 4.0, 12.0)
+        assert fast[0].any()
+        np.testing.assert_array_equal(fast[0], slow[0])
+        assert len(fast[2]) == len(slow[2])
+        for a, b in zip(fast[2], slow[2], strict=True):
+            assert a[0] == b[0]
+            for x, y in zip(a[1:], b[1:], strict=True):
+                np.testing.assert_array_equal(x, y)
+        for labels in (None, order.ranks):
+            ends = _end_points(fast[0], labels)
+            with _kernels.use_kernels(False):
+                np.testing.assert_array_equal(ends, _end_points(fast[0], labels))
+
+
 def test_smoothing_kernel_matches_numpy():
     from morphomesh._triangulate import triangulate_pslg
 

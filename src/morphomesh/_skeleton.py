@@ -15,6 +15,7 @@ from scipy import ndimage as ndi
 
 from ._contour import ContourLoops, geodesic_loops
 from ._graph import BoundaryGraph, LabelOrder
+from ._kernels import kernels
 from ._light import cKDTree, skeletonize
 from ._morphology import _differs_within, square_erosion
 from ._validate import as_mask, check_connectivity, check_positive
@@ -125,6 +126,12 @@ def end_points(skel, *, labels=None) -> np.ndarray:
 
 def _end_points(s: np.ndarray, labels=None) -> np.ndarray:
     """`end_points` of a boolean skeleton (the stages' own, checked already)."""
+    K = kernels(s.size)
+    lab = np.zeros((1, 1), np.int64) if labels is None else np.asarray(labels)
+    if K is not None and lab.dtype in (np.int32, np.int64):  # the types compiled
+        out = np.zeros(s.shape, bool)
+        K["end_points"](np.ascontiguousarray(s, bool), lab, labels is not None, out)
+        return out
     # neighbours counted at the skeleton's own pixels only (a skeleton is sparse)
     r, c = np.nonzero(s)
     p = np.pad(s, 1)
@@ -432,22 +439,26 @@ def _each_label_skeletons(R: np.ndarray, L: int, depth: float, band: float):
     near = np.ones(R.shape, bool)
     if contour8.any():
         near = ~square_erosion(~contour8, math.ceil(band) - 1, border=True)
-    slices = ndi.find_objects(R.astype(np.int64) + 1)
+    K = kernels(R.size)
+    if K is not None:
+        skel = _boxed_thinned(K, R, L, near)
+    else:
+        slices = ndi.find_objects(R.astype(np.int64) + 1)
 
-    def one(k):
-        sl = slices[k]
-        if sl is None:
-            return None
-        own = R[sl] == k
-        region = own & near[sl]
-        if not region.any():
-            return None
-        return sl, _thinned(np.pad(region, 1))[1:-1, 1:-1] & own
+        def one(k):
+            sl = slices[k]
+            if sl is None:
+                return None
+            own = R[sl] == k
+            region = own & near[sl]
+            if not region.any():
+                return None
+            return sl, _thinned(np.pad(region, 1))[1:-1, 1:-1] & own
 
-    with ContextPool(max_workers=2) as pool:
-        for out in pool.map(one, range(L)):
-            if out is not None:
-                skel[out[0]] |= out[1]
+        with ContextPool(max_workers=2) as pool:
+            for out in pool.map(one, range(L)):
+                if out is not None:
+                    skel[out[0]] |= out[1]
     ends = np.argwhere(_end_points(skel, labels=R))
     rank = R[ends[:, 0], ends[:, 1]].astype(np.int64)
     tips = _branch_tip(skel, None, ends, depth, ranks=R)
@@ -459,6 +470,33 @@ def _each_label_skeletons(R: np.ndarray, L: int, depth: float, band: float):
         if len(sel):
             found.append((k, ends[sel].astype(np.int64), tips[sel], np.zeros(len(sel), bool)))
     return skel, skel, found
+
+
+def _boxed_thinned(K, R: np.ndarray, L: int, near: np.ndarray) -> np.ndarray:
+    """The union of the thinned regions ``(R == k) & near`` of every label k, as the numpy code
+    of `_each_label_skeletons` makes them: each region thinned on its own bounding box (a
+    kernel finds them all in one pass; the thinning sees only the region's pixels, so a
+    smaller box gives the same skeleton), the labels in a few batches shared by two threads."""
+    from ._kernels import ContextPool
+
+    box = np.empty((L, 4), np.int64)
+    K["region_boxes"](R, near, L, box)
+    ks = np.flatnonzero(box[:, 1] >= box[:, 0])
+
+    def batch(labels):
+        out = []
+        for k in labels.tolist():
+            sl = (slice(box[k, 0], box[k, 1] + 1), slice(box[k, 2], box[k, 3] + 1))
+            region = (R[sl] == k) & near[sl]
+            out.append((sl, _thinned(np.pad(region, 1))[1:-1, 1:-1]))
+        return out
+
+    skel = np.zeros(R.shape, bool)
+    with ContextPool(max_workers=2) as pool:
+        for done in pool.map(batch, np.array_split(ks, min(len(ks), 16))):
+            for sl, thin in done:
+                skel[sl] |= thin
+    return skel
 
 
 def label_remarkable_points(
