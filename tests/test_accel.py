@@ -144,8 +144,13 @@ def test_chord_and_area_kernels_match_numpy(labelled):
         assert 0 < (bad > 0).sum() < len(bad)
         assert len(np.unique(room)) >= 3  # several levels of room occur
     P = res.pslg
+    full = _areas._full_ranks(P.segment_ranks[P.kind == 0], P.segments, P.kind, P.vertices, g)
     for spread in (0.0, 0.3, 2.0):
         v = P.vertices + rng.uniform(-spread, spread, P.vertices.shape)
+        area = _areas.label_areas(v, P.segments, P.kind, full, P.shape, len(P.values))
+        with _kernels.use_kernels(False):
+            slow = _areas.label_areas(v, P.segments, P.kind, full, P.shape, len(P.values))
+        assert area.tobytes() == slow.tobytes()
         reach = rng.uniform(0.0, 0.25, len(P.segments))
         near = _areas._centres_within(v, P.segments, reach)
         hits = pg.segment_intersections(v, P.segments)

@@ -43,7 +43,7 @@ from ._checks import (
     _far_from_centres,
 )
 from ._intersections import segment_intersections
-from ._sleeve import _choose_path, _kept_on_paths, _path, _reach  # noqa: F401  (the tests)
+from ._sleeve import _choose_path, _kept_on_paths, _path, _reach, _section_end  # noqa: F401
 
 __all__ = ["PSLG", "build_pslg", "segment_intersections"]
 
@@ -239,13 +239,14 @@ def _build_pslg(graph, remarkable, thin_contour, lam: float, f: float, tol: floa
             [d.pos[d.offsets[:-1]][~d.closed], d.pos[d.offsets[1:] - 1][~d.closed]]
         )
         ends = ends[_on_rectangle(ends, shape)]
-        valid = _reach(d, lam, tol, k_max)
+        end = _section_end(d)
+        valid = _reach(d, lam, tol, k_max, end)
     else:
         ends = np.zeros((0, 2))
         valid = np.zeros((0, 2), bool)
     border = _border_vertices(shape, ends, bsp)
     verified = np.zeros_like(valid)
-    paths: dict = {}  # the paths chosen last, and the rows of `valid` changed since
+    paths: dict = {"end": end} if n else {}  # the paths chosen last, the rows changed since
     kept, i, j, assembled = _chosen_chords(
         d, valid, graph, tol, border, shape, max_repairs, stats, verified, paths
     )

@@ -50,6 +50,16 @@ _ROOM_LEVELS = (0.25, 0.15, 0.08, 0.04, 0.015)
 def label_areas(verts, segs, kind, seg_ranks, shape, n_labels: int) -> np.ndarray:
     """(L,) the area of each label's polygons (Green's theorem over the PSLG's segments;
     `seg_ranks` as `_full_ranks` gives them)."""
+    K = kernels(len(segs))
+    if K is not None:
+        area = np.zeros(n_labels)
+        bord = np.flatnonzero(kind != 0)
+        sign = np.zeros(len(bord))
+        if len(bord):
+            _, sign = _border_sides(verts[segs[bord, 0]], verts[segs[bord, 1]], shape)
+        K["label_areas"](verts, _int64(segs), np.asarray(kind), _int64(seg_ranks), bord,
+                         np.asarray(sign, np.float64), area)  # fmt: skip
+        return area
     a, b = verts[segs[:, 0]], verts[segs[:, 1]]
     cr = 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
     area = np.zeros(n_labels)
@@ -178,8 +188,9 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, ro
         rooms["pixels"] = np.bincount(graph.ranks.ravel(), minlength=L).astype(np.float64)
     npx = rooms["pixels"]
 
+    full = _full_ranks(seg_ranks, segs, kind, verts, graph)  # the rectangle's points stay
+
     def areas(v):
-        full = _full_ranks(seg_ranks, segs, kind, v, graph)
         return label_areas(v, segs, kind, full, graph.shape, L)
 
     before = areas(verts)

@@ -90,20 +90,30 @@ def jacobian_structure(rows, cols, n_rows):
     then column (stably), where each group of duplicates begins in that order, and the
     matrix's column indices and row pointers."""
     n = rows.shape[0]
+    n_cols = 0
+    for e in range(n):
+        n_cols = max(n_cols, cols[e] + 1)
+    # a stable counting sort by column, then by row: sorted by row, then column, then entry
+    by_col = np.empty(n, np.int64)
+    cc = np.zeros(n_cols + 1, np.int64)
+    for e in range(n):
+        cc[cols[e] + 1] += 1
+    for k in range(n_cols):
+        cc[k + 1] += cc[k]
+    for e in range(n):
+        by_col[cc[cols[e]]] = e
+        cc[cols[e]] += 1
     count = np.zeros(n_rows + 1, np.int64)
     for e in range(n):
         count[rows[e] + 1] += 1
     for a in range(n_rows):
         count[a + 1] += count[a]
-    by_row = np.empty(n, np.int64)
     at = count[:-1].copy()
-    for e in range(n):
-        by_row[at[rows[e]]] = e
-        at[rows[e]] += 1
     order = np.empty(n, np.int64)
-    for a in range(n_rows):
-        seg = by_row[count[a] : count[a + 1]]
-        order[count[a] : count[a + 1]] = seg[np.argsort(cols[seg], kind="mergesort")]
+    for x in range(n):
+        e = by_col[x]
+        order[at[rows[e]]] = e
+        at[rows[e]] += 1
     first = np.empty(n, np.int64)
     indices = np.empty(n, np.int64)
     indptr = np.zeros(n_rows + 1, np.int64)
@@ -210,6 +220,29 @@ def transposed_times(Jp, Jj, Jx, y, n_cols):
     return out
 
 
+def label_areas(verts, segs, kind, ranks, bord, sign, area):
+    """Add to ``area`` like `_areas.label_areas` (the same sums in the same order): each
+    interface segment's cross product to its left label, its opposite to its right label, then
+    each border segment's, signed, to the label inside."""
+    S = segs.shape[0]
+    cr = np.empty(S)
+    for s in range(S):
+        a0 = verts[segs[s, 0], 0]
+        a1 = verts[segs[s, 0], 1]
+        b0 = verts[segs[s, 1], 0]
+        b1 = verts[segs[s, 1], 1]
+        cr[s] = 0.5 * (a0 * b1 - a1 * b0)
+    for s in range(S):
+        if kind[s] == 0:
+            area[ranks[s, 0]] += cr[s]
+    for s in range(S):
+        if kind[s] == 0:
+            area[ranks[s, 1]] += -cr[s]
+    for q in range(bord.shape[0]):
+        s = bord[q]
+        area[ranks[s, 0]] += sign[q] * cr[s]
+
+
 def build(jit) -> dict:
     """This module's kernels, compiled by `jit` (the helpers they call first, shared with
     `_checks_kernels`)."""
@@ -222,6 +255,7 @@ def build(jit) -> dict:
         "jacobian_structure": jit(jacobian_structure),
         "normal": jit(normal),
         "transposed_times": jit(transposed_times),
+        "label_areas": jit(label_areas),
     }
 
 
@@ -242,3 +276,6 @@ def smoke(K: dict) -> None:
     data = np.add.reduceat(np.array([1.0, 2.0, 3.0, 4.0])[order], first)
     Mp, Mi, Mx, Jp, Jj, Jx = K["normal"](indptr, indices, data, np.ones(2), 2)
     K["transposed_times"](Jp, Jj, Jx, np.ones(2), 2)
+    kind = np.array([0, 1], np.int8)
+    K["label_areas"](pos, np.array([[0, 1], [1, 2]], np.int64), kind, np.zeros((2, 2), np.int64),
+                     np.ones(1, np.int64), np.ones(1), np.zeros(1))  # fmt: skip

@@ -40,7 +40,8 @@ def _pseudo_angle(x, y):
 PARALLEL_CANDIDATES = 1 << 16
 
 
-def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
+def _reach(d: _Dense, spacing: float, tol: float, k_max: float,
+           limit: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """(n, T) bool: ``valid[m, t]`` when candidate m may be joined to m + t by one chord.
 
     Each check point q at distance ρ from m allows the chord directions within asin(tol/ρ) of
@@ -50,10 +51,12 @@ def _reach(d: _Dense, spacing: float, tol: float, k_max: float) -> np.ndarray:
     chord grows, so the whole scan costs O(n · λ). Directions are compared by a pseudo-angle
     measured from the first step, and the tangents come from rotations by sin = tol/ρ, so the
     scan needs no trigonometry. Chords are checked exactly afterwards; the sleeve only
-    proposes them. With numba installed a compiled kernel does the same arithmetic.
+    proposes them. With numba installed a compiled kernel does the same arithmetic. `limit` is
+    `_section_end(d)`, if the caller has it.
     """
     n = len(d.pos)
-    limit = _section_end(d)
+    if limit is None:
+        limit = _section_end(d)
     max_steps = int(np.ceil(2.0 * spacing)) + 2
     valid = np.zeros((n, max_steps + 1), bool)
     valid[:, 1] = True
@@ -241,6 +244,7 @@ def _kept_on_paths(d: _Dense, valid: np.ndarray, paths: dict) -> np.ndarray:
     n = len(d.pos)
     if "end" not in paths:
         paths["end"] = _section_end(d)
+    if "mandatory" not in paths:
         paths["mandatory"] = np.flatnonzero(d.mandatory)
     end = paths["end"]
     changed = paths.pop("changed", None)
@@ -255,6 +259,10 @@ def _kept_on_paths(d: _Dense, valid: np.ndarray, paths: dict) -> np.ndarray:
                                choice, keep)  # fmt: skip
     else:
         choice = _choose_path(d, valid, end=end)
-        keep = _path(choice, d.offsets[:-1])
+        if K is not None:
+            keep = np.zeros(n, bool)
+            K["walk"](choice, d.offsets[:-1], keep)
+        else:
+            keep = _path(choice, d.offsets[:-1])
     paths["choice"], paths["keep"], paths["changed"] = choice, keep, []
     return keep.copy()

@@ -186,11 +186,27 @@ def path_sections(pos, valid, end, mandatory, short_weight, starts, choice, keep
             keep[m] = True
 
 
+def walk(nxt, starts, mark):
+    """Mark every index reached from `starts` by following `nxt` (`_sleeve._path`), each path
+    walked to its end (an index that is its own next)."""
+    for q in range(starts.shape[0]):
+        m = starts[q]
+        mark[m] = True
+        while nxt[m] != m:
+            m = nxt[m]
+            mark[m] = True
+
+
 def build(jit) -> dict:
     """This module's kernels, compiled by `jit` (the helper they call first)."""
     global _pseudo_angle_jit
     _pseudo_angle_jit = jit(_pseudo_angle)
-    return {"reach": jit(reach), "path": jit(path), "path_sections": jit(path_sections)}
+    return {
+        "reach": jit(reach),
+        "path": jit(path),
+        "path_sections": jit(path_sections),
+        "walk": jit(walk),
+    }
 
 
 def smoke(K: dict) -> None:
@@ -206,3 +222,4 @@ def smoke(K: dict) -> None:
     K["path"](pos, valid, lim, mand, 0.5, choice)
     K["path_sections"](pos, valid, lim, mand, 0.5, np.zeros(1, np.int64), choice,
                        np.ones(3, bool))  # fmt: skip
+    K["walk"](choice, np.zeros(1, np.int64), np.zeros(3, bool))
