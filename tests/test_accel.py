@@ -208,6 +208,22 @@ def test_label_skeletons_kernels_match_numpy():
                 np.testing.assert_array_equal(ends, _end_points(fast[0], labels))
 
 
+def test_crack_edges_kernel_matches_numpy():
+    from morphomesh._contour import crack_edges
+
+    rng = np.random.default_rng(5)
+    for image, offset in ((rng.integers(0, 5, (30, 40)).astype(np.int32), 1),
+                          (rng.integers(0, 3, (20, 25)), 1),
+                          (np.pad(rng.uniform(size=(30, 20)) < 0.5, 1), 0)):  # fmt: skip
+        fast = crack_edges(image, offset)
+        with _kernels.use_kernels(False):
+            slow = crack_edges(image, offset)
+        for name in fast.__dataclass_fields__:
+            a, b = getattr(fast, name), getattr(slow, name)
+            assert a.dtype == b.dtype, name
+            np.testing.assert_array_equal(a, b, err_msg=name)
+
+
 def test_smoothing_kernel_matches_numpy():
     from morphomesh._triangulate import triangulate_pslg
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernels import kernels
 from ._validate import as_mask, check_connectivity
 
 __all__ = ["ContourLoops", "CrackEdges", "DIRECTIONS", "crack_edges", "geodesic_loops"]
@@ -84,10 +85,20 @@ def crack_edges(image: np.ndarray, offset: int) -> CrackEdges:
     (i, j) is (i + 1, j + 1) of the padded lattice), 0 for one padded already."""
     pairs = ((image[:-1, :], image[1:, :]), (image[:, :-1], image[:, 1:]))
     differ = [a != b for a, b in pairs]
-    higher = [a > b for a, b in pairs]
+    K = kernels(image.size)
+    if K is not None and image.dtype in (np.int32, np.int64, np.bool_):  # the types compiled
+        # the pairs of every direction in one pass (each in np.nonzero's order)
+        ii, jj, n = K["crack_pairs"](np.ascontiguousarray(image))
+        cut = np.r_[0, np.cumsum(n)]
+        found = [(ii[cut[d] : cut[d + 1]], jj[cut[d] : cut[d + 1]]) for d in range(4)]
+    else:
+        higher = [a > b for a, b in pairs]
+        found = [
+            np.nonzero(differ[axis] & (higher[axis] if first_higher else ~higher[axis]))
+            for axis, first_higher, _ in _CRACK_TABLE
+        ]
     sr, sc, left, right, counts = [], [], [], [], []
-    for axis, first_higher, (dr, dc) in _CRACK_TABLE:
-        i, j = np.nonzero(differ[axis] & (higher[axis] if first_higher else ~higher[axis]))
+    for (axis, first_higher, (dr, dc)), (i, j) in zip(_CRACK_TABLE, found, strict=True):
         i, j = i + offset, j + offset
         first = np.stack([i, j], 1)
         second = np.stack([i + 1 - axis, j + axis], 1)

@@ -41,6 +41,7 @@ MODULES = (
     "morphomesh._geometry_kernels",
     "morphomesh._mesh_kernels",
     "morphomesh._centres_kernels",
+    "morphomesh._contour_kernels",
     "morphomesh._skeleton_kernels",
     "morphomesh._pslg._candidates_kernels",
     "morphomesh._pslg._sleeve_kernels",
