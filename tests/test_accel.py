@@ -224,6 +224,20 @@ def test_crack_edges_kernel_matches_numpy():
             np.testing.assert_array_equal(a, b, err_msg=name)
 
 
+def test_label_order_kernel_matches_numpy():
+    from morphomesh._labels import label_order
+
+    rng = np.random.default_rng(6)
+    for lab in (rng.integers(0, 7, (30, 40)), rng.integers(-5, 5, (20, 30)),
+                rng.integers(3, 9, (10, 10)), rng.integers(0, 10**12, (8, 9))):  # fmt: skip
+        fast = label_order(lab)
+        with _kernels.use_kernels(False):
+            slow = label_order(lab)
+        for a, b in ((fast.values, slow.values), (fast.ranks, slow.ranks)):
+            assert a.dtype == b.dtype
+            np.testing.assert_array_equal(a, b)
+
+
 def test_smoothing_kernel_matches_numpy():
     from morphomesh._triangulate import triangulate_pslg
 

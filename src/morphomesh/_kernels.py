@@ -39,6 +39,7 @@ __all__ = ["MODULES", "ContextPool", "image_hint", "kernels", "load_kernels", "u
 #: The kernel modules, each beside the numpy code it replaces (see the module docstring).
 MODULES = (
     "morphomesh._geometry_kernels",
+    "morphomesh._labels_kernels",
     "morphomesh._mesh_kernels",
     "morphomesh._centres_kernels",
     "morphomesh._contour_kernels",

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernels import kernels
 from ._validate import check_connectivity
 
 __all__ = ["LabelOrder", "label_contour", "label_order", "saddle_joins", "wrap"]
@@ -46,8 +47,15 @@ def label_order(labels) -> LabelOrder:
     lab = np.asarray(labels)
     if lab.dtype == bool:
         lab = lab.view(np.uint8)
-    lo_v, hi_v = (int(lab.min()), int(lab.max())) if lab.size else (0, 0)
-    if hi_v - lo_v <= max(4 * lab.size, 1 << 16):  # a lookup table: O(N), no sort
+    K = kernels(lab.size) if lab.dtype == np.int64 and lab.flags.c_contiguous else None
+    if K is not None and lab.size:
+        lo_v, hi_v = (int(v) for v in K["value_range"](lab))
+    else:
+        lo_v, hi_v = (int(lab.min()), int(lab.max())) if lab.size else (0, 0)
+    if hi_v - lo_v <= max(4 * lab.size, 1 << 16) and K is not None and lab.size:
+        ranks = np.empty(lab.shape, np.int32)  # the same table, in one compiled pass
+        values = K["ranks_by_table"](lab, lo_v, hi_v, ranks)
+    elif hi_v - lo_v <= max(4 * lab.size, 1 << 16):  # a lookup table: O(N), no sort
         present = np.bincount((lab.ravel() - lo_v).astype(np.int64), minlength=hi_v - lo_v + 1)
         values = np.flatnonzero(present).astype(np.int64) + lo_v
         lut = np.zeros(hi_v - lo_v + 1, np.int32)
