@@ -293,22 +293,23 @@ def _least_move(v, isegs, ranks, room, resid, L, structure=None):
     from scipy.sparse import coo_matrix, csr_matrix, diags
 
     u, w = isegs[:, 0], isegs[:, 1]
-    pu, pw = v[u], v[w]
-    # d(½ (u_r w_c - u_c w_r)) / du = ½ (w_c, -w_r); / dw = ½ (-u_c, u_r)
-    g = np.stack([0.5 * pw[:, 1], -0.5 * pw[:, 0], -0.5 * pu[:, 1], 0.5 * pu[:, 0]], 1)
     V = len(v)
     fixed = np.zeros(2 * V)
     weight = np.repeat(room, 2)
     active = weight > 0
-    values = np.concatenate([g.ravel(), -g.ravel()])
-    K = kernels(len(values))
+    K = kernels(8 * len(isegs))
     if K is not None:
         if structure is None:
             structure = _jacobian_structure(isegs, ranks, L)
         order, first, indices, indptr = structure
-        data = np.add.reduceat(values[order], first) if len(first) else np.zeros(0)
+        data = np.zeros(len(first))
+        K["jacobian_values"](v, _int64(isegs), order, first, data)
         Jf = csr_matrix((data, indices, indptr), shape=(L, 2 * V))
     else:
+        pu, pw = v[u], v[w]
+        # d(½ (u_r w_c - u_c w_r)) / du = ½ (w_c, -w_r); / dw = ½ (-u_c, u_r)
+        g = np.stack([0.5 * pw[:, 1], -0.5 * pw[:, 0], -0.5 * pu[:, 1], 0.5 * pu[:, 0]], 1)
+        values = np.concatenate([g.ravel(), -g.ravel()])
         cols = np.stack([2 * u, 2 * u + 1, 2 * w, 2 * w + 1], 1)
         Jf = coo_matrix(
             (values,
@@ -376,7 +377,7 @@ def _solve_normal(J, r, M=None) -> np.ndarray:
     if not live.any():
         return y
     idx = np.flatnonzero(live)
-    Ml = M[idx][:, idx]
+    Ml = M if len(idx) == len(r) else M[idx][:, idx]
     rl = np.asarray(r, np.float64)[idx]
     eps = 1e-12 * float(diag[idx].max())
     if len(idx) <= _DENSE_LABELS:

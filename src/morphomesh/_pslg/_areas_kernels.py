@@ -129,6 +129,39 @@ def jacobian_structure(rows, cols, n_rows):
     return order, first[:g], indices[:g], indptr
 
 
+def jacobian_values(v, isegs, order, first, data):
+    """Fill ``data`` with the Jacobian's values in its CSR layout (`jacobian_structure`): each
+    segment's four derivatives ½ (w_c, -w_r, -u_c, u_r), for its left label then negated for
+    its right one (the entries of `_areas._least_move`), each group of duplicates summed in
+    order, like ``np.add.reduceat``."""
+    S = isegs.shape[0]
+    n = order.shape[0]
+    G = first.shape[0]
+    for g in range(G):
+        x1 = first[g + 1] if g + 1 < G else n
+        acc = 0.0
+        for x in range(first[g], x1):
+            e = order[x]
+            sign = 1.0
+            if e >= 4 * S:
+                e -= 4 * S
+                sign = -1.0
+            s = e // 4
+            c = e % 4
+            if c == 0:
+                val = 0.5 * v[isegs[s, 1], 1]
+            elif c == 1:
+                val = -0.5 * v[isegs[s, 1], 0]
+            elif c == 2:
+                val = -0.5 * v[isegs[s, 0], 1]
+            else:
+                val = 0.5 * v[isegs[s, 0], 0]
+            if sign < 0:
+                val = -val
+            acc = val if x == first[g] else acc + val
+        data[g] = acc
+
+
 def normal(indptr, indices, data, w, n_cols):
     """J = Jf·diag(w) and M = J Jᵀ for the CSR matrix Jf (sorted indices), with the arithmetic,
     the order of the sums and the layout of scipy's ``(Jf @ diags(w)) @ (Jf @ diags(w)).T``
@@ -256,6 +289,7 @@ def build(jit) -> dict:
         "normal": jit(normal),
         "transposed_times": jit(transposed_times),
         "label_areas": jit(label_areas),
+        "jacobian_values": jit(jacobian_values),
     }
 
 
@@ -274,6 +308,8 @@ def smoke(K: dict) -> None:
     cols = np.array([1, 1, 0, 1], np.int64)
     order, first, indices, indptr = K["jacobian_structure"](rows, cols, 2)
     data = np.add.reduceat(np.array([1.0, 2.0, 3.0, 4.0])[order], first)
+    segs = np.array([[0, 1]], np.int64)
+    K["jacobian_values"](pos, segs, np.arange(8), np.array([0, 2, 4, 6]), np.zeros(4))
     Mp, Mi, Mx, Jp, Jj, Jx = K["normal"](indptr, indices, data, np.ones(2), 2)
     K["transposed_times"](Jp, Jj, Jx, np.ones(2), 2)
     kind = np.array([0, 1], np.int8)
