@@ -92,7 +92,19 @@ def crossings(points, segments, cs, dirty, out):
                 key[e] = (r - rmin) * ncol + (c - cmin)
                 own[e] = s
                 e += 1
-    order = np.argsort(key, kind="mergesort")
+    nrow = c1[:, 0].max() - rmin + 1
+    if nrow * ncol <= 4 * total + 1024:  # a counting sort by cell
+        start = np.zeros(nrow * ncol + 1, np.int64)
+        for e in range(total):
+            start[key[e] + 1] += 1
+        for q in range(nrow * ncol):
+            start[q + 1] += start[q]
+        order = np.empty(total, np.int64)
+        for e in range(total):
+            order[start[key[e]]] = e
+            start[key[e]] += 1
+    else:
+        order = np.argsort(key, kind="mergesort")
     n = 0
     g0 = 0
     while g0 < total:
