@@ -86,7 +86,7 @@ def crack_edges(image: np.ndarray, offset: int) -> CrackEdges:
     pairs = ((image[:-1, :], image[1:, :]), (image[:, :-1], image[:, 1:]))
     differ = [a != b for a, b in pairs]
     K = kernels(image.size)
-    if K is not None and image.dtype in (np.int32, np.int64, np.bool_):  # the types compiled
+    if K is not None and image.ndim == 2 and image.dtype in (np.int32, np.int64, np.bool_):
         # the pairs of every direction in one pass (each in np.nonzero's order)
         ii, jj, n = K["crack_pairs"](np.ascontiguousarray(image))
         cut = np.r_[0, np.cumsum(n)]

@@ -47,7 +47,12 @@ def label_order(labels) -> LabelOrder:
     lab = np.asarray(labels)
     if lab.dtype == bool:
         lab = lab.view(np.uint8)
-    K = kernels(lab.size) if lab.dtype == np.int64 and lab.flags.c_contiguous else None
+    # the kernels take a contiguous 2D int64 image (what as_labels gives)
+    K = (
+        kernels(lab.size)
+        if lab.dtype == np.int64 and lab.ndim == 2 and lab.flags.c_contiguous
+        else None
+    )
     if K is not None and lab.size:
         lo_v, hi_v = (int(v) for v in K["value_range"](lab))
     else:

@@ -128,9 +128,11 @@ def _end_points(s: np.ndarray, labels=None) -> np.ndarray:
     """`end_points` of a boolean skeleton (the stages' own, checked already)."""
     K = kernels(s.size)
     lab = np.zeros((1, 1), np.int64) if labels is None else np.asarray(labels)
-    if K is not None and lab.dtype in (np.int32, np.int64):  # the types compiled
+    if K is not None and lab.dtype in (np.int32, np.int64) and s.ndim == 2:  # those compiled
         out = np.zeros(s.shape, bool)
-        K["end_points"](np.ascontiguousarray(s, bool), lab, labels is not None, out)
+        K["end_points"](
+            np.ascontiguousarray(s, bool), np.ascontiguousarray(lab), labels is not None, out
+        )
         return out
     # neighbours counted at the skeleton's own pixels only (a skeleton is sparse)
     r, c = np.nonzero(s)

@@ -323,7 +323,7 @@ def _least_move(v, isegs, ranks, room, resid, L, structure=None):
         wa = np.where(active, weight, 0.0)
         r = resid - Jf @ fixed
         if K is not None:
-            Mp, Mi, Mx, Jp, Jj, Jx = K["normal"](Jf.indptr, Jf.indices, Jf.data, wa, 2 * V)
+            Mp, Mi, Mx, Jp, Jj, Jx = K["normal"](indptr, indices, data, wa, 2 * V)
             y = _solve_normal(None, r, _csc(Mx, Mi, Mp, L))
             x = K["transposed_times"](Jp, Jj, Jx, y, 2 * V) * weight
         else:

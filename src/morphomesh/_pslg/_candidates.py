@@ -210,8 +210,10 @@ def _dense_fields(K, graph: BoundaryGraph, lay: _Layout, thin, thin_factor: floa
     weight = np.ones(n)
     use = thin is not None
     th = np.ascontiguousarray(thin, dtype=bool) if use else np.zeros((1, 1), bool)
-    K["dense_fields"](lay.pos, lay.edge_of, lay.is_mid, graph.left, graph.right, graph.end,
-                      graph.saddle_end, graph.direction, DIRECTIONS, graph.ranks, th, use,
+    c = np.ascontiguousarray
+    K["dense_fields"](lay.pos, lay.edge_of, lay.is_mid, c(graph.left, np.int64),
+                      c(graph.right, np.int64), c(graph.end, np.float64), c(graph.saddle_end, bool),
+                      c(graph.direction, np.int8), DIRECTIONS, c(graph.ranks, np.int32), th, use,
                       float(thin_factor), chk, corner, weight)  # fmt: skip
     return chk, corner, weight
 

@@ -30,7 +30,7 @@ def segment_intersections(
     pairs : (P, 2) ndarray of int64
         Indices of intersecting segments, first < second, in increasing order.
     """
-    segments = np.asarray(segments, dtype=np.int64)
+    segments = np.ascontiguousarray(segments, dtype=np.int64)
     S = len(segments)
     if S < 2 or (dirty is not None and not np.any(dirty)):
         return np.zeros((0, 2), np.int64)
