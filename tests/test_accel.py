@@ -107,6 +107,137 @@ def test_far_check_kernel_matches_numpy(labelled):
         assert not np.array_equal(slow2, slow)
 
 
+@pytest.mark.parametrize("thin", [True, False], ids=["thin", "no thin"])
+def test_dense_points_kernel_matches_numpy(thin):
+    res = mesh_labels(_three_labels(), report=False, until="remarkable points")
+    contour = res.thin.contour if thin else None
+    fast = pg._dense_points(res.graph, contour, 2.0, res.remarkable, 10.0)
+    with _kernels.use_kernels(False):
+        slow = pg._dense_points(res.graph, contour, 2.0, res.remarkable, 10.0)
+    assert fast.corner.any() and not fast.corner.all()
+    for name in fast.__dataclass_fields__:
+        a, b = getattr(fast, name), getattr(slow, name)
+        assert a.dtype == b.dtype, name
+        np.testing.assert_array_equal(a, b, err_msg=name)
+
+
+@pytest.mark.parametrize("labelled", [False, True], ids=["binary", "labels"])
+def test_chord_and_area_kernels_match_numpy(labelled):
+    from morphomesh._pslg import _areas, _checks
+
+    if labelled:
+        res = mesh_labels(_three_labels(), report=False)
+    else:
+        res = morphomesh.mesh_image(morphomesh.article_shape(), report=False)
+    g = res.graph
+    d = pg._dense_points(g, res.thin.contour, 2.0, res.remarkable)
+    rng = np.random.default_rng(1)
+    n = len(d.pos)
+    i = rng.integers(0, n - 30, 4000)
+    j = i + rng.integers(1, 30, 4000)
+    for tol in (0.9, 0.75):
+        bad = _checks._chord_badness(d, i, j, tol)
+        room = _areas._chord_room(d, i, j, tol, g)
+        with _kernels.use_kernels(False):
+            np.testing.assert_array_equal(bad, _checks._chord_badness(d, i, j, tol))
+            np.testing.assert_array_equal(room, _areas._chord_room(d, i, j, tol, g))
+        assert 0 < (bad > 0).sum() < len(bad)
+        assert len(np.unique(room)) >= 3  # several levels of room occur
+    P = res.pslg
+    full = _areas._full_ranks(P.segment_ranks[P.kind == 0], P.segments, P.kind, P.vertices, g)
+    for spread in (0.0, 0.3, 2.0):
+        v = P.vertices + rng.uniform(-spread, spread, P.vertices.shape)
+        area = _areas.label_areas(v, P.segments, P.kind, full, P.shape, len(P.values))
+        with _kernels.use_kernels(False):
+            slow = _areas.label_areas(v, P.segments, P.kind, full, P.shape, len(P.values))
+        assert area.tobytes() == slow.tobytes()
+        reach = rng.uniform(0.0, 0.25, len(P.segments))
+        near = _areas._centres_within(v, P.segments, reach)
+        hits = pg.segment_intersections(v, P.segments)
+        dirty = rng.uniform(size=len(P.segments)) < 0.2
+        some = pg.segment_intersections(v, P.segments, dirty)
+        with _kernels.use_kernels(False):
+            np.testing.assert_array_equal(near, _areas._centres_within(v, P.segments, reach))
+            np.testing.assert_array_equal(hits, pg.segment_intersections(v, P.segments))
+            np.testing.assert_array_equal(some, pg.segment_intersections(v, P.segments, dirty))
+        assert set(map(tuple, some.tolist())) == {
+            (a, b) for a, b in hits.tolist() if dirty[a] or dirty[b]
+        }
+        if spread == 2.0:
+            assert len(hits) > 0 and near.any()
+
+
+@pytest.mark.parametrize("n_grains", [40, 450], ids=["dense solve", "sparse solve"])
+def test_pslg_of_labels_same_with_and_without_kernels(n_grains):
+    # the exact areas' moves (the normal matrix built by a kernel in scipy's order, the
+    # chords split and their sections chosen again) give the same graph bit for bit
+    from morphomesh import samples
+
+    lab = samples.grain_map((160, 160), n_grains=n_grains, seed=3)
+    fast = mesh_labels(lab, report=False, until="pslg").pslg
+    with _kernels.use_kernels(False):
+        slow = mesh_labels(lab, report=False, until="pslg").pslg
+    assert fast.stats["areas"]["moved"] > 0
+    np.testing.assert_array_equal(fast.vertices, slow.vertices)
+    np.testing.assert_array_equal(fast.segments, slow.segments)
+    assert fast.stats["rounds"] == slow.stats["rounds"]
+
+
+def test_label_skeletons_kernels_match_numpy():
+    from morphomesh import samples
+    from morphomesh._labels import label_order
+    from morphomesh._skeleton import _each_label_skeletons, _end_points
+
+    rng = np.random.default_rng(4)
+    for lab in (samples.grain_map((96, 128), n_grains=30, seed=2), samples.nuclei(),
+                rng.integers(0, 4, (40, 50))):  # fmt: skip
+        order = label_order(lab)
+        fast = _each_label_skeletons(order.ranks, order.n_labels, 4.0, 12.0)
+        with _kernels.use_kernels(False):
+            slow = _each_label_skeletons(order.ranks, order.n_labels, 4.0, 12.0)
+        assert fast[0].any()
+        np.testing.assert_array_equal(fast[0], slow[0])
+        assert len(fast[2]) == len(slow[2])
+        for a, b in zip(fast[2], slow[2], strict=True):
+            assert a[0] == b[0]
+            for x, y in zip(a[1:], b[1:], strict=True):
+                np.testing.assert_array_equal(x, y)
+        for labels in (None, order.ranks):
+            ends = _end_points(fast[0], labels)
+            with _kernels.use_kernels(False):
+                np.testing.assert_array_equal(ends, _end_points(fast[0], labels))
+
+
+def test_crack_edges_kernel_matches_numpy():
+    from morphomesh._contour import crack_edges
+
+    rng = np.random.default_rng(5)
+    for image, offset in ((rng.integers(0, 5, (30, 40)).astype(np.int32), 1),
+                          (rng.integers(0, 3, (20, 25)), 1),
+                          (np.pad(rng.uniform(size=(30, 20)) < 0.5, 1), 0)):  # fmt: skip
+        fast = crack_edges(image, offset)
+        with _kernels.use_kernels(False):
+            slow = crack_edges(image, offset)
+        for name in fast.__dataclass_fields__:
+            a, b = getattr(fast, name), getattr(slow, name)
+            assert a.dtype == b.dtype, name
+            np.testing.assert_array_equal(a, b, err_msg=name)
+
+
+def test_label_order_kernel_matches_numpy():
+    from morphomesh._labels import label_order
+
+    rng = np.random.default_rng(6)
+    for lab in (rng.integers(0, 7, (30, 40)), rng.integers(-5, 5, (20, 30)),
+                rng.integers(3, 9, (10, 10)), rng.integers(0, 10**12, (8, 9))):  # fmt: skip
+        fast = label_order(lab)
+        with _kernels.use_kernels(False):
+            slow = label_order(lab)
+        for a, b in ((fast.values, slow.values), (fast.ranks, slow.ranks)):
+            assert a.dtype == b.dtype
+            np.testing.assert_array_equal(a, b)
+
+
 def test_smoothing_kernel_matches_numpy():
     from morphomesh._triangulate import triangulate_pslg
 

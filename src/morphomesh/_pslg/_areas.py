@@ -34,9 +34,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._kernels import kernels
 from .._mesh import area_bound
 from ._border import _junction_mask, _on_rectangle
-from ._checks import _far_from_centres, _point_segment, _replaced_steps
+from ._checks import _FAR_STEPS, _far_from_centres, _int64, _point_segment, _replaced_steps
 from ._intersections import segment_intersections
 
 if TYPE_CHECKING:
@@ -49,6 +50,16 @@ _ROOM_LEVELS = (0.25, 0.15, 0.08, 0.04, 0.015)
 def label_areas(verts, segs, kind, seg_ranks, shape, n_labels: int) -> np.ndarray:
     """(L,) the area of each label's polygons (Green's theorem over the PSLG's segments;
     `seg_ranks` as `_full_ranks` gives them)."""
+    K = kernels(len(segs))
+    if K is not None:
+        area = np.zeros(n_labels)
+        bord = np.flatnonzero(kind != 0)
+        sign = np.zeros(len(bord))
+        if len(bord):
+            _, sign = _border_sides(verts[segs[bord, 0]], verts[segs[bord, 1]], shape)
+        K["label_areas"](verts, _int64(segs), np.asarray(kind), _int64(seg_ranks), bord,
+                         np.asarray(sign, np.float64), area)  # fmt: skip
+        return area
     a, b = verts[segs[:, 0]], verts[segs[:, 1]]
     cr = 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
     area = np.zeros(n_labels)
@@ -85,6 +96,14 @@ def _chord_room(d: _Dense, i, j, tol: float, graph) -> np.ndarray:
     C = len(i)
     if C == 0:
         return np.zeros(0)
+    K = kernels(int(np.sum(j - i)))
+    if K is not None:
+        lab = graph.chain_ranks[d.chain_of[i]]
+        out = np.zeros(C)
+        K["room"](d.pos, d.chk, _int64(i), _int64(j), float(tol), np.asarray(_ROOM_LEVELS),
+                  graph.ranks, _int64(lab[:, 0]), _int64(lab[:, 1]), np.asarray(_FAR_STEPS),
+                  out)  # fmt: skip
+        return out
     rep, mm, starts = _replaced_steps(i, j)
     a, b = d.pos[i[rep]], d.pos[j[rep]]
     haus = np.zeros(len(mm))  # the farthest check point from the chord
@@ -109,15 +128,26 @@ def _chord_room(d: _Dense, i, j, tol: float, graph) -> np.ndarray:
 
 
 def _cached_rooms(d: _Dense, i, j, tol: float, graph, rooms: dict) -> np.ndarray:
-    """`_chord_room` of the chords i -> j, computed only for those not in `rooms` (keyed by
-    the pair), which it then holds too."""
+    """`_chord_room` of the chords i -> j, computed only for those not in `rooms` (the sorted
+    chord keys i·n + j under ``'keys'``, their rooms under ``'values'``), which it then holds
+    too."""
     n = max(len(d.pos), 1)
     key = i * n + j
-    out = np.array([rooms.get(int(k), -1.0) for k in key]) if rooms else np.full(len(i), -1.0)
+    keys = rooms.get("keys", np.zeros(0, np.int64))
+    vals = rooms.get("values", np.zeros(0))
+    out = np.full(len(i), -1.0)
+    if len(keys):
+        at = np.minimum(np.searchsorted(keys, key), len(keys) - 1)
+        hit = keys[at] == key
+        out[hit] = vals[at[hit]]
     todo = np.flatnonzero(out < 0)
     if len(todo):
         out[todo] = _chord_room(d, i[todo], j[todo], tol, graph)
-        rooms.update(zip(key[todo].tolist(), out[todo].tolist(), strict=True))
+        new_keys, first = np.unique(key[todo], return_index=True)
+        keys = np.concatenate([keys, new_keys])
+        order = np.argsort(keys, kind="stable")
+        rooms["keys"] = keys[order]
+        rooms["values"] = np.concatenate([vals, out[todo][first]])[order]
     return out
 
 
@@ -126,6 +156,11 @@ def _centres_within(verts, segs, reach) -> np.ndarray:
 
     The segment is sampled every 1/2 px: a centre within 1/4 px of it is within
     √2/4 < 1/2 px of a sample in each coordinate, so it is the sample rounded."""
+    K = kernels(len(segs))
+    if K is not None:
+        hit = np.zeros(len(segs), bool)
+        K["centres_within"](verts, _int64(segs), np.asarray(reach, np.float64), hit)
+        return hit
     a, b = verts[segs[:, 0]], verts[segs[:, 1]]
     ln = np.hypot(*(b - a).T)
     ns = np.ceil(ln / 0.5).astype(np.int64) + 1
@@ -142,15 +177,20 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, ro
     """The assembled graph with its free vertices moved so that each label's polygon area is its
     pixel count (see the module docstring), and which chords (i -> j) bound a label still off
     by more than `area_bound`; `stats['areas']` says what it did. `rooms` (a dict, filled
-    here) keeps each chord's room for the next call, whose chords are mostly the same."""
+    here) keeps each chord's room for the next call, whose chords are mostly the same, and
+    the labels' pixel counts."""
     verts, segs, kind, side, vid = assembled
     seg_ranks = graph.chain_ranks[d.chain_of[i]]
     L = len(graph.values)
     S = len(i)
-    npx = np.bincount(graph.ranks.ravel(), minlength=L).astype(np.float64)
+    rooms = {} if rooms is None else rooms
+    if "pixels" not in rooms:
+        rooms["pixels"] = np.bincount(graph.ranks.ravel(), minlength=L).astype(np.float64)
+    npx = rooms["pixels"]
+
+    full = _full_ranks(seg_ranks, segs, kind, verts, graph)  # the rectangle's points stay
 
     def areas(v):
-        full = _full_ranks(seg_ranks, segs, kind, v, graph)
         return label_areas(v, segs, kind, full, graph.shape, L)
 
     before = areas(verts)
@@ -168,19 +208,20 @@ def restore_areas(d: _Dense, i, j, assembled, graph, tol: float, stats: dict, ro
     rem = i[d.remarkable[i] >= 0]  # a remarkable point stays where the skeleton put it
     free[vid[rem]] = False
     room = np.full(V, np.inf)
-    croom = _cached_rooms(d, i, j, tol, graph, {} if rooms is None else rooms)
+    croom = _cached_rooms(d, i, j, tol, graph, rooms)
     np.minimum.at(room, isegs[:, 0], croom)
     np.minimum.at(room, isegs[:, 1], croom)
     room[~free] = 0.0
     room[~np.isfinite(room)] = 0.0
 
     new = verts.copy()
+    structure = _jacobian_structure(isegs, seg_ranks[:S], L) if kernels(8 * S) else None
     for _ in range(4):
         resid = npx - areas(new)
         if float(np.abs(resid).max()) <= 0.005:  # exact: nothing left to move for
             break
         left = room - np.hypot(*(new - verts).T)
-        step = _least_move(new, isegs, seg_ranks[:S], np.maximum(left, 0.0), resid, L)
+        step = _least_move(new, isegs, seg_ranks[:S], np.maximum(left, 0.0), resid, L, structure)
         if step is None:
             break
         new = new + step
@@ -242,32 +283,52 @@ def _chords_to_split(d: _Dense, i, j, seg_ranks, err, bound) -> np.ndarray:
     return split
 
 
-def _least_move(v, isegs, ranks, room, resid, L):
+def _least_move(v, isegs, ranks, room, resid, L, structure=None):
     """The smallest room-weighted move of the vertices that makes the linearised label areas
-    change by `resid`, each vertex held within its room (None: nothing to move)."""
-    from scipy.sparse import coo_matrix, diags
+    change by `resid`, each vertex held within its room (None: nothing to move).
+
+    With the compiled kernels the Jacobian's sparse structure (`_jacobian_structure`, which
+    the caller may pass: it depends on the segments alone) and the normal matrix are built by
+    kernels that follow scipy's arithmetic and order, for the same moves bit for bit."""
+    from scipy.sparse import coo_matrix, csr_matrix, diags
 
     u, w = isegs[:, 0], isegs[:, 1]
-    pu, pw = v[u], v[w]
-    # d(½ (u_r w_c - u_c w_r)) / du = ½ (w_c, -w_r); / dw = ½ (-u_c, u_r)
-    g = np.stack([0.5 * pw[:, 1], -0.5 * pw[:, 0], -0.5 * pu[:, 1], 0.5 * pu[:, 0]], 1)
-    cols = np.stack([2 * u, 2 * u + 1, 2 * w, 2 * w + 1], 1)
     V = len(v)
     fixed = np.zeros(2 * V)
     weight = np.repeat(room, 2)
     active = weight > 0
-    Jf = coo_matrix(
-        (np.concatenate([g.ravel(), -g.ravel()]),
-         (np.concatenate([np.repeat(ranks[:, 0], 4), np.repeat(ranks[:, 1], 4)]),
-          np.concatenate([cols.ravel(), cols.ravel()]))),
-        shape=(L, 2 * V),
-    ).tocsr()  # fmt: skip
+    K = kernels(8 * len(isegs))
+    if K is not None:
+        if structure is None:
+            structure = _jacobian_structure(isegs, ranks, L)
+        order, first, indices, indptr = structure
+        data = np.zeros(len(first))
+        K["jacobian_values"](v, _int64(isegs), order, first, data)
+        Jf = csr_matrix((data, indices, indptr), shape=(L, 2 * V))
+    else:
+        pu, pw = v[u], v[w]
+        # d(½ (u_r w_c - u_c w_r)) / du = ½ (w_c, -w_r); / dw = ½ (-u_c, u_r)
+        g = np.stack([0.5 * pw[:, 1], -0.5 * pw[:, 0], -0.5 * pu[:, 1], 0.5 * pu[:, 0]], 1)
+        values = np.concatenate([g.ravel(), -g.ravel()])
+        cols = np.stack([2 * u, 2 * u + 1, 2 * w, 2 * w + 1], 1)
+        Jf = coo_matrix(
+            (values,
+             (np.concatenate([np.repeat(ranks[:, 0], 4), np.repeat(ranks[:, 1], 4)]),
+              np.concatenate([cols.ravel(), cols.ravel()]))),
+            shape=(L, 2 * V),
+        ).tocsr()  # fmt: skip
     for _ in range(6):
         if not active.any():
             break
-        J = (Jf @ diags(np.where(active, weight, 0.0))).tocsr()
+        wa = np.where(active, weight, 0.0)
         r = resid - Jf @ fixed
-        x = (J.T @ _solve_normal(J, r)) * weight
+        if K is not None:
+            Mp, Mi, Mx, Jp, Jj, Jx = K["normal"](indptr, indices, data, wa, 2 * V)
+            y = _solve_normal(None, r, _csc(Mx, Mi, Mp, L))
+            x = K["transposed_times"](Jp, Jj, Jx, y, 2 * V) * weight
+        else:
+            J = (Jf @ diags(wa)).tocsr()
+            x = (J.T @ _solve_normal(J, r)) * weight
         x[~active] = 0.0
         d = np.hypot(x[0::2], x[1::2])
         over = (d > room * (1 + 1e-9)) & (d > 0)
@@ -282,22 +343,41 @@ def _least_move(v, isegs, ranks, room, resid, L):
     return out if np.any(out) else None
 
 
-def _solve_normal(J, r) -> np.ndarray:
+def _jacobian_structure(isegs, ranks, L):
+    """The CSR structure of the area Jacobian of `_least_move` (a row per label, two columns
+    per vertex; kernel ``jacobian_structure``): the order of its entries, where each group of
+    duplicates begins, the column indices and the row pointers."""
+    u, w = isegs[:, 0], isegs[:, 1]
+    cols = np.stack([2 * u, 2 * u + 1, 2 * w, 2 * w + 1], 1).ravel()
+    rows = np.concatenate([np.repeat(ranks[:, 0], 4), np.repeat(ranks[:, 1], 4)])
+    K = kernels(len(rows))
+    return K["jacobian_structure"](_int64(rows), _int64(np.r_[cols, cols]), int(L))
+
+
+def _csc(data, indices, indptr, n):
+    """The n × n CSC matrix of the arrays (taken as they are)."""
+    from scipy.sparse import csc_matrix
+
+    return csc_matrix((data, indices, indptr), shape=(n, n))
+
+
+def _solve_normal(J, r, M=None) -> np.ndarray:
     """y with J Jᵀ y = r projected on J's range: Jᵀ y is the least-norm least-squares move.
 
     The rows of one connected group of labels sum to zero (a free vertex moves area from one of
     its two labels to the other), so each group's mean residual is what no move can give: it is
     taken out, and a tiny ridge makes the singular system solvable. Up to `_DENSE_LABELS`
     labels it is solved dense with numpy (the command line's fast start loads no sparse
-    solver), beyond with scipy's sparse LU."""
-    M = (J @ J.T).tocsc()
+    solver), beyond with scipy's sparse LU. `M` is J Jᵀ (CSC), if the caller has it."""
+    if M is None:
+        M = (J @ J.T).tocsc()
     diag = M.diagonal()
     live = diag > 0
     y = np.zeros(len(r))
     if not live.any():
         return y
     idx = np.flatnonzero(live)
-    Ml = M[idx][:, idx]
+    Ml = M if len(idx) == len(r) else M[idx][:, idx]
     rl = np.asarray(r, np.float64)[idx]
     eps = 1e-12 * float(diag[idx].max())
     if len(idx) <= _DENSE_LABELS:
