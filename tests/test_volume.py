@@ -620,6 +620,47 @@ def test_tetgen_leaves_no_file_behind_when_it_refuses_a_surface(tmp_path, monkey
     assert [(tmp_path / n).read_text() for n in ("_skipped.node", "_skipped.face")] == ["mine"] * 2
 
 
+#: A random 10×11×9 volume of four labels (a fuzz case): with voxels of 0.5×3×3, TetGen lost the
+#: diagonal of two surface triangles in physical space without a word.
+_LOST_DIAGONAL = (
+    "eNotkwsWxCAIA/nc/84yE1/drgqEEOhuDaurp3r31v3XTE3tLBd3Wly256y3O+/urfM8n7Pf+VwLjPvVj5wYujHsXV/A"
+    "hRF9LjN9S7w7AngZuEnmezA2cNjv8RaEJs9e/JLk2Lb84LWbgKEoN/haGOzNXi34GDHQcgduC0FdigHz4bbDUcRUybt+"
+    "1kK+rexxdoUoIlC4ooY0hMaIQYX+GCsFUG6LFrgLCvVSl+ilXBWyFSqcaeMF4Ghqu1bh2VRqWWOfTYBYpOmWLPoehaIU"
+    "TYQh8JapsFEFNOgmKOUwyMxjp8WkHsfq/zp4pZhYPvGi/HFUxhniPWG+yAjwaiIi4xLZ4btWOs6h7bc8R06ppatsRjgB"
+    "rX4oq6QqC76lq4xFZ8rtPEGkjwQdkdWu/4QrVAbYD0ZOad3IWsGdjSgOiiNSobP5ajaMuFV3x8DvMzfjENRvlK2bEJyM"
+    "M6/65R/jeV14BdI="
+)
+
+
+def test_a_surface_triangle_tetgen_loses_in_physical_space_is_kept(monkeypatch):
+    """Every surface triangle is a face of the tetrahedra: where TetGen loses one in physical
+    space (anisotropic voxels), the complex is tetrahedralised again in voxel space; with no
+    way to keep it, a clear error."""
+    pytest.importorskip("tetgen")
+    import base64
+    import zlib
+
+    from morphomesh._volume import _tetra
+
+    v = np.frombuffer(zlib.decompress(base64.b64decode(_LOST_DIAGONAL)), np.uint8)
+    v = v.reshape(10, 11, 9).astype(np.int64)
+    r = mesh_labels(v, voxel_size=(0.5, 3.0, 3.0), seed=5)
+    assert_faithful(r, v, per_voxel=100.0)  # a random-voxel box: fidelity, not economy
+    # TetGen that always loses a triangle: refused by name, with or without a voxel size
+    real = _tetra._tetgen
+    corner = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+
+    def lossy(pts, tri, *args):
+        nodes, tets = real(pts, tri, *args)
+        return nodes, tets[:0]
+
+    monkeypatch.setattr(_tetra, "_tetgen", lossy)
+    for vs in (None, (0.5, 3.0, 3.0)):
+        with pytest.raises(RuntimeError, match="did not keep 4 of the 4 surface triangles"):
+            _tetra.tetrahedralize(corner, faces, voxel_size=vs)
+
+
 def test_junction_edges_are_where_three_labels_or_a_side_meet():
     """Two cubes side by side in the background: one closed junction curve around their contact
     face, every vertex of it among tetrahedra of all three labels; nested cubes: none; a cube

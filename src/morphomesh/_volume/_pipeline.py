@@ -184,11 +184,12 @@ def tetrahedra_of(surf, interior, values, shape, voxel_size, *, fine_triangles=N
     vs = np.asarray(check_voxel_size(voxel_size), np.float64)
     interior = np.asarray(interior, np.float64).reshape(-1, 3)
     nodes, tets = tetrahedralize(
-        surf.coords * vs,
+        surf.coords,
         surf.triangles,
-        interior * vs,
+        interior,
         radius_edge=RADIUS_EDGE,
         min_dihedral=MIN_DIHEDRAL,
+        voxel_size=vs,
     )
     lab = surf.patch_labels[surf.patch]
     rank = label_tetrahedra(nodes, tets, surf.triangles, lab[:, 0], lab[:, 1])

@@ -38,18 +38,52 @@ OPTIMIZE_THRESHOLD = 0.5
 
 
 def tetrahedralize(
-    points, triangles, interior=None, *, radius_edge: float = 2.0, min_dihedral: float = 10.0
+    points,
+    triangles,
+    interior=None,
+    *,
+    radius_edge: float = 2.0,
+    min_dihedral: float = 10.0,
+    voxel_size=None,
 ):
-    """Tetrahedra of the complex (physical coordinates); returns (nodes, tets)."""
+    """Tetrahedra of the complex; returns (nodes, tets).
+
+    With `voxel_size`, `points` and `interior` are in voxels and the complex is tetrahedralised
+    in physical space (``points * voxel_size``, the nodes returned there too). TetGen can fail
+    to recover a surface edge there without saying so (seen on a random 10×11×9 volume with
+    voxels of 0.5×3×3: two triangles of a non-planar pair lost their diagonal); every surface
+    triangle is checked to be a face, and where one is missing the same complex is
+    tetrahedralised again in voxel space, which an affine map carries to physical space as a
+    valid constrained tetrahedralisation (only its quality refinement was judged there)."""
     try:
-        import tetgen
+        import tetgen  # noqa: F401
     except ImportError as exc:  # pragma: no cover - the extra is missing
         raise ImportError(
             "meshing a volume needs TetGen: pip install 'morphomesh[volume]' (tetgen, AGPL)"
         ) from exc
     pts = np.asarray(points, np.float64)
     if interior is not None and len(interior):
-        pts = np.concatenate([pts, np.asarray(interior, np.float64)])
+        pts = np.concatenate([pts, np.asarray(interior, np.float64).reshape(-1, 3)])
+    tri = np.asarray(triangles, np.int64)
+    scale = None if voxel_size is None else np.asarray(voxel_size, np.float64)
+    physical = pts if scale is None else pts * scale
+    nodes, tets = _tetgen(physical, tri, radius_edge, min_dihedral)
+    if _missing_faces(len(nodes), tets, tri) and scale is not None and np.any(scale != scale[0]):
+        nodes, tets = _tetgen(pts, tri, radius_edge, min_dihedral)
+        nodes = nodes * scale  # the input rows: the same product as `physical`
+    missing = _missing_faces(len(nodes), tets, tri)
+    if missing:
+        raise RuntimeError(
+            f"TetGen did not keep {missing} of the {len(tri)} surface triangles as faces of "
+            "its tetrahedra"
+        )
+    return nodes, tets
+
+
+def _tetgen(pts, triangles, radius_edge: float, min_dihedral: float):
+    """One TetGen run on the complex (points (N, 3), triangles) with the project's switches."""
+    import tetgen
+
     tg = tetgen.TetGen(pts, np.asarray(triangles, np.int32))
     # the switches pq<ratio>/<angle>YO9/7o/150Q as keywords (a switches string makes the wheel
     # print to C stdout): quality with no Steiner point on the surface, strongest optimisation
@@ -71,6 +105,19 @@ def tetrahedralize(
     if not np.array_equal(nodes[: len(pts)], pts):
         raise RuntimeError("TetGen moved an input point")
     return nodes, np.asarray(tets, np.int64)
+
+
+def _missing_faces(n_points: int, tets, triangles) -> int:
+    """How many of the triangles are not a face of the tetrahedra."""
+    if not len(triangles):
+        return 0
+    n = max(int(n_points), 1)
+    f = np.sort(np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]],
+                                tets[:, [0, 1, 2]]]), axis=1)  # fmt: skip
+    fkey = (f[:, 0] * n + f[:, 1]) * n + f[:, 2]
+    t = np.sort(np.asarray(triangles, np.int64), axis=1)
+    tkey = (t[:, 0] * n + t[:, 1]) * n + t[:, 2]
+    return int(np.count_nonzero(~np.isin(tkey, fkey)))
 
 
 #: What TetGen writes into the working directory when it refuses a surface (the faces it
