@@ -46,7 +46,7 @@ VOLUME_STAGES = (
 #: meeting along an edge (degrees, in physical space); the tetrahedra's radius-edge bound and
 #: the smallest dihedral angle TetGen refines towards. The tetrahedra's angles follow the
 #: surface triangles' (TetGen may not split them): measured on the eleven 32³ test volumes of
-#: `benchmarks/bench_volume.py`, a bound of 20° left the 5th percentile of the smallest
+#: `benchmarks/bench_volumes.py`, a bound of 20° left the 5th percentile of the smallest
 #: dihedral angle under 20° on five and the smallest under 5° on six; 27° lifts the 5th
 #: percentile to 20.4-26.8° on all eleven and the smallest over 5° on nine, for 1.1-2.1x the
 #: tetrahedra (100³ nuclei: 0.048 -> 0.074 per voxel).

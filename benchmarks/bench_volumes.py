@@ -1,9 +1,9 @@
 """Benchmark: volumes (3D label arrays) to tetrahedral meshes, with their fidelity report.
 
-    python benchmarks/bench_volume.py                 # the synthetic shapes, blobs, mri, nuclei
-    python benchmarks/bench_volume.py --only torus,blobs --size 48
-    python benchmarks/bench_volume.py --compare       # also TetGen on the voxel boundary
-    python benchmarks/bench_volume.py --cgal          # also CGAL Mesh_3 (python3-pygalmesh)
+    python benchmarks/bench_volumes.py                 # the synthetic shapes, blobs, mri, nuclei
+    python benchmarks/bench_volumes.py --only torus,blobs --size 48
+    python benchmarks/bench_volumes.py --compare       # also TetGen on the voxel boundary
+    python benchmarks/bench_volumes.py --cgal          # also CGAL Mesh_3 (python3-pygalmesh)
 
 Every volume is generated (``benchmarks/_volumes.py``; nothing downloaded). For each, one
 ``mesh_labels(volume, seed=0)`` after a warm-up that loads the compiled kernels, and prints:
