@@ -28,6 +28,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from .._geometry import unique_rows
+
 __all__ = ["label_tetrahedra", "optimize_tetrahedra", "tetrahedralize"]
 
 #: gmsh's optimiser works on the tetrahedra whose quality (gmsh's gamma, 1 for the regular
@@ -68,10 +70,10 @@ def tetrahedralize(
     scale = None if voxel_size is None else np.asarray(voxel_size, np.float64)
     physical = pts if scale is None else pts * scale
     nodes, tets = _tetgen(physical, tri, radius_edge, min_dihedral)
-    if _missing_faces(len(nodes), tets, tri) and scale is not None and np.any(scale != scale[0]):
+    if _missing_faces(tets, tri) and scale is not None and np.any(scale != scale[0]):
         nodes, tets = _tetgen(pts, tri, radius_edge, min_dihedral)
         nodes = nodes * scale  # the input rows: the same product as `physical`
-    missing = _missing_faces(len(nodes), tets, tri)
+    missing = _missing_faces(tets, tri)
     if missing:
         raise RuntimeError(
             f"TetGen did not keep {missing} of the {len(tri)} surface triangles as faces of "
@@ -107,17 +109,24 @@ def _tetgen(pts, triangles, radius_edge: float, min_dihedral: float):
     return nodes, np.asarray(tets, np.int64)
 
 
-def _missing_faces(n_points: int, tets, triangles) -> int:
+def _missing_faces(tets, triangles) -> int:
     """How many of the triangles are not a face of the tetrahedra."""
     if not len(triangles):
         return 0
-    n = max(int(n_points), 1)
-    f = np.sort(np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]],
-                                tets[:, [0, 1, 2]]]), axis=1)  # fmt: skip
-    fkey = (f[:, 0] * n + f[:, 1]) * n + f[:, 2]
-    t = np.sort(np.asarray(triangles, np.int64), axis=1)
-    tkey = (t[:, 0] * n + t[:, 1]) * n + t[:, 2]
+    f = np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]],
+                        tets[:, [0, 1, 2]]])  # fmt: skip
+    tkey, fkey = _triangle_keys(np.asarray(triangles, np.int64), f)
     return int(np.count_nonzero(~np.isin(tkey, fkey)))
+
+
+def _triangle_keys(*blocks):
+    """One int64 key per triangle of each block (rows of vertex ids, any order), equal for the
+    same three vertices and ordered as their sorted triples: no product of ids, which passes
+    2^63 beyond two million nodes."""
+    rows = np.sort(np.concatenate(blocks), axis=1)
+    ids = unique_rows(rows, return_inverse=True)[1].astype(np.int64)
+    ends = np.cumsum([len(b) for b in blocks])
+    return np.split(ids, ends[:-1])
 
 
 #: What TetGen writes into the working directory when it refuses a surface (the faces it
@@ -152,7 +161,6 @@ def label_tetrahedra(nodes, tets, triangles, back, front):
     """(K,) rank of each tetrahedron's region, from the sides of the surface triangles."""
     tets = np.asarray(tets, np.int64)
     nodes = np.asarray(nodes, np.float64)
-    n_points = len(nodes)
     K = len(tets)
     faces = np.concatenate(
         [tets[:, [1, 2, 3]], tets[:, [0, 3, 2]], tets[:, [0, 1, 3]], tets[:, [0, 2, 1]]]
@@ -164,10 +172,7 @@ def label_tetrahedra(nodes, tets, triangles, back, front):
     inward = np.einsum("ij,ij->i", n, nodes[opposite] - p[:, 0]) > 0
     faces[inward] = faces[inward][:, ::-1]
     owner = np.tile(np.arange(K), 4)
-    sf = np.sort(faces, axis=1)
-    fkey = (sf[:, 0] * n_points + sf[:, 1]) * n_points + sf[:, 2]
-    st = np.sort(np.asarray(triangles, np.int64), axis=1)
-    skey = (st[:, 0] * n_points + st[:, 1]) * n_points + st[:, 2]
+    fkey, skey = _triangle_keys(faces, np.asarray(triangles, np.int64))
     order = np.argsort(skey)
     skey_sorted = skey[order]
     pos = np.searchsorted(skey_sorted, fkey)
