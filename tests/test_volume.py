@@ -666,12 +666,13 @@ def test_triangle_keys_past_two_million_nodes():
     key (a n + b) n + c passes 2^63 beyond two million nodes and wraps, and with n = 2^32 the
     triangles (1, 5, x) and (2, 5, x) would share one. Equal triangles in any order match,
     others do not."""
-    from morphomesh._volume._tetra import _missing_faces, _triangle_keys
+    from morphomesh._geometry import triangle_keys
+    from morphomesh._volume._tetra import _missing_faces
 
     x = 2**32 - 1
     tets = np.array([[1, 5, x, 6], [7, 8, 9, 10]], np.int64)
     tris = np.array([[x, 1, 5], [2, 5, x], [10, 9, 8]], np.int64)
-    tk, fk = _triangle_keys(tris, np.sort(tets[:, [0, 1, 2]], 1))
+    tk, fk = triangle_keys(tris, np.sort(tets[:, [0, 1, 2]], 1))
     assert tk[0] == fk[0] and tk[1] != fk[0]
     assert _missing_faces(tets, tris) == 1  # (2, 5, x) is no face
 

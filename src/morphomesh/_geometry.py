@@ -147,3 +147,13 @@ def unique_values(a: np.ndarray) -> np.ndarray:
             keep &= ~nan
             keep[np.argmax(nan)] = True
     return s[keep]
+
+
+def triangle_keys(*blocks):
+    """One int64 key per triangle of each block (rows of vertex ids, any order), equal for the
+    same three vertices and ordered as their sorted triples: no product of ids, which passes
+    2^63 beyond two million nodes."""
+    rows = np.sort(np.concatenate(blocks), axis=1)
+    ids = unique_rows(rows, return_inverse=True)[1].astype(np.int64)
+    ends = np.cumsum([len(b) for b in blocks])
+    return np.split(ids, ends[:-1])

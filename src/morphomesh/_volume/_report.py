@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .._geometry import unique_rows, unique_values
+from .._geometry import triangle_keys, unique_rows, unique_values
 from ._rule import Rule
 from ._surface import FineSurface, touched_voxels
 from ._topology import image_topology, mesh_topology
@@ -455,18 +455,13 @@ def _edge_samples(P, E, step: float) -> np.ndarray:
 
 def _conformity(mesh) -> dict:
     tets = mesh.tetrahedra
-    n = mesh.n_points
-    faces = np.sort(
-        np.concatenate(
-            [tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]], tets[:, [0, 1, 2]]]
-        ),
-        axis=1,
+    faces = np.concatenate(
+        [tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]], tets[:, [0, 1, 2]]]
     )
-    key = (faces[:, 0] * n + faces[:, 1]) * n + faces[:, 2]
+    key, skey = triangle_keys(faces, np.asarray(mesh.faces, np.int64)[mesh.face_kind == 1])
     uk, cnt = np.unique(key, return_counts=True)
     boundary = uk[cnt == 1]
-    side = np.sort(mesh.faces[mesh.face_kind == 1], axis=1)
-    skey = unique_values((side[:, 0] * n + side[:, 1]) * n + side[:, 2])
+    skey = unique_values(skey)
     vols = mesh.volumes()
     box = float(np.prod(np.asarray(mesh.shape) * np.asarray(mesh.voxel_size)))
     return {

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .._geometry import unique_rows
+from .._geometry import triangle_keys
 
 __all__ = ["label_tetrahedra", "optimize_tetrahedra", "tetrahedralize"]
 
@@ -115,18 +115,8 @@ def _missing_faces(tets, triangles) -> int:
         return 0
     f = np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]],
                         tets[:, [0, 1, 2]]])  # fmt: skip
-    tkey, fkey = _triangle_keys(np.asarray(triangles, np.int64), f)
+    tkey, fkey = triangle_keys(np.asarray(triangles, np.int64), f)
     return int(np.count_nonzero(~np.isin(tkey, fkey)))
-
-
-def _triangle_keys(*blocks):
-    """One int64 key per triangle of each block (rows of vertex ids, any order), equal for the
-    same three vertices and ordered as their sorted triples: no product of ids, which passes
-    2^63 beyond two million nodes."""
-    rows = np.sort(np.concatenate(blocks), axis=1)
-    ids = unique_rows(rows, return_inverse=True)[1].astype(np.int64)
-    ends = np.cumsum([len(b) for b in blocks])
-    return np.split(ids, ends[:-1])
 
 
 #: What TetGen writes into the working directory when it refuses a surface (the faces it
@@ -172,7 +162,7 @@ def label_tetrahedra(nodes, tets, triangles, back, front):
     inward = np.einsum("ij,ij->i", n, nodes[opposite] - p[:, 0]) > 0
     faces[inward] = faces[inward][:, ::-1]
     owner = np.tile(np.arange(K), 4)
-    fkey, skey = _triangle_keys(faces, np.asarray(triangles, np.int64))
+    fkey, skey = triangle_keys(faces, np.asarray(triangles, np.int64))
     order = np.argsort(skey)
     skey_sorted = skey[order]
     pos = np.searchsorted(skey_sorted, fkey)
@@ -258,7 +248,7 @@ def _optimized_wrong(out, nodes, triangles, n_fixed: int) -> str:
     new_nodes, t, _ = out
     if not np.array_equal(new_nodes[:n_fixed], np.asarray(nodes, np.float64)[:n_fixed]):
         return "gmsh moved a surface node"
-    if not _all_faces(t, triangles, len(new_nodes)):
+    if _missing_faces(t, triangles):
         return "gmsh lost a surface triangle"
     p = new_nodes[t]
     if np.any(np.einsum("ij,ij->i", p[:, 1] - p[:, 0],
@@ -328,15 +318,6 @@ def _gmsh_optimize(gmsh, nodes, tets, rank, triangles, n_fixed: int, threshold):
     keep[t.ravel()] = True
     index = np.cumsum(keep) - 1
     return new_nodes[keep], index[t], r
-
-
-def _all_faces(tets, triangles, n: int) -> bool:
-    """Every triangle is a face of some tetrahedron."""
-    f = np.sort(np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]],
-                                tets[:, [0, 1, 2]]]), axis=1)  # fmt: skip
-    st = np.sort(np.asarray(triangles, np.int64), axis=1)
-    return bool(np.all(np.isin((st[:, 0] * n + st[:, 1]) * n + st[:, 2],
-                               (f[:, 0] * n + f[:, 1]) * n + f[:, 2])))  # fmt: skip
 
 
 #: gmsh options `optimize_tetrahedra` sets, restored when gmsh was the caller's.

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .._geometry import unique_values
+from .._geometry import triangle_keys, unique_values
 from ._rule import Rule
 
 __all__ = ["image_topology", "mesh_topology"]
@@ -269,7 +269,7 @@ def mesh_topology(tets: np.ndarray, label: np.ndarray, n_ranks: int, n_points: i
         ]
     )
     owner = np.tile(np.arange(K), 4)
-    fkey = (faces[:, 0] * n_points + faces[:, 1]) * n_points + faces[:, 2]
+    (fkey,) = triangle_keys(faces)
     order = np.argsort(fkey, kind="stable")
     fk = fkey[order]
     ow = owner[order]

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._geometry import triangle_keys
 from .._mesh import BORDER, INTERFACE, VolumeMesh
 from ._frame import check_voxel_size, physical_xyz, positive_tetrahedra, voxel_points
 from ._names import VOLUME_SIDE_NAMES, face_set_index, named_phases, set_base, tag_of_set
@@ -164,15 +165,6 @@ def volume_file(mesh: VolumeMesh, voxel_size=None, phase_names: dict | None = No
     )
 
 
-def _face_keys(tri: np.ndarray, n: int) -> np.ndarray:
-    """One int64 key per triangle, the same for the same three vertices in any order."""
-    s = np.sort(tri, axis=1)
-    if n < 2**21:
-        return (s[:, 0] * n + s[:, 1]) * n + s[:, 2]
-    _, inv = np.unique(s, axis=0, return_inverse=True)
-    return inv.ravel().astype(np.int64)
-
-
 def face_elements(tetrahedra: np.ndarray, faces: np.ndarray, n_points: int):
     """The tetrahedra on either side of each face: ((F, 2) tetrahedron index, -1 for none;
     (F, 2) its face 0..3 of `ABAQUS_FACES`, -1 for none).
@@ -180,14 +172,8 @@ def face_elements(tetrahedra: np.ndarray, faces: np.ndarray, n_points: int):
     Raises ValueError for a face that is no face of a tetrahedron."""
     tet = np.asarray(tetrahedra, np.int64)
     faces = np.asarray(faces, np.int64)
-    m = len(tet)
     all_faces = tet[:, ABAQUS_FACES].reshape(-1, 3)  # tetrahedron t, face k at 4 t + k
-    if n_points < 2**21:
-        keys = _face_keys(all_faces, n_points)
-        want = _face_keys(faces, n_points)
-    else:
-        both = _face_keys(np.concatenate([all_faces, faces]), n_points)
-        keys, want = both[: 4 * m], both[4 * m :]
+    keys, want = triangle_keys(all_faces, faces)
     order = np.argsort(keys, kind="stable")
     lo = np.searchsorted(keys, want, side="left", sorter=order)
     hi = np.searchsorted(keys, want, side="right", sorter=order)
