@@ -19,6 +19,26 @@ def _pseudo_angle(x, y):
 _pseudo_angle_jit = _pseudo_angle  # replaced by its compiled version in `build`
 
 
+def _best_step(pos, valid, cost, base, m, tm, short_weight):
+    """The cheapest valid chord m -> m + t (1 <= t <= tm) of the path DP: (its cost, t), with
+    ``cost[k - base]`` the cost from candidate k on (t = 1 and inf when none is valid)."""
+    best = math.inf
+    arg = 1
+    for t in range(1, tm + 1):
+        if valid[m, t]:
+            d0 = pos[m + t, 0] - pos[m, 0]
+            d1 = pos[m + t, 1] - pos[m, 1]
+            L2 = d0 * d0 + d1 * d1
+            c = cost[m + t - base] + (1.0 + short_weight / max(L2, 0.09))
+            if c < best:
+                best = c
+                arg = t
+    return best, arg
+
+
+_best_step_jit = _best_step  # replaced by its compiled version in `build`
+
+
 def reach(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, valid, m0,
                   m1):  # fmt: skip
     """Fill ``valid[m, t]`` like `pslg._reach` (angular sleeve), candidate by candidate, for
@@ -131,6 +151,7 @@ def reach(pos, chk, corner, arc, warc, limit, spacing, tol, k_max, margin_c, val
 
 def path(pos, valid, end, mandatory, short_weight, choice):
     """Fill ``choice`` like `pslg._choose_path`, from the last candidate back to the first."""
+    step = _best_step_jit
     n, T = valid.shape
     cost = np.zeros(n)
     for m in range(n - 1, -1, -1):
@@ -138,18 +159,7 @@ def path(pos, valid, end, mandatory, short_weight, choice):
         kk = end[m] - m
         if kk <= 0:
             continue
-        tm = min(T - 1, kk)
-        best = math.inf
-        arg = 1
-        for t in range(1, tm + 1):
-            if valid[m, t]:
-                d0 = pos[m + t, 0] - pos[m, 0]
-                d1 = pos[m + t, 1] - pos[m, 1]
-                L2 = d0 * d0 + d1 * d1
-                c = cost[m + t] + (1.0 + short_weight / max(L2, 0.09))
-                if c < best:
-                    best = c
-                    arg = t
+        best, arg = step(pos, valid, cost, 0, m, min(T - 1, kk), short_weight)
         choice[m] = m + arg
         cost[m] = 0.0 if mandatory[m] else best
 
@@ -158,24 +168,14 @@ def path_sections(pos, valid, end, mandatory, short_weight, starts, choice, keep
     """`path` again on the sections that begin at the mandatory candidates `starts` alone (the
     others keep their ``choice``), then ``keep`` along them: the candidates the path from each
     start reaches before the section's end."""
+    step = _best_step_jit
     T = valid.shape[1]
     for q in range(starts.shape[0]):
         s = starts[q]
         e = end[s]
         cost = np.zeros(e - s + 1)  # cost[e] is 0: a mandatory point (or the chain's last)
         for m in range(e - 1, s - 1, -1):
-            tm = min(T - 1, e - m)
-            best = math.inf
-            arg = 1
-            for t in range(1, tm + 1):
-                if valid[m, t]:
-                    d0 = pos[m + t, 0] - pos[m, 0]
-                    d1 = pos[m + t, 1] - pos[m, 1]
-                    L2 = d0 * d0 + d1 * d1
-                    c = cost[m + t - s] + (1.0 + short_weight / max(L2, 0.09))
-                    if c < best:
-                        best = c
-                        arg = t
+            best, arg = step(pos, valid, cost, s, m, min(T - 1, e - m), short_weight)
             choice[m] = m + arg
             cost[m - s] = 0.0 if mandatory[m] else best
         for m in range(s + 1, e):
@@ -199,8 +199,9 @@ def walk(nxt, starts, mark):
 
 def build(jit) -> dict:
     """This module's kernels, compiled by `jit` (the helper they call first)."""
-    global _pseudo_angle_jit
+    global _pseudo_angle_jit, _best_step_jit
     _pseudo_angle_jit = jit(_pseudo_angle)
+    _best_step_jit = jit(_best_step)
     return {
         "reach": jit(reach),
         "path": jit(path),
