@@ -108,12 +108,12 @@ def unique_rows(a: np.ndarray, return_inverse: bool = False):
     inverse as a flat array if asked), by one mixed-radix int64 key per row where the columns'
     ranges allow it: ``np.unique`` on rows sorts them as opaque bytes, 10-50x slower."""
     a = np.asarray(a)
-    if a.ndim != 2 or a.dtype.kind not in "iub" or not a.shape[0] or not a.shape[1]:
-        out = np.unique(a, axis=0, return_inverse=return_inverse)
-        return (out[0], np.asarray(out[1]).ravel()) if return_inverse else out
-    lo = a.min(axis=0).astype(np.int64)
-    span = a.max(axis=0).astype(np.int64) - lo + 1
-    if float(np.prod(span.astype(np.float64))) >= 2.0**62:
+    keyed = a.ndim == 2 and a.dtype.kind in "iub" and a.shape[0] > 0 and a.shape[1] > 0
+    if keyed:
+        lo = a.min(axis=0).astype(np.int64)
+        span = a.max(axis=0).astype(np.int64) - lo + 1
+        keyed = float(np.prod(span.astype(np.float64))) < 2.0**62
+    if not keyed:
         out = np.unique(a, axis=0, return_inverse=return_inverse)
         return (out[0], np.asarray(out[1]).ravel()) if return_inverse else out
     key = np.zeros(a.shape[0], np.int64)

@@ -43,7 +43,7 @@ from ._checks import (
     _far_from_centres,
 )
 from ._intersections import segment_intersections
-from ._sleeve import _choose_path, _kept_on_paths, _path, _reach, _section_end  # noqa: F401
+from ._sleeve import _choose_path, _kept_on_paths, _reach, _section_end  # noqa: F401 (_choose_path: tests)
 
 __all__ = ["PSLG", "build_pslg", "segment_intersections"]
 
